@@ -1,0 +1,235 @@
+"""First-person motion commands, schedules, and the limits applied before they reach the controller.
+
+A :class:`Command` holds the desired speed along the path ``v_u^d`` [m/s] and the curvature κ [1/m]
+(paper §II-C), plus what the paper cannot express (SPEC §6, §10): a yaw rate for turning on the spot
+and a lateral speed for side-steps. Commands may change abruptly at any time;
+:class:`CommandFilter` rate-limits them (SPEC §6–§7) so the controller stays smooth.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import random
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from morphwalk.errors import CommandError
+from morphwalk.parameters import Parameters
+
+#: Below this speed [m/s] a (v, ω) twist is a turn on the spot.
+TWIST_SPEED_EPS = 1e-3
+
+
+@dataclass(frozen=True)
+class Command:
+    """A motion command.
+
+    Attributes:
+        speed: Desired speed along the path ``v_u^d`` [m/s] (negative walks backward).
+        curvature: Path curvature κ [1/m] (> 0 turns left).
+        yaw_rate: Turning on the spot [rad/s]: turns the reference heading (added to κ·v).
+        lateral_speed: Side-step speed [m/s] (> 0 to the left).
+        step: ``True`` steps even with zero speed (stepping in place), ``False`` stands,
+            ``None`` (default) walks whenever some motion is commanded.
+    """
+
+    speed: float = 0.0
+    curvature: float = 0.0
+    yaw_rate: float = 0.0
+    lateral_speed: float = 0.0
+    step: bool | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("speed", "curvature", "yaw_rate", "lateral_speed"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise CommandError(f"command.{name} = {value!r} must be a number")
+            if not math.isfinite(value):
+                raise CommandError(f"command.{name} = {value!r} must be finite")
+            object.__setattr__(self, name, float(value))
+        if self.step is not None and not isinstance(self.step, bool):
+            raise CommandError(f"command.step = {self.step!r} must be true, false or absent")
+
+    @classmethod
+    def stop(cls) -> Command:
+        """Stop and stand."""
+        return cls(step=False)
+
+    @classmethod
+    def from_twist(cls, v: float, omega: float, **kwargs: Any) -> Command:
+        """From the familiar ``(v, ω)``: ``κ = ω/v``; at ``v ≈ 0`` a turn on the spot at ``ω``."""
+        if abs(v) < TWIST_SPEED_EPS:
+            return cls(speed=v, yaw_rate=omega, **kwargs)
+        return cls(speed=v, curvature=omega / v, **kwargs)
+
+    @property
+    def wants_to_walk(self) -> bool:
+        """Whether this command asks for stepping."""
+        if self.step is not None:
+            return self.step
+        return self.speed != 0.0 or self.yaw_rate != 0.0 or self.lateral_speed != 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"speed": self.speed, "curvature": self.curvature}
+        if self.yaw_rate:
+            out["yaw_rate"] = self.yaw_rate
+        if self.lateral_speed:
+            out["lateral_speed"] = self.lateral_speed
+        if self.step is not None:
+            out["step"] = self.step
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Command:
+        known = {"speed", "curvature", "yaw_rate", "lateral_speed", "step"}
+        unknown = set(data) - known
+        if unknown:
+            raise CommandError(f"unknown command field(s) {sorted(unknown)}; known: {sorted(known)}")
+        return cls(**data)
+
+
+CommandSource = Callable[[float, Any], Command]
+
+
+class CommandSchedule:
+    """Piecewise-constant commands: ``[(time_s, Command), ...]``; callable as ``schedule(t)``."""
+
+    def __init__(self, entries: Sequence[tuple[float, Command]]) -> None:
+        if not entries:
+            entries = [(0.0, Command())]
+        times: list[float] = []
+        commands: list[Command] = []
+        for i, entry in enumerate(entries):
+            try:
+                t, cmd = entry
+            except (TypeError, ValueError) as exc:
+                raise CommandError(f"schedule entry {i} must be (time_s, Command), got {entry!r}") from exc
+            if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or t < 0:
+                raise CommandError(f"schedule entry {i}: time {t!r} must be a finite number >= 0 s")
+            if not isinstance(cmd, Command):
+                raise CommandError(f"schedule entry {i}: {cmd!r} is not a Command")
+            if times and t < times[-1]:
+                raise CommandError(f"schedule entry {i}: time {t:g} s is before the previous entry "
+                                   f"({times[-1]:g} s); times must not decrease")
+            times.append(float(t))
+            commands.append(cmd)
+        if times[0] > 0.0:
+            times.insert(0, 0.0)
+            commands.insert(0, Command())
+        self.times_s = times
+        self.commands = commands
+
+    def __call__(self, time_s: float, observation: Any = None) -> Command:
+        return self.commands[bisect.bisect_right(self.times_s, time_s) - 1]
+
+    def __len__(self) -> int:
+        return len(self.times_s)
+
+    def __repr__(self) -> str:
+        return f"CommandSchedule({len(self)} entries, last at {self.times_s[-1]:g} s)"
+
+    def to_list(self) -> list[dict[str, Any]]:
+        return [{"time_s": t, **c.to_dict()} for t, c in zip(self.times_s, self.commands, strict=False)]
+
+    @classmethod
+    def from_list(cls, rows: Sequence[dict[str, Any]]) -> CommandSchedule:
+        entries = []
+        for i, row in enumerate(rows):
+            row = dict(row)
+            if "time_s" not in row:
+                raise CommandError(f"schedule entry {i} has no time_s")
+            t = row.pop("time_s")
+            entries.append((t, Command.from_dict(row)))
+        return cls(entries)
+
+    @classmethod
+    def random(cls, seed: int, *, duration_s: float, interval_s: tuple[float, float] = (1.0, 3.0),
+               speed_range: tuple[float, float] = (-0.1, 0.3), curvature_range: tuple[float, float] = (-2.0, 2.0),
+               start_s: float = 0.0, stop_at_s: float | None = None) -> CommandSchedule:
+        """Random speed/curvature commands changed every ``interval_s`` seconds (Simulation A).
+
+        With ``stop_at_s`` the robot is told to stop at that time.
+        """
+        rng = random.Random(seed)
+        entries: list[tuple[float, Command]] = []
+        if start_s > 0:
+            entries.append((0.0, Command(step=True)))
+        t = start_s
+        end = duration_s if stop_at_s is None else stop_at_s
+        while t < end:
+            entries.append((t, Command(speed=rng.uniform(*speed_range), curvature=rng.uniform(*curvature_range))))
+            t += rng.uniform(*interval_s)
+        if stop_at_s is not None:
+            entries.append((stop_at_s, Command.stop()))
+        return cls(entries)
+
+
+def _approach(current: float, target: float, max_step: float) -> float:
+    if target > current + max_step:
+        return current + max_step
+    if target < current - max_step:
+        return current - max_step
+    return target
+
+
+class CommandFilter:
+    """Rate and magnitude limits between the raw command and the controller (SPEC §6–§7).
+
+    Applied: speed bound and acceleration limit; lateral speed bound and acceleration; curvature
+    rate limit, the turn-rate limit ``|κ v| <= ω_max`` and the geometric bound
+    ``|κ| max(|Δw|, l) <= 1 − margin``; yaw rate bound and acceleration.
+    """
+
+    def __init__(self, parameters: Parameters) -> None:
+        self.parameters = parameters
+        lim = parameters.limits
+        dt = parameters.simulation.dt_s
+        self._dv = lim.max_acceleration_m_s2 * dt
+        self._dk = lim.max_curvature_rate_1_m_s * dt
+        self._dyaw = lim.max_yaw_acceleration_rad_s2 * dt
+        self._dlat = lim.max_lateral_acceleration_m_s2 * dt
+        self.speed = 0.0
+        self.curvature = 0.0
+        self.yaw_rate = 0.0
+        self.lateral_speed = 0.0
+
+    def validate(self, command: Command) -> None:
+        """Refuse a command the geometry cannot accept (|κ| l >= 1 − margin)."""
+        kmax = self.parameters.max_curvature_1_m
+        if abs(command.curvature) > kmax:
+            lim = self.parameters.limits
+            raise CommandError(
+                f"command curvature κ = {command.curvature:g} 1/m is out of range: |κ| must be <= "
+                f"(1 - limits.curvature_margin)/robot.foot_distance_m = (1 - {lim.curvature_margin:g})/"
+                f"{self.parameters.robot.foot_distance_m:g} = {kmax:g} 1/m, or 1 + κΔw would reach 0")
+
+    def reset(self) -> None:
+        """All applied commands to zero (the robot stands)."""
+        self.speed = self.curvature = self.yaw_rate = self.lateral_speed = 0.0
+
+    def update(self, speed: float, curvature: float, yaw_rate: float, lateral_speed: float,
+               delta_w: float) -> tuple[float, float, float, float]:
+        """Move the applied command one control step toward the targets; returns the applied values."""
+        lim = self.parameters.limits
+        vmax = lim.max_speed_m_s
+        speed = vmax if speed > vmax else (-vmax if speed < -vmax else speed)
+        self.speed = _approach(self.speed, speed, self._dv)
+        # curvature: rate limit, then turn rate |κ v| <= ω_max, then the geometric bound on 1 + κΔw
+        kappa = _approach(self.curvature, curvature, self._dk)
+        v_abs = abs(self.speed)
+        if v_abs * abs(kappa) > lim.max_turn_rate_rad_s:
+            kappa = math.copysign(lim.max_turn_rate_rad_s / v_abs, kappa)
+        reach = max(abs(delta_w), self.parameters.robot.foot_distance_m)
+        kgeo = (1.0 - lim.curvature_margin) / reach
+        if abs(kappa) > kgeo:
+            kappa = math.copysign(kgeo, kappa)
+        self.curvature = kappa
+        ymax = lim.max_yaw_rate_rad_s
+        yaw_rate = ymax if yaw_rate > ymax else (-ymax if yaw_rate < -ymax else yaw_rate)
+        self.yaw_rate = _approach(self.yaw_rate, yaw_rate, self._dyaw)
+        lmax = lim.max_lateral_speed_m_s
+        lateral_speed = lmax if lateral_speed > lmax else (-lmax if lateral_speed < -lmax else lateral_speed)
+        self.lateral_speed = _approach(self.lateral_speed, lateral_speed, self._dlat)
+        return self.speed, self.curvature, self.yaw_rate, self.lateral_speed

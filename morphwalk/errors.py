@@ -1,0 +1,63 @@
+"""One exception hierarchy for morphwalk.
+
+Every error a user can cause (a bad parameter, a bad command, a scenario file with a mistake, an
+optional extra that is not installed) is a :class:`MorphwalkError`. Messages name the offending
+parameter, its value and the valid range, so that a user never has to read a numpy traceback.
+"""
+
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
+
+
+class MorphwalkError(Exception):
+    """Base class of every error raised on purpose by morphwalk."""
+
+
+class ParameterError(MorphwalkError, ValueError):
+    """A parameter is missing, of the wrong type or out of its valid range."""
+
+
+class CommandError(MorphwalkError, ValueError):
+    """A motion command (speed, curvature, yaw rate, lateral speed) is invalid."""
+
+
+class GeometryError(MorphwalkError, ValueError):
+    """The moving-frame geometry is singular, e.g. ``1 + κΔw <= 0`` (COM at or beyond the arc centre)."""
+
+
+class ScenarioError(MorphwalkError):
+    """A scenario file is malformed. Carries the file, the key (or line) and the reason."""
+
+    def __init__(self, file: str | None, key: str | None, reason: str) -> None:
+        self.file = file
+        self.key = key
+        self.reason = reason
+        where = file or "<scenario>"
+        if key:
+            where = f"{where}: {key}"
+        super().__init__(f"{where}: {reason}")
+
+
+class MissingExtraError(MorphwalkError, ImportError):
+    """An optional dependency is not installed; the message names the extra that provides it."""
+
+
+def require_extra(module_name: str, extra: str) -> ModuleType:
+    """Import an optional module, or raise :class:`MissingExtraError` naming the extra to install.
+
+    Args:
+        module_name: Importable module name, e.g. ``"mujoco"``.
+        extra: Name of the morphwalk extra that installs it, e.g. ``"mujoco"``.
+
+    Returns:
+        The imported module.
+    """
+    try:
+        return importlib.import_module(module_name)
+    except ImportError as exc:
+        raise MissingExtraError(
+            f"this feature needs the optional package '{module_name}', which is not installed: "
+            f'install it with: pip install "morphwalk[{extra}]"'
+        ) from exc

@@ -1,0 +1,157 @@
+"""The foot state machine: support/kick from the ZMP phase, swing, landing (SPEC §4).
+
+Phases: double support; left support (the right foot kicks); right support (the left foot kicks).
+In double support, when the ZMP (as applied, inside S) enters a sole on its way out (φ < ½), the
+other foot lifts. During single support the swing progress is the largest φ reached so far, so the
+foot rises and falls once even when a push turns the phase back; the foot is down when φ reaches 1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from morphwalk.control.regulator import regulator_zmp
+from morphwalk.feet.landing import landing_target
+from morphwalk.feet.phase import inner_edge_offset, zmp_phase, zmp_phase_point
+from morphwalk.feet.reach import limit_to_reach, wrap_angle
+from morphwalk.feet.swing import lift_height, swing_fraction
+from morphwalk.geometry.arc import arc_angle_and_offset
+from morphwalk.geometry.frames import moving_to_world, world_to_moving
+from morphwalk.parameters import Parameters
+from morphwalk.results import DOUBLE_SUPPORT, LEFT_SUPPORT, RIGHT_SUPPORT, Event
+from morphwalk.support import contains, sole_corners
+
+#: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
+INSIDE_TOLERANCE_M = 1e-9
+
+
+@dataclass
+class Foot:
+    """One foot: pose in ΣW, height, and its swing when it kicks."""
+
+    side: str
+    x: float
+    y: float
+    yaw: float
+    z: float = 0.0
+    lift_x: float = 0.0
+    lift_y: float = 0.0
+    lift_yaw: float = 0.0
+    target_x: float = 0.0
+    target_y: float = 0.0
+    target_yaw: float = 0.0
+    progress: float = 0.0
+
+
+class FootController:
+    """Decides lift-off and touch-down from the ZMP phase and moves the kicking foot."""
+
+    def __init__(self, parameters: Parameters, left: Foot, right: Foot) -> None:
+        self.parameters = parameters
+        self.left = left
+        self.right = right
+        self.phase = DOUBLE_SUPPORT
+        self.zmp_phase = math.nan
+        ctrl, robot = parameters.controller, parameters.robot
+        self._zeta, self._q_u, self._q_w = ctrl.zeta, ctrl.q_u, ctrl.q_w
+        self._dbar = ctrl.dbar_m
+        self._tol = robot.contact_tolerance_m
+
+    # -- queries -------------------------------------------------------------------------------
+    def in_contact(self, foot: Foot) -> bool:
+        return foot.z <= self._tol
+
+    def sole(self, foot: Foot) -> list[tuple[float, float]]:
+        r = self.parameters.robot
+        return sole_corners(foot.x, foot.y, foot.yaw, r.sole_length_m, r.sole_width_m)
+
+    @property
+    def kicking(self) -> Foot | None:
+        if self.phase == LEFT_SUPPORT:
+            return self.right
+        if self.phase == RIGHT_SUPPORT:
+            return self.left
+        return None
+
+    def _phase_in(self, support: Foot, c_z: complex, zmp_u: float, delta_w: float, heading: float,
+                  com_x: float, com_y: float) -> float:
+        su, sw = world_to_moving(support.x, support.y, com_x, com_y, heading)
+        a = inner_edge_offset(support.side, su, sw, support.yaw - heading,
+                              self.parameters.robot.sole_width_m, zmp_u, delta_w)
+        return zmp_phase(c_z, a, support.side)
+
+    # -- the step ------------------------------------------------------------------------------
+    def update(self, time_s: float, com_x: float, com_y: float, heading: float, delta_u: float,
+               delta_w: float, v_u: float, v_w: float, kappa: float, zmp_x: float, zmp_y: float,
+               stepping: bool, lift_scale: float) -> list[Event]:
+        """One control step of the foot state machine.
+
+        Args:
+            time_s: Time [s].
+            com_x, com_y: COM in ΣW [m].
+            heading: Heading of the u axis of ΣM [rad].
+            delta_u, delta_w, v_u, v_w: State in ΣM (``v_w`` relative to the path) [m, m/s].
+            kappa: Path curvature [1/m].
+            zmp_x, zmp_y: Applied ZMP in ΣW (inside the current support region) [m].
+            stepping: Whether walking (ρ > 0): lifting is allowed.
+            lift_scale: Scale of the lifting height (ρ while switching).
+
+        Returns:
+            The events of this step (lift-off, touch-down).
+        """
+        events: list[Event] = []
+        zmp_u, zmp_w = world_to_moving(zmp_x, zmp_y, com_x, com_y, heading)
+        c_z = zmp_phase_point(zmp_w, delta_w, v_w, zeta=self._zeta, q_w=self._q_w)
+        self.zmp_phase = math.nan
+        if self.phase == DOUBLE_SUPPORT:
+            if not stepping:
+                return events
+            for support, kick, phase in ((self.left, self.right, LEFT_SUPPORT),
+                                         (self.right, self.left, RIGHT_SUPPORT)):
+                if not contains(self.sole(support), zmp_x, zmp_y, INSIDE_TOLERANCE_M):
+                    continue
+                phi = self._phase_in(support, c_z, zmp_u, delta_w, heading, com_x, com_y)
+                if phi == phi and phi < 0.5:
+                    self.phase = phase
+                    kick.lift_x, kick.lift_y, kick.lift_yaw = kick.x, kick.y, kick.yaw
+                    kick.progress = 0.0
+                    events.append(Event(time_s, "lift-off", kick.side, {"x": kick.x, "y": kick.y}))
+                    break
+            else:
+                return events
+        support = self.left if self.phase == LEFT_SUPPORT else self.right
+        kick = self.right if self.phase == LEFT_SUPPORT else self.left
+        phi = self._phase_in(support, c_z, zmp_u, delta_w, heading, com_x, com_y)
+        if phi == phi:
+            self.zmp_phase = phi
+            if phi > kick.progress:
+                kick.progress = phi
+        self._retarget(kick, support, com_x, com_y, heading, delta_u, delta_w, v_u, v_w, kappa)
+        progress = kick.progress
+        if progress >= 1.0 - 1e-12:
+            kick.x, kick.y, kick.yaw, kick.z = kick.target_x, kick.target_y, kick.target_yaw, 0.0
+            self.phase = DOUBLE_SUPPORT
+            events.append(Event(time_s, "touch-down", kick.side,
+                                {"x": kick.x, "y": kick.y, "yaw": kick.yaw}))
+            return events
+        f = swing_fraction(progress)
+        kick.x = kick.lift_x + (kick.target_x - kick.lift_x) * f
+        kick.y = kick.lift_y + (kick.target_y - kick.lift_y) * f
+        kick.yaw = kick.lift_yaw + wrap_angle(kick.target_yaw - kick.lift_yaw) * f
+        kick.z = lift_scale * lift_height(progress, abs(c_z), max_height=self.parameters.robot.max_lift_height_m,
+                                          dbar=self._dbar)
+        return events
+
+    def _retarget(self, kick: Foot, support: Foot, com_x: float, com_y: float, heading: float,
+                  delta_u: float, delta_w: float, v_u: float, v_w: float, kappa: float) -> None:
+        """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42)."""
+        u_sp, w_sp = regulator_zmp(delta_u, delta_w, v_u, v_w, kappa=kappa, zeta=self._zeta,
+                                   q_u=self._q_u, q_w=self._q_w)
+        robot = self.parameters.robot
+        u_kf, w_kf = landing_target(kick.side, u_sp, w_sp, delta_w, kappa=kappa,
+                                    foot_distance=robot.foot_distance_m)
+        phi_kf, _ = arc_angle_and_offset(u_kf, w_kf, delta_w, kappa)
+        tx, ty = moving_to_world(u_kf, w_kf, com_x, com_y, heading)
+        kick.target_x, kick.target_y, kick.target_yaw = limit_to_reach(
+            kick.side, tx, ty, heading + phi_kf, support.x, support.y, support.yaw, robot)

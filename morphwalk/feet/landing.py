@@ -1,0 +1,39 @@
+"""Where the kicking foot lands: eqs. (37)–(42) with the collision rule of SPEC §4.2.
+
+Each foot has a track, the arc concentric with the path at lateral offset +l/2 (left) or −l/2
+(right). A landing foot may not land in the band between the tracks. If the regulator point SP lies
+on the kicking foot's side beyond its track, the foot lands on SP (strong standing-stabilizability);
+otherwise it lands on its track at the angle of SP:
+``[u_KF, w_KF] = [u_SP, w_SP] + Δr_KF (−sin φ_SP, cos φ_SP)``, ``Δr_KF = ±l/2 + Δw_SP`` (39)–(42).
+(The printed eq. (42) has the sign of ``Δw_SP`` wrong.)
+"""
+
+from __future__ import annotations
+
+from morphwalk import _xp as xp
+from morphwalk._xp import Real
+from morphwalk.geometry.arc import arc_angle_and_offset
+
+
+def landing_target(side: str, u_sp: Real, w_sp: Real, delta_w: Real, *, kappa: Real,
+                   foot_distance: float) -> tuple[Real, Real]:
+    """Landing point of the kicking foot in ΣM [m], eqs. (39)–(42) with the collision rule.
+
+    Args:
+        side: The kicking foot, ``"left"`` or ``"right"``.
+        u_sp, w_sp: Regulator ZMP SP in ΣM, eqs. (37)(38) [m].
+        delta_w: Offset of the path from the COM [m].
+        kappa: Path curvature κ [1/m].
+        foot_distance: Nominal distance l between the feet centres [m].
+
+    Returns:
+        ``(u_kf, w_kf)`` in ΣM [m]. The foot's heading there is the path tangent at angle φ_SP.
+    """
+    phi_sp, delta_w_sp = arc_angle_and_offset(u_sp, w_sp, delta_w, kappa)
+    if side == "left":
+        delta_r = xp.maximum(0.0, 0.5 * foot_distance + delta_w_sp)
+    elif side == "right":
+        delta_r = xp.minimum(0.0, -0.5 * foot_distance + delta_w_sp)
+    else:
+        raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+    return u_sp - delta_r * xp.sin(phi_sp), w_sp + delta_r * xp.cos(phi_sp)

@@ -1,0 +1,50 @@
+"""Keep a landing target within the leg's reach and clear of the support sole (SPEC §4.2)."""
+
+from __future__ import annotations
+
+import math
+
+from morphwalk.parameters import RobotParameters
+from morphwalk.support import polygons_overlap, sole_corners
+
+#: Gap [m] kept between the soles when a target is pushed out of an overlap.
+SOLE_CLEARANCE_M = 0.004
+
+
+def wrap_angle(angle: float) -> float:
+    """Angle wrapped to (−π, π]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def limit_to_reach(kicking_side: str, target_x: float, target_y: float, target_yaw: float,
+                   support_x: float, support_y: float, support_yaw: float,
+                   robot: RobotParameters) -> tuple[float, float, float]:
+    """Clip a landing pose to the reach box of the support foot and keep the soles apart.
+
+    In the support foot's frame the target must lie within ``[-max_step_backward, max_step_forward]``
+    along its heading, at a lateral distance ``[min_step_width, max_step_width]`` on the kicking
+    foot's side, with a yaw difference of at most ``max_step_yaw``; a target whose sole would touch
+    the support sole is moved outward until they are ``SOLE_CLEARANCE_M`` apart.
+
+    Returns:
+        The landing pose ``(x, y, yaw)`` in ΣW.
+    """
+    c, s = math.cos(support_yaw), math.sin(support_yaw)
+    dx, dy = target_x - support_x, target_y - support_y
+    forward = c * dx + s * dy
+    lateral = -s * dx + c * dy
+    side = 1.0 if kicking_side == "left" else -1.0
+    forward = min(max(forward, -robot.max_step_backward_m), robot.max_step_forward_m)
+    width = min(max(side * lateral, robot.min_step_width_m), robot.max_step_width_m)
+    dyaw = wrap_angle(target_yaw - support_yaw)
+    dyaw = min(max(dyaw, -robot.max_step_yaw_rad), robot.max_step_yaw_rad)
+    yaw = support_yaw + dyaw
+    support = sole_corners(support_x, support_y, support_yaw, robot.sole_length_m, robot.sole_width_m)
+    for _ in range(64):
+        x = support_x + c * forward - s * side * width
+        y = support_y + s * forward + c * side * width
+        sole = sole_corners(x, y, yaw, robot.sole_length_m, robot.sole_width_m)
+        if not polygons_overlap(sole, support, SOLE_CLEARANCE_M):
+            break
+        width += 0.002
+    return x, y, yaw

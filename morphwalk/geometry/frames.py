@@ -1,0 +1,94 @@
+"""World frame ΣW ↔ moving frame ΣM, and the robot's state in ΣM (paper §II-B/C, SPEC §2).
+
+ΣM has its origin at the COM; its u axis is the tangent, at the COM, of the arc concentric with the
+path through the COM (walking direction) and w is u turned +90° (left). The referential point lies
+on the path; the path is locally the arc of curvature κ through the referential point with the
+referential heading.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from morphwalk.errors import GeometryError
+
+#: Smallest admissible ``1 + κΔw`` (the COM's distance to the arc centre relative to the path's).
+MIN_RADIUS_RATIO = 1e-6
+
+
+class MovingFrameState(NamedTuple):
+    """The robot's state in ΣM and the frame's heading.
+
+    Attributes:
+        delta_u: Arc length along the path from the COM's foot point to the referential point,
+            positive when the reference is ahead [m].
+        delta_w: Offset of the path from the COM along w, positive when the path is to the left [m].
+        v_u: COM velocity along u [m/s].
+        v_w: COM velocity along w [m/s].
+        frame_heading: Heading of the u axis in ΣW [rad].
+        radius_ratio: ``1 + κΔw`` = the COM's radius over the path's (> 0).
+    """
+
+    delta_u: float
+    delta_w: float
+    v_u: float
+    v_w: float
+    frame_heading: float
+    radius_ratio: float
+
+
+def rotate(x: float, y: float, angle: float) -> tuple[float, float]:
+    """Rotate the vector ``(x, y)`` by ``angle`` [rad]."""
+    c, s = math.cos(angle), math.sin(angle)
+    return c * x - s * y, s * x + c * y
+
+
+def moving_frame_state(com_x: float, com_y: float, com_vx: float, com_vy: float,
+                       ref_x: float, ref_y: float, ref_heading: float, kappa: float) -> MovingFrameState:
+    """State (Δu, Δw, v_u, v_w) of the COM relative to the path through the referential point.
+
+    Args:
+        com_x, com_y: COM position in ΣW [m].
+        com_vx, com_vy: COM velocity in ΣW [m/s].
+        ref_x, ref_y: Referential point (on the path) in ΣW [m].
+        ref_heading: Path tangent heading at the referential point in ΣW [rad].
+        kappa: Path curvature at the referential point [1/m].
+
+    Returns:
+        The :class:`MovingFrameState`. κ = 0 is exact (no division by κ).
+
+    Raises:
+        GeometryError: if the COM is at the arc centre (``1 + κΔw`` ≈ 0).
+    """
+    c, s = math.cos(ref_heading), math.sin(ref_heading)
+    dx, dy = com_x - ref_x, com_y - ref_y
+    a = c * dx + s * dy          # COM ahead of the referential point, along its tangent [m]
+    b = -s * dx + c * dy         # COM left of the referential point [m]
+    ka, one_minus_kb = kappa * a, 1.0 - kappa * b
+    ratio = math.sqrt(ka * ka + one_minus_kb * one_minus_kb)   # 1 + κΔw
+    if ratio < MIN_RADIUS_RATIO or not math.isfinite(ratio):
+        raise GeometryError(
+            f"1 + κΔw = {ratio:g} <= 0: the COM is at the centre of the path's arc (κ = {kappa:g} 1/m); "
+            f"reduce the curvature")
+    delta_w = (kappa * (a * a + b * b) - 2.0 * b) / (ratio + 1.0)
+    phi = math.atan2(ka, one_minus_kb)           # angle of the COM about the centre, from the reference
+    delta_u = -(a if kappa == 0.0 else phi / kappa)
+    heading = ref_heading + phi
+    ch, sh = math.cos(heading), math.sin(heading)
+    v_u = ch * com_vx + sh * com_vy
+    v_w = -sh * com_vx + ch * com_vy
+    return MovingFrameState(delta_u, delta_w, v_u, v_w, heading, ratio)
+
+
+def moving_to_world(u: float, w: float, com_x: float, com_y: float, frame_heading: float) -> tuple[float, float]:
+    """A point of ΣM in ΣW [m]."""
+    c, s = math.cos(frame_heading), math.sin(frame_heading)
+    return com_x + c * u - s * w, com_y + s * u + c * w
+
+
+def world_to_moving(x: float, y: float, com_x: float, com_y: float, frame_heading: float) -> tuple[float, float]:
+    """A point of ΣW in ΣM [m]."""
+    c, s = math.cos(frame_heading), math.sin(frame_heading)
+    dx, dy = x - com_x, y - com_y
+    return c * dx + s * dy, -s * dx + c * dy

@@ -1,0 +1,283 @@
+"""Results of a simulation: preallocated logs, events, footprints, summary metrics, save/load."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import tempfile
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from morphwalk.errors import MorphwalkError, require_extra
+from morphwalk.parameters import Parameters
+
+DOUBLE_SUPPORT, LEFT_SUPPORT, RIGHT_SUPPORT = 0, 1, 2
+SUPPORT_NAMES = {DOUBLE_SUPPORT: "double", LEFT_SUPPORT: "left", RIGHT_SUPPORT: "right"}
+COMMAND_COLUMNS = ("speed", "curvature", "yaw_rate", "lateral_speed")
+STATE_COLUMNS = ("delta_u", "delta_w", "v_u", "v_w")
+
+#: Logged channels: name -> number of columns (1 = a vector of length N).
+CHANNELS: dict[str, int] = {
+    "time_s": 1,
+    "com_position_in_world": 2,
+    "com_velocity_in_world": 2,
+    "zmp_desired_in_world": 2,
+    "zmp_in_world": 2,
+    "left_foot_pose_in_world": 3,
+    "right_foot_pose_in_world": 3,
+    "left_foot_height_m": 1,
+    "right_foot_height_m": 1,
+    "left_contact": 1,
+    "right_contact": 1,
+    "support_phase": 1,
+    "zmp_phase": 1,
+    "reference_pose_in_world": 3,
+    "reference_curvature_1_m": 1,
+    "command_raw": 4,
+    "command_applied": 4,
+    "state_in_moving_frame": 4,
+    "rho": 1,
+    "push_force_in_world": 2,
+}
+_DTYPES = {"left_contact": bool, "right_contact": bool, "support_phase": np.int8}
+_CSV_SUFFIX = {2: ("x", "y"), 3: ("x", "y", "yaw"), 4: COMMAND_COLUMNS}
+
+
+def _csv_columns(name: str, ncols: int) -> list[str]:
+    if ncols == 1:
+        return [name]
+    if name == "state_in_moving_frame":
+        return [f"{name}.{c}" for c in STATE_COLUMNS]
+    if name == "reference_pose_in_world":
+        return [f"{name}.{c}" for c in ("x", "y", "heading")]
+    return [f"{name}.{c}" for c in _CSV_SUFFIX[ncols]]
+
+
+@dataclass
+class Event:
+    """Something that happened at one instant: lift-off, touch-down, push, stop, walk, stand, fall."""
+
+    time_s: float
+    kind: str
+    foot: str | None = None
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Footprint:
+    """Where a sole stood: the initial stance and every touch-down."""
+
+    time_s: float
+    side: str
+    x: float
+    y: float
+    yaw: float
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write a text file atomically (temp file in the same folder, then rename)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+class SimulationResult:
+    """Logs of one run, with events, footprints and summary metrics.
+
+    Every channel of :data:`CHANNELS` is an attribute holding an array of N samples.
+    """
+
+    def __init__(self, parameters: Parameters, capacity: int) -> None:
+        self.parameters = parameters
+        self._capacity = capacity
+        self.n = 0
+        for name, ncols in CHANNELS.items():
+            shape = (capacity,) if ncols == 1 else (capacity, ncols)
+            setattr(self, name, np.zeros(shape, dtype=_DTYPES.get(name, float)))
+        self.events: list[Event] = []
+        self.footprints: list[Footprint] = []
+        self.fell = False
+        self.fall_time_s: float | None = None
+        self.fall_reason: str | None = None
+        self.interrupted = False
+        self.wall_time_s = 0.0
+        self.path_points: tuple[list[float], list[float]] | None = None
+
+    def __repr__(self) -> str:
+        state = f"fell at {self.fall_time_s:.2f} s" if self.fell else "no fall"
+        return (f"SimulationResult({self.n} samples, {self.duration_s:.2f} s, {self.steps} steps, {state})")
+
+    # -- shape ---------------------------------------------------------------------------------
+    def _truncate(self) -> None:
+        for name in CHANNELS:
+            setattr(self, name, getattr(self, name)[: self.n])
+        self._capacity = self.n
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.time_s[self.n - 1]) if self.n else 0.0
+
+    @property
+    def steps(self) -> int:
+        return sum(1 for e in self.events if e.kind == "touch-down")
+
+    def events_of(self, kind: str) -> list[Event]:
+        return [e for e in self.events if e.kind == kind]
+
+    # -- derived signals -----------------------------------------------------------------------
+    def speed_along_path(self) -> np.ndarray:
+        """COM velocity projected on the reference heading [m/s]."""
+        h = self.reference_pose_in_world[:, 2]
+        v = self.com_velocity_in_world
+        return v[:, 0] * np.cos(h) + v[:, 1] * np.sin(h)
+
+    def lateral_offset_m(self) -> np.ndarray:
+        """Lateral offset of the COM from the path, ``−Δw`` [m] (> 0: COM left of the path)."""
+        return -self.state_in_moving_frame[:, 1]
+
+    def cycle_average(self, signal: np.ndarray) -> np.ndarray:
+        """Moving average over one lateral period 2π/(ζ√q_w) (removes the designed sway)."""
+        dt = float(self.time_s[1] - self.time_s[0]) if self.n > 1 else 1.0
+        window = max(1, round(self.parameters.controller.lateral_period_s / dt))
+        if window >= len(signal):
+            return np.full_like(signal, np.mean(signal) if len(signal) else np.nan)
+        kernel = np.ones(window) / window
+        return np.convolve(signal, kernel, mode="valid")
+
+    def metrics(self, settle_s: float = 2.0) -> dict[str, Any]:
+        """Summary figures of the run (after ``settle_s`` seconds for tracking figures)."""
+        out: dict[str, Any] = {"fell": self.fell, "fall_time_s": self.fall_time_s, "fall_reason": self.fall_reason,
+                               "simulated_s": self.duration_s, "wall_time_s": self.wall_time_s,
+                               "interrupted": self.interrupted}
+        if self.n < 2:
+            out.update(distance_m=0.0, mean_speed_error=None, lateral_error_rms_m=None, steps=0,
+                       step_period_s=None, step_length_m=None)
+            return out
+        dt = float(self.time_s[1] - self.time_s[0])
+        v_along = self.speed_along_path()
+        out["distance_m"] = float(np.sum(v_along) * dt)
+        walking = (self.rho > 0.5) & (self.time_s >= settle_s)
+        cmd = self.command_applied[:, 0]
+        if np.any(walking):
+            out["mean_speed_m_s"] = float(np.mean(v_along[walking]))
+            out["mean_commanded_speed_m_s"] = float(np.mean(cmd[walking]))
+            out["mean_speed_error"] = float(np.mean(v_along[walking] - cmd[walking]))
+        else:
+            out["mean_speed_m_s"] = out["mean_commanded_speed_m_s"] = out["mean_speed_error"] = None
+        lateral = self.lateral_offset_m()[self.time_s >= settle_s]
+        if len(lateral) > 1:
+            avg = self.cycle_average(lateral)
+            out["lateral_error_rms_m"] = float(np.sqrt(np.mean(avg ** 2)))
+            out["lateral_sway_rms_m"] = float(np.sqrt(np.mean(lateral ** 2)))
+        else:
+            out["lateral_error_rms_m"] = out["lateral_sway_rms_m"] = None
+        touch = self.events_of("touch-down")
+        out["steps"] = len(touch)
+        if len(touch) >= 2:
+            times = np.array([e.time_s for e in touch])
+            out["step_period_s"] = float(np.mean(np.diff(times)))
+        else:
+            out["step_period_s"] = None
+        prints = self.footprints
+        lengths = []
+        for a, b in itertools.pairwise(prints):
+            if a.side != b.side and b.time_s > 0:
+                h = math.atan2(math.sin(a.yaw) + math.sin(b.yaw), math.cos(a.yaw) + math.cos(b.yaw))
+                lengths.append(abs((b.x - a.x) * math.cos(h) + (b.y - a.y) * math.sin(h)))
+        out["step_length_m"] = float(np.mean(lengths)) if lengths else None
+        out["max_zmp_outside_support_m"] = None
+        return out
+
+    # -- persistence ---------------------------------------------------------------------------
+    def csv_header(self) -> list[str]:
+        cols: list[str] = []
+        for name, ncols in CHANNELS.items():
+            cols += _csv_columns(name, ncols)
+        return cols
+
+    def table(self) -> np.ndarray:
+        """All channels side by side as an (N, C) float array (columns as :meth:`csv_header`)."""
+        parts = []
+        for name, ncols in CHANNELS.items():
+            arr = np.asarray(getattr(self, name)[: self.n], dtype=float)
+            parts.append(arr.reshape(self.n, ncols))
+        return np.hstack(parts) if parts else np.zeros((0, 0))
+
+    def to_csv_text(self) -> str:
+        import io
+
+        buf = io.StringIO()
+        buf.write(",".join(self.csv_header()) + "\n")
+        np.savetxt(buf, self.table(), delimiter=",", fmt="%.17g")
+        return buf.getvalue()
+
+    def to_dataframe(self) -> Any:
+        """The logs as a pandas DataFrame (needs pandas: ``pip install "morphwalk[data]"``)."""
+        pd = require_extra("pandas", "data")
+        return pd.DataFrame(self.table(), columns=self.csv_header())
+
+    def save(self, directory: str | Path) -> list[Path]:
+        """Write ``trajectory.csv``, ``events.json`` and ``footprints.csv`` (atomically) into ``directory``."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        written = []
+        p = out / "trajectory.csv"
+        atomic_write_text(p, self.to_csv_text())
+        written.append(p)
+        p = out / "events.json"
+        atomic_write_text(p, json.dumps({
+            "events": [asdict(e) for e in self.events],
+            "fell": self.fell, "fall_time_s": self.fall_time_s, "fall_reason": self.fall_reason,
+            "interrupted": self.interrupted, "wall_time_s": self.wall_time_s,
+            "parameters": self.parameters.to_dict(),
+        }, indent=1, default=float))
+        written.append(p)
+        p = out / "footprints.csv"
+        lines = ["time_s,side,x,y,yaw"] + [f"{f.time_s!r},{f.side},{f.x!r},{f.y!r},{f.yaw!r}" for f in self.footprints]
+        atomic_write_text(p, "\n".join(lines) + "\n")
+        written.append(p)
+        return written
+
+    @classmethod
+    def load(cls, directory: str | Path) -> SimulationResult:
+        """Read back what :meth:`save` wrote."""
+        d = Path(directory)
+        try:
+            meta = json.loads((d / "events.json").read_text(encoding="utf-8"))
+            with open(d / "trajectory.csv", encoding="utf-8") as fh:
+                header = fh.readline().strip().split(",")
+            data = np.loadtxt(d / "trajectory.csv", delimiter=",", skiprows=1, ndmin=2)
+            prints = (d / "footprints.csv").read_text(encoding="utf-8").strip().splitlines()[1:]
+        except (OSError, ValueError) as exc:
+            raise MorphwalkError(f"{d}: not a readable morphwalk run directory ({exc})") from exc
+        res = cls(Parameters.from_dict(meta["parameters"]), len(data))
+        res.n = len(data)
+        col = 0
+        for name, ncols in CHANNELS.items():
+            expected = _csv_columns(name, ncols)
+            if header[col: col + ncols] != expected:
+                raise MorphwalkError(f"{d}/trajectory.csv: expected columns {expected} at {col}")
+            block = data[:, col: col + ncols]
+            arr = block[:, 0] if ncols == 1 else block
+            setattr(res, name, arr.astype(_DTYPES.get(name, float)))
+            col += ncols
+        res.events = [Event(**e) for e in meta["events"]]
+        res.fell, res.fall_time_s, res.fall_reason = meta["fell"], meta["fall_time_s"], meta["fall_reason"]
+        res.interrupted = meta.get("interrupted", False)
+        res.wall_time_s = meta.get("wall_time_s", 0.0)
+        for line in prints:
+            t, side, x, y, yaw = line.split(",")
+            res.footprints.append(Footprint(float(t), side, float(x), float(y), float(yaw)))
+        return res
