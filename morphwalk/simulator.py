@@ -30,6 +30,9 @@ from morphwalk.support import convex_hull, nearest_point
 
 STANDING, WALKING, STOPPING = "standing", "walking", "stopping"
 
+#: A given path is finished this close to its end [m]; the speed is capped to arrive there at rest.
+END_MARGIN_M = 0.005
+
 CommandSource = Callable[[float, Any], Command]
 
 
@@ -106,6 +109,7 @@ class Simulator:
         self._poly_key: tuple[Any, ...] | None = None
         self._poly: list[tuple[float, float]] = []
         self._last_raw: Command | None = None
+        self._log_target: SimulationResult | None = None
         self.fell = False
         self.fall_reason: str | None = None
         self.events: list[Event] = []
@@ -187,7 +191,7 @@ class Simulator:
         self.events.append(Event(self.time_s, "stand", None, {"x": self.stand_x, "y": self.stand_y}))
 
     def _update_mode(self, raw: Command) -> None:
-        wants = raw.wants_to_walk and not (isinstance(self.path, GivenPath) and self.path.at_end)
+        wants = raw.wants_to_walk and not (isinstance(self.path, GivenPath) and self.path.at_end(2 * END_MARGIN_M))
         if self.mode == STANDING:
             if wants:
                 self._start_walking()
@@ -224,6 +228,10 @@ class Simulator:
         path = self.path
         if isinstance(path, GivenPath):
             speed = raw.speed if walking else 0.0
+            # arrive at the ends of the path at rest: v <= sqrt(2 a d) with d the distance left
+            ahead = path.length_m - path.s if speed >= 0.0 else path.s
+            vcap = math.sqrt(2.0 * p.limits.max_acceleration_m_s2 * max(ahead - END_MARGIN_M, 0.0))
+            speed = min(max(speed, -vcap), vcap)
             if path.kappa != 0.0:
                 vmax = p.limits.max_turn_rate_rad_s / abs(path.kappa)
                 speed = min(max(speed, -vmax), vmax)
@@ -289,6 +297,8 @@ class Simulator:
         # support region after foot control, and the ZMP applied to the dynamics
         zx, zy = self._clamp(zdx, zdy)
         self.zmp = (zx, zy)
+        if self._log_target is not None:
+            self._log(self._log_target)             # the sample at time t: state, decisions, ZMP
 
         # dynamics: closed-form LIPM over dt with the ZMP and external force held
         fx = fy = 0.0
@@ -359,27 +369,24 @@ class Simulator:
         dt = p.simulation.dt_s
         every = p.simulation.log_every
         n_steps = round(duration_s / dt)
-        capacity = (n_steps // every + 2) if log else 0
+        capacity = (n_steps // every + 1) if log else 0
         result = SimulationResult(p, capacity)
         if self.given_path is not None:
             result.path_points = self.given_path.sample()
         wall0 = _time.perf_counter()
         report_every = max(1, n_steps // 100)
         try:
-            if log:
-                self._log(result)
             for k in range(n_steps):
+                self._log_target = result if log and k % every == 0 else None
                 self.step()
-                if log and (k + 1) % every == 0:
-                    self._log(result)
                 if self.fell:
-                    if log and (k + 1) % every != 0:
-                        self._log(result)
                     break
                 if progress is not None and k % report_every == 0:
                     progress(k / n_steps)
         except KeyboardInterrupt:
             result.interrupted = True
+        finally:
+            self._log_target = None
         result.wall_time_s = _time.perf_counter() - wall0
         if progress is not None:
             progress(1.0)
@@ -398,7 +405,7 @@ class Simulator:
         fc = self.feet
         left, right = fc.left, fc.right
         st = self.state
-        r.time_s[i] = self.time_s
+        r.time_s[i] = self.time_s                   # logged before the dynamics: all at time t
         r.com_position_in_world[i] = (self.com_x, self.com_y)
         r.com_velocity_in_world[i] = (self.com_vx, self.com_vy)
         r.zmp_desired_in_world[i] = self.zmp_desired

@@ -76,9 +76,9 @@ class GivenPath:
         self._update_pose()
         return out
 
-    @property
-    def at_end(self) -> bool:
-        return self.s >= self.length_m - 1e-9
+    def at_end(self, margin_m: float = 1e-9) -> bool:
+        """Whether the referential point is within ``margin_m`` of the path's end."""
+        return self.s >= self.length_m - margin_m
 
     def reset_at(self, x: float, y: float, heading: float) -> None:
         """A given path does not move; the referential point is re-projected by the simulator."""
@@ -123,15 +123,25 @@ class CurvatureProfilePath(GivenPath):
         self.profile = (s, k)
         n = max(1, round(s[-1] / resolution_m))
         ds = s[-1] / n
-        kappas = []
-        j = 0
-        for i in range(n):
-            sm = (i + 0.5) * ds
-            while j < len(s) - 2 and sm > s[j + 1]:
-                j += 1
-            t = (sm - s[j]) / (s[j + 1] - s[j])
-            kappas.append(k[j] + t * (k[j + 1] - k[j]))
+        # each segment gets the exact mean of the piecewise-linear κ over it, so the heading
+        # (the integral of κ) is exact at every segment end
+        edges = [ds * i for i in range(n + 1)]
+        integral = [self._integral(s, k, e) for e in edges]
+        kappas = [(b - a) / ds for a, b in zip(integral, integral[1:])]
         super().__init__(kappas, ds, start_pose)
+
+    @staticmethod
+    def _integral(s: list[float], k: list[float], x: float) -> float:
+        """∫_0^x κ(s) ds of the piecewise-linear profile [rad]."""
+        total = 0.0
+        for j in range(len(s) - 1):
+            a, b = s[j], s[j + 1]
+            if x <= a:
+                break
+            hi = min(x, b)
+            k_hi = k[j] + (k[j + 1] - k[j]) * (hi - a) / (b - a)
+            total += 0.5 * (k[j] + k_hi) * (hi - a)
+        return total
 
     def to_dict(self) -> dict[str, object]:
         return {"type": "curvature", "arc_length_m": self.profile[0], "curvature_1_m": self.profile[1],
