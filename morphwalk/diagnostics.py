@@ -66,7 +66,7 @@ def landing_offsets_from_path(result: SimulationResult) -> list[tuple[float, str
             continue
         cx, cy = result.com_position_in_world[i]
         _, _, heading = result.reference_pose_in_world[i]
-        delta_u, delta_w = result.state_in_moving_frame[i, :2]
+        _delta_u, delta_w = result.state_in_moving_frame[i, :2]
         kappa = float(result.reference_curvature_1_m[i])
         u, w = world_to_moving(e.data["x"], e.data["y"], cx, cy, heading)
         _, dw_p = arc_angle_and_offset(u, w, float(delta_w), kappa)

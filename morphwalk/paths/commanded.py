@@ -49,6 +49,6 @@ class CommandedPath:
         self.x -= dlateral * math.sin(self.heading)
         self.y += dlateral * math.cos(self.heading)
 
-    def at_end(self, margin_m: float = 0.0) -> bool:  # noqa: ARG002 - an endless path
+    def at_end(self, margin_m: float = 0.0) -> bool:
         """A commanded path never ends."""
         return False

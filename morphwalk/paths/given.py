@@ -127,7 +127,7 @@ class CurvatureProfilePath(GivenPath):
         # (the integral of κ) is exact at every segment end
         edges = [ds * i for i in range(n + 1)]
         integral = [self._integral(s, k, e) for e in edges]
-        kappas = [(b - a) / ds for a, b in zip(integral, integral[1:])]
+        kappas = [(b - a) / ds for a, b in itertools.pairwise(integral)]
         super().__init__(kappas, ds, start_pose)
 
     @staticmethod

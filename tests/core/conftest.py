@@ -8,7 +8,7 @@ import morphwalk as mw
 RUN_S = 30.0
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def run(name: str) -> mw.SimulationResult:
     """The named reference runs of the core's acceptance checks."""
     if name == "in-place":

@@ -55,7 +55,7 @@ def test_arc_advance_is_exact_and_kappa_safe():
 
 def test_figure_eight_closes_and_turns_both_ways():
     path = figure_eight(radius_m=0.5, lead_m=0.3, ramp_m=0.1)
-    x, y, h, _ = path.pose_at(path.length_m)
+    _x, y, h, _ = path.pose_at(path.length_m)
     assert h == pytest.approx(0.0, abs=1e-9)                # +2π then −2π
     assert abs(y) < 0.05                                     # back near the x axis
     assert path.pose_at(0.3 + math.pi * 0.5)[3] == pytest.approx(2.0)

@@ -26,7 +26,7 @@ def test_lipm_satisfies_the_equation_of_motion():
     """ẍ = ζ²(x − x_Z) + f/m checked by finite differences of the closed form."""
     step = lipm_step_coefficients(ZETA, 1e-4)
     x0, v0, zmp, acc = 0.02, 0.1, -0.01, 0.7
-    x1, v1 = lipm_advance(x0, v0, zmp, acc, step)
+    _x1, v1 = lipm_advance(x0, v0, zmp, acc, step)
     assert (v1 - v0) / 1e-4 == pytest.approx(ZETA ** 2 * (x0 - zmp) + acc, rel=1e-3)
 
 

@@ -31,7 +31,7 @@ def test_offset_is_radial_distance_difference():
         u, w = rng.uniform(-0.15, 0.15, 2)
         centre_w = (1 + kappa * dw) / kappa            # centre of the arc in ΣM (on the w axis)
         rho_p = math.hypot(u, w - centre_w)
-        phi, dw_p = arc_angle_and_offset(u, w, dw, kappa)
+        _phi, dw_p = arc_angle_and_offset(u, w, dw, kappa)
         assert dw_p == pytest.approx(math.copysign(1, kappa) * (rho_p - abs(1 / kappa)), abs=1e-12)
         ud, wd, _ = project_onto_path(u, w, dw, kappa)
         assert math.hypot(ud, wd - centre_w) == pytest.approx(abs(1 / kappa), abs=1e-12)
