@@ -126,6 +126,10 @@ class RobotParameters(_Validated):
     max_step_width_m: float = _p(0.24, 0.0, 2.0, lo_open=True, unit="m",
                                  doc="largest lateral distance to the support foot")
     max_step_yaw_rad: float = _p(0.45, 0.0, math.pi / 2, lo_open=True, unit="rad", doc="largest yaw between the feet")
+    max_foot_speed_m_s: float = _p(1.0, 0.0, 100.0, lo_open=True, unit="m/s",
+                                   doc="horizontal speed bound of the kicking foot")
+    max_foot_yaw_rate_rad_s: float = _p(6.0, 0.0, 1000.0, lo_open=True, unit="rad/s",
+                                        doc="yaw rate bound of the kicking foot")
 
     def _check(self) -> None:
         if self.min_step_width_m < self.sole_width_m:

@@ -57,6 +57,10 @@ class FootController:
         self._zeta, self._q_u, self._q_w = ctrl.zeta, ctrl.q_u, ctrl.q_w
         self._dbar = ctrl.dbar_m
         self._tol = robot.contact_tolerance_m
+        dt = parameters.simulation.dt_s
+        self._max_foot_step = robot.max_foot_speed_m_s * dt
+        self._max_foot_turn = robot.max_foot_yaw_rate_rad_s * dt
+        self._hover = 2.0 * robot.contact_tolerance_m + 1e-4   # a lagging foot is off the ground
 
     # -- queries -------------------------------------------------------------------------------
     def in_contact(self, foot: Foot) -> bool:
@@ -129,18 +133,34 @@ class FootController:
                 kick.progress = phi
         self._retarget(kick, support, com_x, com_y, heading, delta_u, delta_w, v_u, v_w, kappa)
         progress = kick.progress
-        if progress >= 1.0 - 1e-12:
-            kick.x, kick.y, kick.yaw, kick.z = kick.target_x, kick.target_y, kick.target_yaw, 0.0
-            self.phase = DOUBLE_SUPPORT
-            events.append(Event(time_s, "touch-down", kick.side,
-                                {"x": kick.x, "y": kick.y, "yaw": kick.yaw}))
-            return events
+        # where the smooth swing profile wants the foot, reached at a bounded foot speed
         f = swing_fraction(progress)
-        kick.x = kick.lift_x + (kick.target_x - kick.lift_x) * f
-        kick.y = kick.lift_y + (kick.target_y - kick.lift_y) * f
-        kick.yaw = kick.lift_yaw + wrap_angle(kick.target_yaw - kick.lift_yaw) * f
+        want_x = kick.lift_x + (kick.target_x - kick.lift_x) * f
+        want_y = kick.lift_y + (kick.target_y - kick.lift_y) * f
+        want_yaw = kick.lift_yaw + wrap_angle(kick.target_yaw - kick.lift_yaw) * f
+        dx, dy = want_x - kick.x, want_y - kick.y
+        dist = math.hypot(dx, dy)
+        if dist > self._max_foot_step:
+            scale = self._max_foot_step / dist
+            dx, dy = dx * scale, dy * scale
+        kick.x += dx
+        kick.y += dy
+        dyaw = wrap_angle(want_yaw - kick.yaw)
+        kick.yaw += min(max(dyaw, -self._max_foot_turn), self._max_foot_turn)
+        if progress >= 1.0 - 1e-12:
+            if (math.hypot(kick.target_x - kick.x, kick.target_y - kick.y) <= 1e-12
+                    and abs(wrap_angle(kick.target_yaw - kick.yaw)) <= 1e-12):
+                kick.x, kick.y, kick.yaw, kick.z = kick.target_x, kick.target_y, kick.target_yaw, 0.0
+                self.phase = DOUBLE_SUPPORT
+                events.append(Event(time_s, "touch-down", kick.side,
+                                    {"x": kick.x, "y": kick.y, "yaw": kick.yaw}))
+                return events
+            kick.z = self._hover                           # late: skim the floor until on target
+            return events
         kick.z = lift_scale * lift_height(progress, abs(c_z), max_height=self.parameters.robot.max_lift_height_m,
                                           dbar=self._dbar)
+        if dist > self._max_foot_step and kick.z < self._hover:
+            kick.z = self._hover
         return events
 
     def _retarget(self, kick: Foot, support: Foot, com_x: float, com_y: float, heading: float,

@@ -66,3 +66,14 @@ def test_turn_on_the_spot_turns_a_full_circle_and_ends_with_feet_parallel():
     assert abs(diagnostics.yaw_difference_between_feet(r)) < 1e-6
     assert np.hypot(*r.com_position_in_world[-1]) < 0.02
     assert r.support_phase[-1] == 0 and r.rho[-1] == 0.0
+
+
+@pytest.mark.parametrize("name", ["sim-b:0.3", "straight:0.3", "turn-in-place"])
+def test_kicking_foot_speed_is_bounded(name):
+    """No foot moves faster than robot.max_foot_speed_m_s, even when a push makes the phase jump."""
+    r = run(name)
+    dt = r.time_s[1] - r.time_s[0]
+    bound = r.parameters.robot.max_foot_speed_m_s
+    for pose in (r.left_foot_pose_in_world, r.right_foot_pose_in_world):
+        speed = np.hypot(*np.diff(pose[:, :2], axis=0).T) / dt
+        assert speed.max() <= bound * (1 + 1e-9)
