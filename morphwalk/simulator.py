@@ -297,14 +297,11 @@ class Simulator:
         # support region after foot control, and the ZMP applied to the dynamics
         zx, zy = self._clamp(zdx, zdy)
         self.zmp = (zx, zy)
-        if self._log_target is not None:
-            self._log(self._log_target)             # the sample at time t: state, decisions, ZMP
-
-        # dynamics: closed-form LIPM over dt with the ZMP and external force held
+        # external pushes over [t, t + dt] (an input, logged with this sample)
         fx = fy = 0.0
         for push in self.pushes:
             overlap = min(t + dt, push.end_s) - max(t, push.start_s)
-            if overlap > 0.0:
+            if overlap > 1e-12:                    # ignore rounding slivers
                 pfx, pfy = push.force_in_world()
                 fx += pfx * overlap / dt
                 fy += pfy * overlap / dt
@@ -315,11 +312,16 @@ class Simulator:
                         "delta_v_m_s": push.velocity_change(p.robot.mass_kg),
                         "com_x": cx, "com_y": cy}))
         self.push_force = (fx, fy)
+        if self._log_target is not None:
+            self._log(self._log_target)             # the sample at time t: state, decisions, ZMP
+
+        # dynamics: closed-form LIPM over dt with the ZMP and external force held
+        fx, fy = self.push_force
         m = p.robot.mass_kg
         self.com_x, self.com_vx = lipm_advance(cx, cvx, zx, fx / m, self._lipm)
         self.com_y, self.com_vy = lipm_advance(cy, cvy, zy, fy / m, self._lipm)
-        self.time_s = t + dt
         self.step_index += 1
+        self.time_s = self.step_index * dt
         self.events += step_events
 
         # fall detection (SPEC §7)
@@ -388,7 +390,7 @@ class Simulator:
         finally:
             self._log_target = None
         result.wall_time_s = _time.perf_counter() - wall0
-        if progress is not None:
+        if progress is not None and not result.interrupted:
             progress(1.0)
         result._truncate()
         result.events = list(self.events)
