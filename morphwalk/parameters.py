@@ -120,7 +120,7 @@ class RobotParameters(_Validated):
     max_lift_height_m: float = _p(0.02, 0.0, 0.5, unit="m", doc="h_max of eq. (36)")
     contact_tolerance_m: float = _p(0.001, 0.0, 0.05, unit="m", doc="a foot higher than this is lifted")
     max_step_forward_m: float = _p(0.16, 0.0, 2.0, lo_open=True, unit="m", doc="reach ahead of the support foot")
-    max_step_backward_m: float = _p(0.12, 0.0, 2.0, lo_open=True, unit="m", doc="reach behind the support foot")
+    max_step_backward_m: float = _p(0.16, 0.0, 2.0, lo_open=True, unit="m", doc="reach behind the support foot")
     min_step_width_m: float = _p(0.08, 0.0, 2.0, lo_open=True, unit="m",
                                  doc="least lateral distance to the support foot")
     max_step_width_m: float = _p(0.24, 0.0, 2.0, lo_open=True, unit="m",
