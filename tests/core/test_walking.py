@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from conftest import RUN_S, run
 
+import morphwalk as mw
 from morphwalk import diagnostics
 
 WALKS = ["in-place", "straight:0.05", "straight:0.1", "straight:0.2", "straight:0.3", "straight:-0.1",
@@ -77,3 +78,12 @@ def test_kicking_foot_speed_is_bounded(name):
     for pose in (r.left_foot_pose_in_world, r.right_foot_pose_in_world):
         speed = np.hypot(*np.diff(pose[:, :2], axis=0).T) / dt
         assert speed.max() <= bound * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_full_speed_at_full_turn_rate(sign):
+    """At the speed limit and the turn-rate limit together (0.3 m/s, |κ v| = 0.8 rad/s) the robot walks."""
+    limits = run("in-place").parameters.limits
+    v = limits.max_speed_m_s
+    r = mw.simulate(20.0, mw.Command(speed=v, curvature=sign * limits.max_turn_rate_rad_s / v))
+    assert not r.fell, r.fall_reason
