@@ -116,6 +116,7 @@ class SimulationResult:
         self.fall_reason: str | None = None
         self.interrupted = False
         self.wall_time_s = 0.0
+        self.simulated_s: float | None = None      # simulated time of the run [s] (steps × dt)
         self.path_points: tuple[list[float], list[float]] | None = None
 
     def __repr__(self) -> str:
@@ -162,7 +163,8 @@ class SimulationResult:
     def metrics(self, settle_s: float = 2.0) -> dict[str, Any]:
         """Summary figures of the run (after ``settle_s`` seconds for tracking figures)."""
         out: dict[str, Any] = {"fell": self.fell, "fall_time_s": self.fall_time_s, "fall_reason": self.fall_reason,
-                               "simulated_s": self.duration_s, "wall_time_s": self.wall_time_s,
+                               "simulated_s": self.simulated_s if self.simulated_s is not None else self.duration_s,
+                               "wall_time_s": self.wall_time_s,
                                "interrupted": self.interrupted}
         if self.n < 2:
             out.update(distance_m=0.0, mean_speed_error=None, lateral_error_rms_m=None, steps=0,
@@ -243,7 +245,7 @@ class SimulationResult:
         atomic_write_text(p, json.dumps({
             "events": [asdict(e) for e in self.events],
             "fell": self.fell, "fall_time_s": self.fall_time_s, "fall_reason": self.fall_reason,
-            "interrupted": self.interrupted, "wall_time_s": self.wall_time_s,
+            "interrupted": self.interrupted, "wall_time_s": self.wall_time_s, "simulated_s": self.simulated_s,
             "parameters": self.parameters.to_dict(),
         }, indent=1, default=float))
         written.append(p)
@@ -280,6 +282,7 @@ class SimulationResult:
         res.fell, res.fall_time_s, res.fall_reason = meta["fell"], meta["fall_time_s"], meta["fall_reason"]
         res.interrupted = meta.get("interrupted", False)
         res.wall_time_s = meta.get("wall_time_s", 0.0)
+        res.simulated_s = meta.get("simulated_s")
         for line in prints:
             t, side, x, y, yaw = line.split(",")
             res.footprints.append(Footprint(float(t), side, float(x), float(y), float(yaw)))

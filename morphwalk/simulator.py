@@ -65,6 +65,13 @@ class Simulator:
         self.commands = commands
         if path is not None and not isinstance(path, GivenPath):
             raise ParameterError(f"path must be a GivenPath (e.g. CurvatureProfilePath), got {type(path).__name__}")
+        if path is not None:
+            kmax = self.parameters.max_curvature_1_m
+            worst = max(abs(k) for k in path.kappas)
+            if worst > kmax:
+                raise ParameterError(
+                    f"the given path's curvature reaches |κ| = {worst:g} 1/m, out of range: must be <= "
+                    f"(1 - limits.curvature_margin)/robot.foot_distance_m = {kmax:g} 1/m")
         self.given_path = path
         self.pushes = tuple(pushes)
         for p in self.pushes:
@@ -376,6 +383,7 @@ class Simulator:
         if self.given_path is not None:
             result.path_points = self.given_path.sample()
         wall0 = _time.perf_counter()
+        start_s = self.time_s
         report_every = max(1, n_steps // 100)
         try:
             for k in range(n_steps):
@@ -398,6 +406,7 @@ class Simulator:
         result.fell = self.fell
         result.fall_reason = self.fall_reason
         result.fall_time_s = self.time_s if self.fell else None
+        result.simulated_s = self.time_s - start_s
         return result
 
     def _log(self, r: SimulationResult) -> None:

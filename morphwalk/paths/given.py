@@ -217,6 +217,11 @@ def figure_eight(radius_m: float = 0.5, lead_m: float = 0.3, ramp_m: float = 0.1
     """A figure-eight: a left loop then a right loop of radius ``radius_m``, as a κ(s) profile."""
     if not radius_m > 0:
         raise ParameterError(f"radius_m = {radius_m!r} m is out of range: must be > 0 m")
+    if not 0 < ramp_m < math.pi * radius_m:
+        raise ParameterError(f"ramp_m = {ramp_m!r} m is out of range: must be in (0, π·radius_m) = "
+                             f"(0, {math.pi * radius_m:.4g}) m")
+    if not lead_m > ramp_m:
+        raise ParameterError(f"lead_m = {lead_m!r} m is out of range: must be > ramp_m = {ramp_m:g} m")
     k = 1.0 / radius_m
     loop = 2.0 * math.pi * radius_m
     s = [0.0, lead_m - ramp_m, lead_m + ramp_m, lead_m + loop - ramp_m, lead_m + loop + ramp_m,
@@ -228,6 +233,10 @@ def figure_eight(radius_m: float = 0.5, lead_m: float = 0.3, ramp_m: float = 0.1
 def slalom(amplitude_1_m: float = 1.5, wavelength_m: float = 2.0, periods: int = 3,
            start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> CurvatureProfilePath:
     """A slalom: sinusoidal curvature ``κ(s) = A sin(2π s/λ)`` over ``periods`` wavelengths."""
+    if not wavelength_m > 0:
+        raise ParameterError(f"wavelength_m = {wavelength_m!r} m is out of range: must be > 0 m")
+    if isinstance(periods, bool) or not isinstance(periods, int) or periods < 1:
+        raise ParameterError(f"periods = {periods!r} is out of range: must be a whole number >= 1")
     n = 16 * periods
     length = wavelength_m * periods
     s = [length * i / n for i in range(n + 1)]

@@ -1,0 +1,557 @@
+"""The ``morphwalk`` command line: run a scenario, list the built-ins, show, re-plot and validate.
+
+::
+
+    morphwalk run straight                      # -> runs/straight-<YYYYmmdd-HHMMSS>/
+    morphwalk run my.toml --out out/ --set controller.q_w=1.2 --duration 10 --no-video
+    morphwalk run runs/straight-.../scenario.toml --out again/   # reproduces trajectory.csv exactly
+    morphwalk list | show RUN_DIR | plot RUN_DIR | validate FILE | --version
+
+Exit codes: 0 success, 1 the robot fell (everything is still written), 2 bad input (a one-line
+``error: <file>: <key>: <reason>`` on stderr, no run directory), 130 interrupted (the completed part
+of the run is kept).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime as _dt
+import importlib.util
+import json
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+from morphwalk import __version__
+from morphwalk.errors import MorphwalkError
+from morphwalk.results import SimulationResult, atomic_write_text
+from morphwalk.rundir import DEFAULT_ROOT, RunDirectory, default_run_dir
+from morphwalk.scenarios.loader import (
+    Override,
+    Scenario,
+    describe_builtins,
+    load_scenario,
+    parse_override,
+)
+
+EXIT_OK, EXIT_FELL, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+#: Keys shown first by ``morphwalk show`` and in this order.
+SUMMARY_ORDER = ("scenario", "description", "fell", "fall_time_s", "fall_reason", "interrupted", "simulated_s",
+                 "distance_m", "mean_speed_m_s", "mean_commanded_speed_m_s", "mean_speed_error",
+                 "lateral_error_rms_m", "lateral_sway_rms_m", "steps", "step_period_s", "step_length_m",
+                 "max_zmp_outside_support_m", "pushes",
+                 "wall_time_s", "seed", "duration_s", "morphwalk_version", "source", "run_dir", "created", "files")
+
+#: Environment variable that forces the progress bar on when stderr is not a terminal.
+PROGRESS_ENV = "MORPHWALK_PROGRESS"
+
+
+# -- progress ------------------------------------------------------------------------------------
+
+
+class ProgressBar:
+    """A plain-text progress bar on a stream, redrawn in place with ``\\r``.
+
+    Nothing is drawn during the first ``delay_s`` seconds of wall time, so short runs stay silent.
+
+    Args:
+        label: Text before the bar.
+        total_s: Simulated time of the whole run [s] (shown next to the bar).
+        stream: Where to draw (stderr).
+        enabled: Draw at all.
+        delay_s: Wall time before the first draw [s].
+    """
+
+    def __init__(self, label: str, total_s: float, stream: TextIO, *, enabled: bool, delay_s: float = 1.0) -> None:
+        self.label = label
+        self.total_s = total_s
+        self.stream = stream
+        self.enabled = enabled
+        self.delay_s = delay_s
+        self.start = time.perf_counter()
+        self.last_draw = -math.inf
+        self.drawn = False
+        self.fraction = 0.0
+
+    def __repr__(self) -> str:
+        return f"ProgressBar({self.label!r}, {self.fraction:.0%})"
+
+    def __call__(self, fraction: float) -> None:
+        """Report the fraction done (0 to 1); redraws at most ten times a second."""
+        self.fraction = fraction
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        elapsed = now - self.start
+        if elapsed < self.delay_s or (now - self.last_draw < 0.1 and fraction < 1.0):
+            return
+        self.last_draw = now
+        width = 30
+        filled = min(width, round(fraction * width))
+        eta = elapsed * (1.0 - fraction) / fraction if fraction > 0 else math.inf
+        eta_text = f"eta {eta:4.0f} s" if math.isfinite(eta) else "eta    ? s"
+        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {fraction:4.0%} "
+                          f"{fraction * self.total_s:6.1f}/{self.total_s:.1f} s sim  {eta_text}")
+        self.stream.flush()
+        self.drawn = True
+
+    def close(self) -> None:
+        """End the line if anything was drawn."""
+        if self.drawn:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.drawn = False
+
+
+# -- helpers -------------------------------------------------------------------------------------
+
+
+def _clean(value: Any) -> Any:
+    """JSON-safe: numpy scalars to Python, NaN and infinities to ``None``."""
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int):
+        return int(value)
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    return number if math.isfinite(number) else None
+
+
+def _warn(message: str) -> None:
+    print(f"warning: {message}", file=sys.stderr)
+
+
+def _progress_enabled(args: argparse.Namespace) -> bool:
+    if getattr(args, "quiet", False):
+        return False
+    if getattr(args, "progress", False) or os.environ.get(PROGRESS_ENV, "") not in ("", "0"):
+        return True
+    return sys.stderr.isatty()
+
+
+def _format_value(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, list):
+        return ", ".join(str(v) for v in value)
+    if isinstance(value, dict):
+        return ", ".join(f"{k}={_format_value(v)}" for k, v in value.items())
+    return str(value)
+
+
+def _run_overrides(args: argparse.Namespace) -> list[Override]:
+    overrides = [parse_override(text) for text in args.set]
+    if args.duration is not None:
+        overrides.append(Override("duration_s", args.duration, "--duration"))
+    if args.seed is not None:
+        overrides.append(Override("seed", args.seed, "--seed"))
+    if args.speedup is not None:
+        overrides.append(Override("outputs.speedup", args.speedup, "--speedup"))
+    if args.no_video:
+        overrides.append(Override("outputs.video", False, "--no-video"))
+    return overrides
+
+
+def _scenario_header(scenario: Scenario) -> str:
+    return (f"Resolved scenario written by morphwalk {__version__} from {scenario.source or '<scenario>'}.\n"
+            "Every value is explicit (random commands and pushes are expanded): running this file again\n"
+            "with `morphwalk run scenario.toml --out DIR` reproduces trajectory.csv exactly.")
+
+
+def _summary(scenario: Scenario, result: SimulationResult, run_dir: Path) -> dict[str, Any]:
+    summary: dict[str, Any] = {
+        "scenario": scenario.name,
+        "description": scenario.description,
+        "morphwalk_version": __version__,
+        "seed": scenario.seed,
+        "duration_s": scenario.duration_s,
+        "source": scenario.source,
+    }
+    summary.update(result.metrics())
+    summary["pushes"] = len(scenario.pushes)
+    summary["run_dir"] = str(run_dir)
+    summary["created"] = _dt.datetime.now().astimezone().isoformat(timespec="seconds")
+    return summary
+
+
+def _report(summary: dict[str, Any], stream: TextIO) -> None:
+    """A few human lines about a finished run."""
+    s = summary
+    state = (f"FELL at {s['fall_time_s']:.2f} s ({s['fall_reason']})" if s["fell"] else "no fall")
+    if s.get("interrupted"):
+        state += ", interrupted"
+    stream.write(f"{s['scenario']}: {s['distance_m']:.2f} m in {s['simulated_s']:.1f} s, {s['steps']} steps, "
+                 f"{state}\n")
+    details = []
+    if s.get("step_period_s") is not None:
+        details.append(f"step period {s['step_period_s']:.3f} s")
+    if s.get("step_length_m") is not None:
+        details.append(f"step length {s['step_length_m'] * 100:.1f} cm")
+    if s.get("mean_speed_error") is not None:
+        details.append(f"mean speed error {s['mean_speed_error'] * 1000:+.2f} mm/s")
+    if s.get("lateral_error_rms_m") is not None:
+        details.append(f"lateral error rms {s['lateral_error_rms_m'] * 1000:.2f} mm")
+    if s.get("pushes"):
+        details.append(f"{s['pushes']} pushes")
+    if details:
+        stream.write("  " + ", ".join(details) + "\n")
+    stream.write(f"  wrote {s['run_dir']}/ ({', '.join(s['files'])})\n")
+
+
+# -- run -----------------------------------------------------------------------------------------
+
+
+class _Stage:
+    """Runs optional output steps; a failure becomes a warning, Ctrl-C stops the remaining ones."""
+
+    def __init__(self) -> None:
+        self.interrupted = False
+        self.skipped: dict[str, str] = {}
+
+    def __call__(self, name: str, action: Callable[[], Any]) -> Any:
+        if self.interrupted:
+            self.skipped[name] = "interrupted"
+            return None
+        try:
+            return action()
+        except KeyboardInterrupt:
+            self.interrupted = True
+            self.skipped[name] = "interrupted"
+        except (MorphwalkError, ImportError, OSError, RuntimeError, ValueError) as exc:
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            self.skipped[name] = reason
+            _warn(f"{name} skipped: {reason}")
+        return None
+
+
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    """``morphwalk run``; SIGTERM is handled like Ctrl-C (the completed part of the run is kept)."""
+    if threading.current_thread() is not threading.main_thread():
+        return _run(args)
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        return _run(args)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario, _run_overrides(args))
+    final = Path(args.out) if args.out else default_run_dir(scenario.name, DEFAULT_ROOT)
+    run_dir = RunDirectory(final, overwrite=args.overwrite)
+    simulator = scenario.simulator()
+    compare = scenario.outputs.compare_unpushed and bool(scenario.pushes)
+    show_progress = _progress_enabled(args)
+    outputs = scenario.outputs
+
+    with run_dir as staging:
+        atomic_write_text(staging / "scenario.toml", scenario.to_toml(_scenario_header(scenario)))
+        bar = ProgressBar(scenario.name, scenario.duration_s, sys.stderr, enabled=show_progress)
+        try:
+            result = simulator.run(scenario.duration_s, progress=bar)
+        finally:
+            bar.close()
+        interrupted = result.interrupted
+        if interrupted and result.n >= 1:   # the resolved scenario reproduces the completed part:
+            dt = scenario.parameters.simulation.dt_s   # the last sample is logged at the start of its step
+            steps = round(float(result.time_s[-1]) / dt) + 1
+            done = dataclasses.replace(scenario, duration_s=steps * dt)
+            header = (f"{_scenario_header(scenario)}\nThe run was interrupted: duration_s is the completed part "
+                      f"of the requested {scenario.duration_s:g} s.")
+            atomic_write_text(staging / "scenario.toml", done.to_toml(header))
+        result.save(staging)
+        stage = _Stage()          # after Ctrl-C in the simulation: figures yes, unpushed run and video no
+        if importlib.util.find_spec("pyarrow") is not None and importlib.util.find_spec("pandas") is not None:
+            stage("parquet", lambda: result.to_dataframe().to_parquet(staging / "trajectory.parquet", index=False))
+
+        unpushed: SimulationResult | None = None
+        if compare and interrupted:
+            stage.skipped["unpushed comparison run"] = "interrupted"
+        elif compare:
+            def run_unpushed() -> SimulationResult | None:
+                ubar = ProgressBar(f"{scenario.name} (unpushed)", scenario.duration_s, sys.stderr,
+                                   enabled=show_progress)
+                try:
+                    res = scenario.simulator(with_pushes=False).run(scenario.duration_s, progress=ubar)
+                finally:
+                    ubar.close()
+                if res.interrupted:
+                    raise KeyboardInterrupt
+                res.save(staging / "unpushed")
+                return res
+            unpushed = stage("unpushed comparison run", run_unpushed)
+
+        if outputs.figures:
+            def figures() -> None:
+                from morphwalk import plotting
+
+                plotting.save_figures(result, staging, unpushed=unpushed)
+            stage("figures", figures)
+        if outputs.video and interrupted:
+            stage.skipped["animation"] = "interrupted"
+        elif outputs.video and result.n > 1:
+            def video() -> None:
+                from morphwalk import plotting
+
+                if show_progress:
+                    sys.stderr.write("rendering the animation ...\n")
+                plotting.render_animation(result, staging / "animation.mp4", speedup=outputs.speedup,
+                                          fps=outputs.fps, max_frames=outputs.max_frames)
+            stage("animation", video)
+
+        interrupted = interrupted or stage.interrupted
+        summary = _summary(scenario, result, final)
+        summary["interrupted"] = interrupted
+        if unpushed is not None:
+            summary["unpushed"] = {k: v for k, v in unpushed.metrics().items()
+                                   if k in ("fell", "fall_time_s", "distance_m", "steps", "step_period_s")}
+        if stage.skipped:
+            summary["skipped"] = stage.skipped
+        code = EXIT_INTERRUPTED if interrupted else (EXIT_FELL if result.fell else EXIT_OK)
+        summary["exit_code"] = code
+        files = sorted(p.relative_to(staging).as_posix() for p in staging.rglob("*") if p.is_file())
+        summary["files"] = sorted([*files, "summary.json"])
+        summary = _clean(summary)
+        atomic_write_text(staging / "summary.json", json.dumps(summary, indent=2, ensure_ascii=False) + "\n")
+        run_dir.commit()
+
+    if args.json:
+        sys.stdout.write(json.dumps(summary, indent=2, ensure_ascii=False) + "\n")
+    elif not args.quiet:
+        _report(summary, sys.stdout)
+    if interrupted:
+        print(f"interrupted at t = {result.duration_s:.2f} s: kept the completed part in {final}", file=sys.stderr)
+    elif result.fell:
+        print(f"the robot fell at t = {result.fall_time_s:.2f} s: {result.fall_reason}", file=sys.stderr)
+    return code
+
+
+# -- list, show, plot, validate --------------------------------------------------------------------
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    rows = describe_builtins()
+    if args.json:
+        sys.stdout.write(json.dumps(rows, indent=2, ensure_ascii=False) + "\n")
+        return EXIT_OK
+    width = max(len(r["name"]) for r in rows)
+    for r in rows:
+        sys.stdout.write(f"{r['name']:<{width}}  {r['duration_s']:>5g} s  {r['description']}\n")
+    return EXIT_OK
+
+
+def _read_summary(run_dir: Path) -> dict[str, Any]:
+    path = run_dir if run_dir.name == "summary.json" else run_dir / "summary.json"
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError as exc:
+        raise MorphwalkError(f"{run_dir}: not a morphwalk run directory (no summary.json)") from exc
+    except (OSError, ValueError) as exc:
+        raise MorphwalkError(f"{path}: cannot read the summary ({exc})") from exc
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    summary = _read_summary(Path(args.run_dir))
+    if args.json:
+        sys.stdout.write(json.dumps(summary, indent=2, ensure_ascii=False) + "\n")
+        return EXIT_OK
+    keys = [k for k in SUMMARY_ORDER if k in summary] + [k for k in summary if k not in SUMMARY_ORDER]
+    width = max(len(k) for k in keys)
+    for key in keys:
+        sys.stdout.write(f"{key:<{width}}  {_format_value(summary[key])}\n")
+    return EXIT_OK
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    run_dir = Path(args.run_dir)
+    if not run_dir.is_dir():
+        raise MorphwalkError(f"{run_dir}: no such run directory")
+    result = SimulationResult.load(run_dir)
+    unpushed = SimulationResult.load(run_dir / "unpushed") if (run_dir / "unpushed" / "events.json").is_file() \
+        else None
+    if (run_dir / "scenario.toml").is_file():
+        try:
+            path = load_scenario(run_dir / "scenario.toml").build_path()
+        except MorphwalkError as exc:
+            _warn(f"the reference path is not drawn: {exc}")
+            path = None
+        if path is not None:
+            result.path_points = path.sample()
+    out = Path(args.out) if args.out else run_dir
+    from morphwalk import plotting
+
+    written = list(plotting.save_figures(result, out, unpushed=unpushed))
+    if args.video:
+        written.append(plotting.render_animation(result, out / "animation.mp4", speedup=args.speedup,
+                                                 fps=args.fps))
+    if not args.quiet:
+        for p in written:
+            sys.stdout.write(f"{p}\n")
+    return EXIT_OK
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    code = EXIT_OK
+    for file in args.files:
+        try:
+            scenario = load_scenario(file)
+            scenario.simulator()          # what the run would build, without running it
+        except MorphwalkError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            code = EXIT_BAD_INPUT
+            continue
+        if args.resolved:
+            sys.stdout.write(scenario.to_toml())
+        else:
+            path = scenario.path_spec["type"] if scenario.path_spec else "none"
+            sys.stdout.write(f"ok: {scenario.source}: {scenario.name}, {scenario.duration_s:g} s, "
+                             f"{len(scenario.commands)} command entries, path {path}, "
+                             f"{len(scenario.pushes)} pushes\n")
+    return code
+
+
+# -- parser --------------------------------------------------------------------------------------
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _cmd_live(args: argparse.Namespace) -> int:
+    """Serve the live browser view (needs the ``[web]`` extra)."""
+    from morphwalk.web import serve
+
+    serve(args.scenario, host=args.host, port=args.port, record_dir=args.record, time_scale=args.time_scale,
+          figures=not args.no_figures, open_browser=args.open, quiet=args.quiet)
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``morphwalk`` with its subcommands."""
+    parser = argparse.ArgumentParser(
+        prog="morphwalk",
+        description="Simulate a point-mass biped walking with the dynamics-morphing controller.",
+        epilog="exit codes: 0 ok, 1 the robot fell, 2 bad input, 130 interrupted")
+    parser.add_argument("--version", action="version", version=f"morphwalk {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    run = sub.add_parser("run", help="run a scenario and write a run directory",
+                         description="Run a scenario (a built-in name, a TOML file or a run directory) and "
+                                     "write runs/<scenario>-<YYYYmmdd-HHMMSS>/ (or --out).")
+    run.add_argument("scenario", metavar="SCENARIO", help="built-in name (see `morphwalk list`) or TOML file")
+    run.add_argument("--out", metavar="DIR", help="run directory to write (default: runs/<scenario>-<time>/)")
+    run.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
+    run.add_argument("--duration", type=_positive_float, metavar="S", help="simulated time [s]")
+    run.add_argument("--seed", type=_seed, metavar="N", help="seed of random commands and pushes")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a scenario value, e.g. controller.q_w=1.2 or duration_s=20 (TOML literal)")
+    run.add_argument("--no-video", action="store_true", help="do not render the animation")
+    run.add_argument("--speedup", type=_positive_float, metavar="X", help="simulated seconds per video second")
+    run.add_argument("--quiet", action="store_true", help="no progress bar and no report")
+    run.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
+    run.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    run.set_defaults(func=_cmd_run)
+
+    lst = sub.add_parser("list", help="list the built-in scenarios")
+    lst.add_argument("--json", action="store_true", help="as JSON")
+    lst.set_defaults(func=_cmd_list)
+
+    show = sub.add_parser("show", help="print the summary of a run")
+    show.add_argument("run_dir", metavar="RUN_DIR")
+    show.add_argument("--json", action="store_true", help="as JSON")
+    show.set_defaults(func=_cmd_show)
+
+    plot = sub.add_parser("plot", help="re-draw the figures of a run from its saved data")
+    plot.add_argument("run_dir", metavar="RUN_DIR")
+    plot.add_argument("--out", metavar="DIR", help="where to write the figures (default: RUN_DIR)")
+    plot.add_argument("--video", action="store_true", help="also render the animation")
+    plot.add_argument("--speedup", type=_positive_float, default=1.0, metavar="X")
+    plot.add_argument("--fps", type=int, default=25)
+    plot.add_argument("--quiet", action="store_true", help="do not list the files written")
+    plot.set_defaults(func=_cmd_plot)
+
+    val = sub.add_parser("validate", help="check scenario files without running them")
+    val.add_argument("files", nargs="+", metavar="FILE", help="scenario file or built-in name")
+    val.add_argument("--resolved", action="store_true", help="print the resolved scenario (TOML)")
+    val.set_defaults(func=_cmd_validate)
+
+    live = sub.add_parser("live", help="steer the robot from a browser in real time (extra [web])",
+                          description="Serve a page that shows the walking robot and takes keyboard, gamepad "
+                                      "and button commands over a WebSocket.")
+    live.add_argument("scenario", metavar="SCENARIO", nargs="?", default=None,
+                      help="built-in name, TOML file or run directory for parameters, path and pushes")
+    live.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
+    live.add_argument("--port", type=int, default=8765)
+    live.add_argument("--record", metavar="DIR", help="write the session as a run directory when it ends")
+    live.add_argument("--time-scale", type=_positive_float, default=1.0, metavar="X",
+                      help="simulated seconds per wall second")
+    live.add_argument("--no-figures", action="store_true", help="do not draw figures into the recording")
+    live.add_argument("--open", action="store_true", help="open the page in the default browser")
+    live.add_argument("--quiet", action="store_true")
+    live.set_defaults(func=_cmd_live)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``morphwalk``.
+
+    Args:
+        argv: Arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns:
+        The exit code (0 ok, 1 fell, 2 bad input, 130 interrupted).
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:     # --help, --version, or a usage error (argparse exits with 2)
+        return exc.code if isinstance(exc.code, int) else (EXIT_OK if exc.code is None else EXIT_BAD_INPUT)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        return int(args.func(args))
+    except MorphwalkError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted: nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
