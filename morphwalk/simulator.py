@@ -287,7 +287,10 @@ class Simulator:
         if self._kick_left_s > 0.0:
             w_z += p.simulation.start_zmp_shift_m
             self._kick_left_s -= dt
-        zdx, zdy = moving_to_world(u_z, w_z, cx, cy, st.frame_heading)
+        # The ZMP is held over the control period: place it relative to the COM at mid-period, which
+        # removes the zero-order-hold bias (a speed excess of v·dt·ζ/(2(q_u+1)) ≈ 0.2 % at 1 ms).
+        half_dt = 0.5 * dt
+        zdx, zdy = moving_to_world(u_z, w_z, cx + half_dt * cvx, cy + half_dt * cvy, st.frame_heading)
         self.zmp_desired = (zdx, zdy)
 
         # foot control with the ZMP as applied in the current support region
