@@ -208,10 +208,11 @@ class Simulator:
                 self.events.append(Event(self.time_s, "stop"))
         elif wants:                                    # STOPPING
             self.mode = WALKING
-        elif (self.applied == (0.0, 0.0, 0.0, 0.0) or (isinstance(self.path, GivenPath) and self.applied[0] == 0.0)) \
-                and self.feet.phase == DOUBLE_SUPPORT \
-                and abs(self.state.v_u) < self.parameters.simulation.stop_speed_threshold_m_s:
-            self._start_standing()                     # ρ → 0 only in double support (SPEC §6)
+        else:
+            speed, _, yaw_rate, lateral = self.applied  # the curvature does not matter at rest
+            if speed == 0.0 and yaw_rate == 0.0 and lateral == 0.0 and self.feet.phase == DOUBLE_SUPPORT \
+                    and abs(self.state.v_u) < self.parameters.simulation.stop_speed_threshold_m_s:
+                self._start_standing()                 # ρ → 0 only in double support (SPEC §6)
 
     # -- one control step --------------------------------------------------------------------------
     def step(self) -> list[Event]:

@@ -67,3 +67,13 @@ def test_raw_and_applied_commands_are_both_logged():
     dt = r.time_s[1] - r.time_s[0]
     assert np.max(np.abs(np.diff(applied))) <= r.parameters.limits.max_acceleration_m_s2 * dt + 1e-12
     assert np.max(np.abs(np.diff(raw))) == pytest.approx(0.3)
+
+
+def test_stop_with_a_curvature_still_stands():
+    """A stop command that keeps a curvature (joystick still turned) comes to rest all the same."""
+    import morphwalk as mw
+
+    r = mw.simulate(8.0, mw.CommandSchedule([(0.0, mw.Command(speed=0.2, curvature=2.0)),
+                                             (3.0, mw.Command(step=False, curvature=2.0))]))
+    assert [e.kind for e in r.events if e.kind in ("stop", "stand")] == ["stop", "stand"]
+    assert r.rho[-1] == 0.0 and np.hypot(*r.com_velocity_in_world[-1]) < 1e-3
