@@ -32,7 +32,7 @@ from typing import Any, TextIO
 from morphwalk import __version__
 from morphwalk.errors import MorphwalkError
 from morphwalk.results import SimulationResult, atomic_write_text
-from morphwalk.rundir import DEFAULT_ROOT, RunDirectory, default_run_dir
+from morphwalk.rundir import DEFAULT_ROOT, RunDirectory, default_run_dir, run_summary
 from morphwalk.scenarios.loader import (
     Override,
     Scenario,
@@ -177,17 +177,7 @@ def _scenario_header(scenario: Scenario) -> str:
 
 
 def _summary(scenario: Scenario, result: SimulationResult, run_dir: Path) -> dict[str, Any]:
-    summary: dict[str, Any] = {
-        "scenario": scenario.name,
-        "description": scenario.description,
-        "morphwalk_version": __version__,
-        "seed": scenario.seed,
-        "duration_s": scenario.duration_s,
-        "source": scenario.source,
-    }
-    summary.update(result.metrics())
-    summary["pushes"] = len(scenario.pushes)
-    summary["run_dir"] = str(run_dir)
+    summary = run_summary(scenario, result, run_dir)
     summary["created"] = _dt.datetime.now().astimezone().isoformat(timespec="seconds")
     return summary
 

@@ -20,6 +20,7 @@ import shutil
 import tempfile
 from pathlib import Path
 from types import TracebackType
+from typing import Any
 
 from morphwalk.errors import MorphwalkError
 
@@ -149,3 +150,28 @@ def check_target(final: Path, *, overwrite: bool) -> None:
     if not (final / "summary.json").is_file():
         raise RunDirectoryError(f"{final} is not a morphwalk run directory (no summary.json); --overwrite only "
                                 "replaces runs")
+
+
+def run_summary(scenario: Any, result: Any, run_dir: Path, *, source: str | None = None) -> dict[str, Any]:
+    """The ``summary.json`` of a run: scenario identity, ``result.metrics()``, pushes and location.
+
+    Args:
+        scenario: The :class:`~morphwalk.scenarios.loader.Scenario` that was run.
+        result: Its :class:`~morphwalk.results.SimulationResult`.
+        run_dir: The final run directory.
+        source: Where the scenario came from (default: ``scenario.source``).
+    """
+    from morphwalk import __version__
+
+    summary: dict[str, Any] = {
+        "scenario": scenario.name,
+        "description": scenario.description,
+        "morphwalk_version": __version__,
+        "seed": scenario.seed,
+        "duration_s": scenario.duration_s,
+        "source": scenario.source if source is None else source,
+    }
+    summary.update(result.metrics())
+    summary["pushes"] = len(scenario.pushes)
+    summary["run_dir"] = str(run_dir)
+    return summary

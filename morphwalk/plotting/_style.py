@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from morphwalk.errors import require_extra
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -57,33 +59,8 @@ VIDEO_EXTRA = "video"
 
 
 def require(module_name: str, extra: str) -> ModuleType:
-    """Import an optional module, or raise an ImportError that names the extra to install.
-
-    Uses ``morphwalk.errors.require_extra`` when the core provides it.
-
-    Args:
-        module_name: Dotted module name, e.g. ``"matplotlib"``.
-        extra: Name of the morphwalk extra that installs it, e.g. ``"video"``.
-
-    Returns:
-        The imported module.
-
-    Raises:
-        ImportError: The module is not installed (message: ``pip install "morphwalk[extra]"``).
-    """
-    try:
-        from morphwalk.errors import require_extra
-    except ImportError:
-        require_extra = None
-    if require_extra is not None:
-        return require_extra(module_name, extra)
-    try:
-        return importlib.import_module(module_name)
-    except ImportError as error:
-        raise ImportError(
-            f"{module_name} is needed for this feature; install it with "
-            f'pip install "morphwalk[{extra}]"'
-        ) from error
+    """Import an optional module or raise :class:`~morphwalk.errors.MissingExtraError` naming the extra."""
+    return require_extra(module_name, extra)
 
 
 def require_matplotlib() -> ModuleType:

@@ -29,7 +29,7 @@ from morphwalk.commands import Command, CommandSchedule
 from morphwalk.parameters import Parameters
 from morphwalk.pushes import Push
 from morphwalk.results import CHANNELS, SimulationResult, atomic_write_text
-from morphwalk.rundir import RunDirectory
+from morphwalk.rundir import RunDirectory, run_summary
 
 #: Chunks kept before they are merged into one block (bounds the number of small arrays).
 MERGE_EVERY_CHUNKS = 256
@@ -201,18 +201,8 @@ def write_segment(final: Path, base: Any, recorder: SegmentRecorder, simulator: 
                 skipped["figures"] = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
                 if warn is not None:
                     warn(f"figures skipped: {skipped['figures']}")
-        summary: dict[str, Any] = {
-            "scenario": scenario.name,
-            "description": scenario.description,
-            "morphwalk_version": __version__,
-            "seed": scenario.seed,
-            "duration_s": scenario.duration_s,
-            "source": base.source,
-        }
-        summary.update(result.metrics())
+        summary = run_summary(scenario, result, final, source=base.source)
         summary["interrupted"] = False
-        summary["pushes"] = len(scenario.pushes)
-        summary["run_dir"] = str(final)
         summary["created"] = _dt.datetime.now().astimezone().isoformat(timespec="seconds")
         summary["exit_code"] = 1 if result.fell else 0
         summary["live"] = {**live, "commands": len(recorder.entries), "live_pushes": len(recorder.live_pushes)}
