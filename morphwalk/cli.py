@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from morphwalk import __version__
-from morphwalk.errors import MorphwalkError
+from morphwalk.errors import MorphwalkError, require_extra
 from morphwalk.results import SimulationResult, atomic_write_text
 from morphwalk.rundir import DEFAULT_ROOT, RunDirectory, default_run_dir, run_summary
 from morphwalk.scenarios.loader import (
@@ -255,6 +255,8 @@ def _run(args: argparse.Namespace) -> int:
     compare = scenario.outputs.compare_unpushed and bool(scenario.pushes)
     show_progress = _progress_enabled(args)
     outputs = scenario.outputs
+    if args.body or args.physics:                 # fail before anything is written
+        require_extra("mujoco", "mujoco")
 
     with run_dir as staging:
         atomic_write_text(staging / "scenario.toml", scenario.to_toml(_scenario_header(scenario)))
@@ -311,15 +313,46 @@ def _run(args: argparse.Namespace) -> int:
                                           fps=outputs.fps, max_frames=outputs.max_frames)
             stage("animation", video)
 
+        if args.body and not interrupted:
+            def body_video() -> None:
+                from morphwalk.body import render_body_video
+
+                if show_progress:
+                    sys.stderr.write("rendering the humanoid (kinematic mode) ...\n")
+                render_body_video(result, staging / "body.mp4", speedup=outputs.speedup)
+            stage("body video", body_video)
+        physics: Any = None
+        if args.physics and not interrupted:
+            def run_in_physics() -> Any:
+                from morphwalk.body import plot_physics, render_body_video, run_physics
+
+                pbar = ProgressBar(f"{scenario.name} (MuJoCo)", scenario.duration_s, sys.stderr,
+                                   enabled=show_progress)
+                try:
+                    res = run_physics(scenario.parameters, scenario.commands, path=scenario.build_path(),
+                                      pushes=scenario.pushes, duration_s=scenario.duration_s,
+                                      initial_pose=scenario.resolved_initial_pose(), progress=pbar)
+                finally:
+                    pbar.close()
+                folder = res.save(staging / "physics")
+                plot_physics(res, folder / "physics.png", point_mass_run=result)
+                if outputs.video:
+                    render_body_video(res, folder / "physics.mp4", speedup=outputs.speedup)
+                return res
+            physics = stage("physics", run_in_physics)
+
         interrupted = interrupted or stage.interrupted
         summary = _summary(scenario, result, final)
+        if physics is not None:
+            summary["physics"] = {k: v for k, v in physics.summary().items() if k not in ("settings", "pushes")}
         summary["interrupted"] = interrupted
         if unpushed is not None:
             summary["unpushed"] = {k: v for k, v in unpushed.metrics().items()
                                    if k in ("fell", "fall_time_s", "distance_m", "steps", "step_period_s")}
         if stage.skipped:
             summary["skipped"] = stage.skipped
-        code = EXIT_INTERRUPTED if interrupted else (EXIT_FELL if result.fell else EXIT_OK)
+        fell = result.fell or (physics is not None and physics.fell)
+        code = EXIT_INTERRUPTED if interrupted else (EXIT_FELL if fell else EXIT_OK)
         summary["exit_code"] = code
         files = sorted(p.relative_to(staging).as_posix() for p in staging.rglob("*") if p.is_file())
         summary["files"] = sorted([*files, "summary.json"])
@@ -475,6 +508,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override a scenario value, e.g. controller.q_w=1.2 or duration_s=20 (TOML literal)")
     run.add_argument("--no-video", action="store_true", help="do not render the animation")
     run.add_argument("--speedup", type=_positive_float, metavar="X", help="simulated seconds per video second")
+    run.add_argument("--body", action="store_true",
+                     help="also render the humanoid playing the run through the IK (body.mp4; extra [mujoco])")
+    run.add_argument("--physics", action="store_true",
+                     help="also walk the humanoid in MuJoCo physics (physics/; extra [mujoco])")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no report")
     run.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     run.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")

@@ -11,7 +11,8 @@ angles, explicit ``<inertial>`` with the box inertias). Only the sole boxes coll
 floor); the capsules of the links are visual. Each joint has a position actuator with the model's
 gain and its torque limit as ``forcerange``. Each sole has a site at its centre (``left_sole``,
 ``right_sole``), a box site around the sole for a ``touch`` sensor (``left_sole_touch``) and a
-``force`` sensor of the foot's interaction with the ankle link (``left_ankle_force``). A keyframe
+``force`` sensor of the foot's interaction with the ankle link (``left_ankle_force``); ``com`` and
+``com_velocity`` are the whole-body COM and its velocity (subtree of the pelvis). A keyframe
 ``walking`` holds the walking posture with matching controls.
 """
 
@@ -151,6 +152,7 @@ def humanoid_mjcf(model: HumanoidModel | None = None, *, timestep: float = 0.001
 
     sensors = ET.SubElement(root, "sensor")
     ET.SubElement(sensors, "subtreecom", name="com", body="pelvis")
+    ET.SubElement(sensors, "subtreelinvel", name="com_velocity", body="pelvis")
     for side in SIDES:
         ET.SubElement(sensors, "touch", name=f"{side}_sole_touch", site=f"{side}_sole_touch_zone")
         ET.SubElement(sensors, "force", name=f"{side}_ankle_force", site=f"{side}_sole")
