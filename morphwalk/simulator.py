@@ -144,6 +144,26 @@ class Simulator:
     def support_phase(self) -> int:
         return self.feet.phase
 
+    def set_estimated_state(self, x: float, y: float, vx: float, vy: float) -> None:
+        """Replace the COM state [m, m/s] (ΣW) the next :meth:`step` starts from.
+
+        For a robot whose COM is measured (e.g. physics mode): the controller then acts on the estimate
+        and the LIPM integrates the desired COM from it.
+        """
+        values = (float(x), float(y), float(vx), float(vy))
+        if not all(math.isfinite(v) for v in values):
+            raise ParameterError(f"set_estimated_state: the COM state must be finite, got {values!r}")
+        self.com_x, self.com_y, self.com_vx, self.com_vy = values
+
+    def set_foothold(self, side: str, x: float, y: float) -> None:
+        """Move a foot that is on the ground to a measured position [m] (ΣW); its yaw is kept."""
+        foot = {"left": self.feet.left, "right": self.feet.right}.get(side)
+        if foot is None:
+            raise ParameterError(f"set_foothold: side must be 'left' or 'right', got {side!r}")
+        if foot is self.feet.kicking or not self.feet.in_contact(foot):
+            raise ParameterError(f"set_foothold: the {side} foot is not on the ground")
+        foot.x, foot.y = float(x), float(y)
+
     def apply_push(self, push: Push) -> None:
         """Add a push while running (e.g. from a live session); times are absolute [s]."""
         if not isinstance(push, Push):

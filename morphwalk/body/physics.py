@@ -394,7 +394,7 @@ def run_physics(parameters: Parameters | None, commands: CommandSchedule | Comma
 
     # Start the point mass where the settled robot is (at rest).
     com = sensordata[com_slice]
-    sim.com_x, sim.com_y = float(com[0]), float(com[1])
+    sim.set_estimated_state(float(com[0]), float(com[1]), 0.0, 0.0)
     stabilizer = StabilizerState(settings.stabilizer, parameters.controller.zeta, dt)
     foot_blend = settings.stabilizer.foot_blend
     peak_torque = np.zeros(mj_model.nu)
@@ -422,15 +422,15 @@ def run_physics(parameters: Parameters | None, commands: CommandSchedule | Comma
         predicted = (sim.com_x, sim.com_y, sim.com_vx, sim.com_vy)
         # estimate, then the point-mass controller
         filtered = stabilizer.filter(measured)
-        sim.com_x, sim.com_y, sim.com_vx, sim.com_vy = stabilizer.estimate(predicted, filtered)
+        sim.set_estimated_state(*stabilizer.estimate(predicted, filtered))
         if foot_blend > 0.0:
             kick = sim.feet.kicking
             for foot, site, touch in ((sim.feet.left, left_site, left_touch),
                                       (sim.feet.right, right_site, right_touch)):
                 if foot is not kick and foot.z <= 0.0 and sensordata[touch] > contact_n:
                     position = data.site_xpos[site]
-                    foot.x += foot_blend * (float(position[0]) - foot.x)
-                    foot.y += foot_blend * (float(position[1]) - foot.y)
+                    sim.set_foothold(foot.side, foot.x + foot_blend * (float(position[0]) - foot.x),
+                                     foot.y + foot_blend * (float(position[1]) - foot.y))
         sim.step()
         if sim.fell:
             fall = (t, f"point-mass controller: {sim.fall_reason}")

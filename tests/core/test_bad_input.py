@@ -90,3 +90,20 @@ def test_bad_run_arguments():
 def test_all_errors_share_one_base():
     for cls in (ParameterError, CommandError, mw.GeometryError, mw.ScenarioError, mw.MissingExtraError):
         assert issubclass(cls, MorphwalkError)
+
+
+def test_estimated_state_and_foothold_hooks():
+    """The hooks a measured robot uses: finite COM state only; footholds only for feet on the ground."""
+    sim = mw.Simulator(commands=mw.Command(step=True))
+    sim.set_estimated_state(0.01, -0.002, 0.0, 0.05)
+    assert (sim.com_x, sim.com_y, sim.com_vx, sim.com_vy) == (0.01, -0.002, 0.0, 0.05)
+    with pytest.raises(ParameterError, match="must be finite"):
+        sim.set_estimated_state(0.0, math.nan, 0.0, 0.0)
+    sim.set_foothold("left", 0.001, 0.051)
+    assert (sim.feet.left.x, sim.feet.left.y) == (0.001, 0.051)
+    with pytest.raises(ParameterError, match="side must be 'left' or 'right'"):
+        sim.set_foothold("middle", 0.0, 0.0)
+    while sim.feet.kicking is None:
+        sim.step()
+    with pytest.raises(ParameterError, match="is not on the ground"):
+        sim.set_foothold(sim.feet.kicking.side, 0.0, 0.0)
