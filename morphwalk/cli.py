@@ -487,6 +487,28 @@ def _cmd_live(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    """``morphwalk sweep``: a grid or random sweep into a tidy table (resumable; Dask with --scheduler)."""
+    from morphwalk.batch.sweep import run_sweep
+
+    out = args.out or str(Path(DEFAULT_ROOT) / f"{Path(args.sweep).stem}-sweep.csv")
+    result = run_sweep(args.sweep, out, scheduler=args.scheduler, workers=args.workers)
+    print(result)
+    return EXIT_OK
+
+
+def _cmd_pushmap(args: argparse.Namespace) -> int:
+    """``morphwalk pushmap``: the push-recovery map (options as ``python -m morphwalk.batch pushmap``)."""
+    from morphwalk.batch.pushmap import main as pushmap_main
+
+    rest = list(args.options)
+    if "--figure" not in rest and "-h" not in rest and "--help" not in rest:
+        folder = default_run_dir("pushmap", DEFAULT_ROOT)
+        rest += ["--figure", str(folder / "pushmap.png"), "--data", str(folder)]
+    pushmap_main(rest)
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``morphwalk`` with its subcommands."""
     parser = argparse.ArgumentParser(
@@ -554,6 +576,21 @@ def build_parser() -> argparse.ArgumentParser:
     live.add_argument("--open", action="store_true", help="open the page in the default browser")
     live.add_argument("--quiet", action="store_true")
     live.set_defaults(func=_cmd_live)
+
+    sweep = sub.add_parser("sweep", help="run many robots over a grid or random sweep into a table",
+                           description="Run a sweep TOML (grid or random over parameters, commands and pushes) "
+                                       "with the batch engine; finished rows are kept, so an interrupted sweep "
+                                       "continues where it stopped.")
+    sweep.add_argument("sweep", metavar="SWEEP.toml")
+    sweep.add_argument("--out", metavar="TABLE", help="the table (.csv; Parquet beside it with pyarrow)")
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://host:8786 (extra [dask])")
+    sweep.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    sweep.set_defaults(func=_cmd_sweep)
+
+    pushmap = sub.add_parser("pushmap", add_help=False, help="push-recovery map: survival over direction × Δv × phase",
+                             description="Push-recovery map; `morphwalk pushmap --help` lists its options.")
+    pushmap.add_argument("options", nargs=argparse.REMAINDER)
+    pushmap.set_defaults(func=_cmd_pushmap)
     return parser
 
 
@@ -567,8 +604,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit code (0 ok, 1 fell, 2 bad input, 130 interrupted).
     """
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        args = parser.parse_args(argv)
+        if argv[:1] == ["pushmap"]:           # its options go to the push-map tool untouched
+            args = argparse.Namespace(command="pushmap", func=_cmd_pushmap, options=argv[1:])
+        else:
+            args = parser.parse_args(argv)
     except SystemExit as exc:     # --help, --version, or a usage error (argparse exits with 2)
         return exc.code if isinstance(exc.code, int) else (EXIT_OK if exc.code is None else EXIT_BAD_INPUT)
     if args.command is None:

@@ -20,7 +20,7 @@ from morphwalk.control.morphing import desired_zmp
 from morphwalk.dynamics import lipm_advance, lipm_step_coefficients
 from morphwalk.errors import CommandError, GeometryError, ParameterError
 from morphwalk.feet.controller import Foot, FootController
-from morphwalk.geometry.frames import moving_frame_state, moving_to_world
+from morphwalk.geometry.frames import MovingFrameState, moving_frame_state, moving_to_world
 from morphwalk.parameters import Parameters
 from morphwalk.paths.commanded import CommandedPath
 from morphwalk.paths.given import GivenPath
@@ -234,6 +234,30 @@ class Simulator:
                     and abs(self.state.v_u) < self.parameters.simulation.stop_speed_threshold_m_s:
                 self._start_standing()                 # ρ → 0 only in double support (SPEC §6)
 
+    def _estimate(self, cx: float, cy: float, cvx: float, cvy: float, kappa_cmd: float, yaw_rate: float,
+                  lateral: float, dt: float) -> tuple[MovingFrameState, float, float]:
+        """Reference update (SPEC §5) and the state in ΣM: returns (state, Δu, κ)."""
+        path = self.path
+        if self.mode == STANDING:
+            st = moving_frame_state(cx, cy, cvx, cvy, self.stand_x, self.stand_y, self.stand_heading, 0.0)
+            kappa = 0.0
+            delta_u = st.delta_u
+        else:
+            path.set_curvature(kappa_cmd)
+            if yaw_rate:
+                path.turn(yaw_rate * dt)
+            if lateral:
+                path.shift(lateral * dt)
+            st = moving_frame_state(cx, cy, cvx, cvy, path.x, path.y, path.heading, path.kappa)
+            path.move_along(-st.delta_u)              # the referential point stays abreast of the COM
+            if isinstance(path, GivenPath):
+                st = moving_frame_state(cx, cy, cvx, cvy, path.x, path.y, path.heading, path.kappa)
+                delta_u = st.delta_u
+            else:
+                delta_u = 0.0
+            kappa = path.kappa
+        return st, delta_u, kappa
+
     # -- one control step --------------------------------------------------------------------------
     def step(self) -> list[Event]:
         """Advance one control period; returns this step's events."""
@@ -275,24 +299,11 @@ class Simulator:
 
         # reference update (SPEC §5) and estimate: the state in ΣM
         cx, cy, cvx, cvy = self.com_x, self.com_y, self.com_vx, self.com_vy
-        if self.mode == STANDING:
-            st = moving_frame_state(cx, cy, cvx, cvy, self.stand_x, self.stand_y, self.stand_heading, 0.0)
-            kappa = 0.0
-            delta_u = st.delta_u
-        else:
-            path.set_curvature(kappa_cmd)
-            if yaw_rate:
-                path.turn(yaw_rate * dt)
-            if lateral:
-                path.shift(lateral * dt)
-            st = moving_frame_state(cx, cy, cvx, cvy, path.x, path.y, path.heading, path.kappa)
-            path.move_along(-st.delta_u)              # the referential point stays abreast of the COM
-            if isinstance(path, GivenPath):
-                st = moving_frame_state(cx, cy, cvx, cvy, path.x, path.y, path.heading, path.kappa)
-                delta_u = st.delta_u
-            else:
-                delta_u = 0.0
-            kappa = path.kappa
+        try:
+            st, delta_u, kappa = self._estimate(cx, cy, cvx, cvy, kappa_cmd, yaw_rate, lateral, dt)
+        except GeometryError as exc:
+            self._fall(f"geometry: {exc}")
+            return step_events
         self.state = st
         self.kappa = kappa
         v_w_rel = st.v_w - lateral

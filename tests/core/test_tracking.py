@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import run
+from core_runs import run
 
 
 @pytest.mark.parametrize("name", ["straight:0.05", "straight:0.1", "straight:0.2", "straight:0.3", "straight:-0.1",

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import RUN_S, run
+from core_runs import RUN_S, run
 
 import morphwalk as mw
 from morphwalk import diagnostics

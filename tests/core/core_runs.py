@@ -1,4 +1,4 @@
-"""Shared runs for the walking tests (each simulated once per session)."""
+"""Shared runs for the walking tests (each simulated once per session; imported as core_runs)."""
 
 import functools
 import math

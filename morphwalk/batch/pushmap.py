@@ -1,0 +1,316 @@
+r"""Push survival over direction × Δv × gait phase, for standing, stepping in place and walking.
+
+Every (gait, direction, Δv, phase) is one robot of a batch. Directions are relative to the robot's
+heading at the push (0 = forward, +90° = left); phases are spread over one step, counted from a
+touch-down of the unpushed run (phase 0 = the start of double support). A robot survives if it has
+not fallen ``after_s`` seconds after the push.
+
+The comparison line: the LIPM one-step capturability bound at the same step reach
+---------------------------------------------------------------------------------
+
+With ``ω = ζ = √(g/z)`` the LIPM ``ẍ = ω²(x − p)`` has the capture point ``ξ = x + ẋ/ω`` with
+``ξ̇ = ω(ξ − p)``: ξ runs away from the ZMP p exponentially. A short push of impulse ``m Δv`` moves
+ξ by ``Δv/ω`` in the push direction ``u``.
+
+*0 steps.* The robot can stop without stepping iff ξ stays in the support polygon S; with ξ₀ at the
+COM at rest and ``d₀(θ)`` the distance from ξ₀ to the boundary of S along u:
+``Δv₀(θ) = ω d₀(θ)``.
+
+*1 step.* Hold the ZMP on the boundary point ``p = ξ₀ + d₀ u`` (the best it can do); after a swing of
+duration Δt, ``ξ − p = (Δv/ω − d₀) e^{ωΔt} u``. The new sole can put the ZMP at most ``r₁(θ)`` beyond
+p (the step reach beyond S in that direction), so the push is capturable in one step iff
+``(Δv/ω − d₀) e^{ωΔt} <= r₁``:
+
+.. math:: Δv₁(θ) = ω \left(d₀(θ) + r₁(θ)\, e^{−ω Δt(θ)}\right)
+
+Here ``r₁`` is the ray distance to the reach box (``max_step_forward_m`` / ``max_step_backward_m``
+ahead / behind, ``max_step_width_m − foot_distance_m`` sideways) and ``Δt = r₁ / max_foot_speed_m_s``
+(the foot-speed bound is the only limit on the swing). The bound is optimistic: the push is taken as
+an impulse, the ZMP may sit at the edge of the two-foot polygon while a foot swings, and the step
+direction is free. The derivation is in ``docs/pushmap.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from morphwalk.commands import Command
+from morphwalk.errors import ParameterError
+from morphwalk.parameters import Parameters
+from morphwalk.pushes import Push
+
+from .simulator import BatchSimulator
+from .spec import RobotSpec
+
+GAITS = ("standing", "stepping", "walking")
+
+#: Time before the first push [s]: the gait has settled on its limit cycle.
+SETTLE_S = 4.0
+
+
+def _gait_command(gait: str, speed_m_s: float, curvature_1_m: float) -> Command:
+    if gait == "standing":
+        return Command()
+    if gait == "stepping":
+        return Command(step=True)
+    if gait == "walking":
+        return Command(speed=speed_m_s, curvature=curvature_1_m)
+    raise ParameterError(f"gait = {gait!r} is not known; choose among {', '.join(GAITS)}")
+
+
+def one_step_capture_bound(directions_rad: np.ndarray, parameters: Parameters | None = None,
+                           push_duration_s: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The LIPM 0-step and 1-step capturability bounds ``(Δv₀, Δv₁)`` [m/s] per direction (robot frame).
+
+    Standing posture: ξ₀ at the COM, midway between parallel feet ``foot_distance_m`` apart. A push
+    of duration ``T`` (constant force, ZMP held at the edge meanwhile) multiplies both bounds by
+    ``g(ωT) = ωT e^{ωT} / (e^{ωT} − 1)`` (1 for an impulse; valid while ``T`` <= the swing time).
+
+    Args:
+        directions_rad: Push directions relative to the heading [rad].
+        parameters: The robot (defaults: SPEC §8).
+        push_duration_s: Push duration ``T`` [s] (0: an impulse).
+    """
+    p = parameters if parameters is not None else Parameters()
+    r = p.robot
+    omega = p.controller.zeta
+    th = np.asarray(directions_rad, dtype=float)
+    c, s = np.cos(th), np.sin(th)
+    with np.errstate(divide="ignore"):
+        # d0: ray from the COM to the rectangle hull of both soles (half extents L/2 and l/2 + W/2)
+        d0 = np.minimum(np.where(c != 0, 0.5 * r.sole_length_m / np.abs(c), np.inf),
+                        np.where(s != 0, (0.5 * r.foot_distance_m + 0.5 * r.sole_width_m) / np.abs(s), np.inf))
+        ahead = np.where(c >= 0, r.max_step_forward_m, r.max_step_backward_m)
+        r1 = np.minimum(np.where(c != 0, ahead / np.abs(c), np.inf),
+                        np.where(s != 0, (r.max_step_width_m - r.foot_distance_m) / np.abs(s), np.inf))
+    dt_swing = r1 / r.max_foot_speed_m_s
+    x = omega * push_duration_s
+    gain = 1.0 if x == 0.0 else x * math.exp(x) / math.expm1(x)
+    return omega * gain * d0, omega * gain * (d0 + r1 * np.exp(-omega * dt_swing))
+
+
+@dataclass
+class PushMapResult:
+    """Survival over (gait, direction, Δv, phase) and the largest survivable Δv per direction.
+
+    Attributes:
+        gaits: The gaits mapped.
+        directions_rad: Push directions relative to the heading [rad], ``(D,)``.
+        delta_v_m_s: Push magnitudes tried [m/s], increasing, ``(V,)``.
+        phases: Fractions of a step at which the push starts, ``(P,)``.
+        survived: Per gait, ``(D, V, P)`` booleans.
+        speed_m_s: Walking speed [m/s]; curvature_1_m: walking curvature [1/m].
+        push_duration_s: Duration of each push [s].
+        bound_zero_step_m_s, bound_one_step_m_s: LIPM capturability bounds per direction [m/s].
+    """
+
+    gaits: tuple[str, ...]
+    directions_rad: np.ndarray
+    delta_v_m_s: np.ndarray
+    phases: np.ndarray
+    survived: dict[str, np.ndarray]
+    speed_m_s: float
+    curvature_1_m: float
+    push_duration_s: float
+    bound_zero_step_m_s: np.ndarray
+    bound_one_step_m_s: np.ndarray
+    wall_time_s: float = 0.0
+    meta: dict[str, Any] = field(default_factory=dict)
+    parameters: Parameters | None = None
+
+    def largest_survivable(self, gait: str) -> np.ndarray:
+        """``(D, P)`` largest Δv [m/s] such that every tried Δv up to it survived (0 if the smallest fails)."""
+        ok = self.survived[gait]                                   # (D, V, P)
+        upto = np.cumprod(ok, axis=1).astype(bool)                 # survived every Δv so far
+        idx = upto.sum(axis=1)                                     # (D, P) count of leading survivals
+        dv = np.concatenate([[0.0], self.delta_v_m_s])
+        return dv[idx]
+
+    def worst_phase(self, gait: str) -> np.ndarray:
+        """``(D,)`` the largest Δv survived at every phase tried [m/s]."""
+        return self.largest_survivable(gait).min(axis=1)
+
+    def summary(self) -> dict[str, Any]:
+        """Per gait: the Δv survived in every direction and phase, and per direction (degrees)."""
+        out: dict[str, Any] = {}
+        for g in self.gaits:
+            worst = self.worst_phase(g)
+            out[g] = {"every_direction_m_s": float(worst.min()),
+                      "per_direction_m_s": {f"{math.degrees(d):.0f}": float(v)
+                                            for d, v in zip(self.directions_rad, worst, strict=True)}}
+        return out
+
+    @classmethod
+    def load(cls, directory: str | Path) -> PushMapResult:
+        """Read back what :meth:`save` wrote (default parameters for the bound lines)."""
+        d = Path(directory)
+        data = np.load(d / "pushmap.npz")
+        meta = json.loads((d / "pushmap.json").read_text(encoding="utf-8"))
+        gaits = tuple(k.removeprefix("survived_") for k in data.files if k.startswith("survived_"))
+        extra = {k: v for k, v in meta.items() if k not in ("speed_m_s", "curvature_1_m", "push_duration_s",
+                                                            "largest_survivable")}
+        return cls(gaits, data["directions_rad"], data["delta_v_m_s"], data["phases"],
+                   {g: data[f"survived_{g}"] for g in gaits}, meta["speed_m_s"], meta["curvature_1_m"],
+                   meta["push_duration_s"], data["bound_zero_step_m_s"], data["bound_one_step_m_s"], meta=extra)
+
+    def save(self, directory: str | Path, *, figure: bool = True) -> list[Path]:
+        """Write ``pushmap.npz``, ``pushmap.json`` (summary) and ``pushmap.png`` into ``directory``."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        written = [out / "pushmap.npz", out / "pushmap.json"]
+        np.savez_compressed(written[0], directions_rad=self.directions_rad, delta_v_m_s=self.delta_v_m_s,
+                            phases=self.phases, **{f"survived_{g}": v for g, v in self.survived.items()},
+                            bound_zero_step_m_s=self.bound_zero_step_m_s, bound_one_step_m_s=self.bound_one_step_m_s)
+        written[1].write_text(json.dumps({"speed_m_s": self.speed_m_s, "curvature_1_m": self.curvature_1_m,
+                                          "push_duration_s": self.push_duration_s, **self.meta,
+                                          "largest_survivable": self.summary()}, indent=1), encoding="utf-8")
+        if figure:
+            written.append(self.figure(out / "pushmap.png"))
+        return written
+
+    def figure(self, path: str | Path) -> Path:
+        """Polar figure: largest survivable Δv per direction (worst and best phase) and the LIPM bounds."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        n = len(self.gaits)
+        fig, axes = plt.subplots(1, n, subplot_kw={"projection": "polar"}, figsize=(4.6 * n, 4.9), dpi=110)
+        axes = np.atleast_1d(axes)
+        closed = np.append(self.directions_rad, self.directions_rad[0])
+        fine = np.linspace(-math.pi, math.pi, 361)
+        b0, b1 = one_step_capture_bound(fine, self.parameters, self.push_duration_s)
+        top = max(float(b1.max()), float(self.delta_v_m_s.max())) * 1.02
+        titles = {"standing": "standing", "stepping": "stepping in place",
+                  "walking": f"walking {self.speed_m_s:g} m/s, κ = {self.curvature_1_m:g} 1/m"}
+        for ax, g in zip(axes, self.gaits, strict=True):
+            lv = self.largest_survivable(g)
+            worst, best = lv.min(axis=1), lv.max(axis=1)
+            ax.fill_between(closed, np.append(worst, worst[0]), np.append(best, best[0]), color="tab:orange",
+                            alpha=0.3, label="survived at some phase")
+            ax.plot(closed, np.append(worst, worst[0]), color="tab:red", lw=2, marker="o", ms=3,
+                    label="survived at every phase")
+            ax.plot(fine, b1, color="k", lw=1.2, ls="--", label="LIPM 1-step bound (same reach)")
+            ax.plot(fine, b0, color="0.5", lw=1.0, ls=":", label="LIPM 0-step bound")
+            ax.set_theta_zero_location("N")
+            ax.set_ylim(0, top)
+            ax.set_title(titles[g], fontsize=10)
+        axes[0].legend(loc="upper left", bbox_to_anchor=(-0.15, -0.05), fontsize=8, ncol=2)
+        fig.suptitle(f"Largest survivable Δv [m/s] by push direction (0° = forward, 90° = left); "
+                     f"push {self.push_duration_s:g} s", fontsize=10)
+        fig.tight_layout()
+        path = Path(path)
+        fig.savefig(path)
+        plt.close(fig)
+        return path
+
+
+def _reference_times(gait: str, command: Command, parameters: Parameters, phases: np.ndarray,
+                     settle_s: float) -> tuple[list[float], list[float]]:
+    """Push times (from a touch-down after ``settle_s``) and the heading there, from an unpushed run."""
+    from morphwalk.simulator import Simulator
+
+    period = parameters.controller.lateral_period_s / 2          # one step
+    run = Simulator(parameters, command).run(settle_s + 2 * period + 0.1)
+    touch = [e.time_s for e in run.events if e.kind == "touch-down" and e.time_s >= settle_s]
+    t0 = touch[0] if (gait != "standing" and touch) else settle_s
+    times = [t0 + float(ph) * period for ph in phases]
+    dt = parameters.simulation.dt_s
+    heading = []
+    for t in times:
+        i = min(round(t / dt), run.n - 1)
+        heading.append(float(run.reference_pose_in_world[i, 2]))
+    return times, heading
+
+
+def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature_1_m: float = 0.0,
+             directions: int = 24, delta_v_m_s: Sequence[float] | None = None, phases: int = 4,
+             push_duration_s: float = 0.1, after_s: float = 3.0, settle_s: float = SETTLE_S,
+             parameters: Parameters | None = None, workers: int | None = None) -> PushMapResult:
+    """Survival of single pushes over direction × Δv × phase for each gait.
+
+    Args:
+        gaits: Among ``"standing"``, ``"stepping"`` (in place) and ``"walking"``.
+        speed_m_s, curvature_1_m: The walking gait's command.
+        directions: Push directions, evenly spread from −180° (robot frame).
+        delta_v_m_s: Push magnitudes Δv = J/m [m/s] (default 0.05 … 1.0 by 0.05).
+        phases: Push times per step (standing: one).
+        push_duration_s: Push duration [s].
+        after_s: A robot still up this long after its push survived [s].
+        settle_s: Time before the first push (the gait settles) [s].
+        parameters: Robot and controller (defaults: SPEC §8).
+        workers: Worker processes (default: every core).
+
+    Returns:
+        The :class:`PushMapResult`.
+    """
+    params = parameters if parameters is not None else Parameters()
+    dvs = np.asarray(delta_v_m_s if delta_v_m_s is not None else np.round(np.arange(0.05, 1.0001, 0.05), 4),
+                     dtype=float)
+    if dvs.ndim != 1 or len(dvs) == 0 or np.any(dvs <= 0) or np.any(np.diff(dvs) <= 0):
+        raise ParameterError("delta_v_m_s must be positive and increasing")
+    if directions < 1 or phases < 1:
+        raise ParameterError(f"directions = {directions} and phases = {phases} must be >= 1")
+    dirs = -math.pi + 2 * math.pi * np.arange(directions) / directions
+    phase_grid = np.arange(phases) / phases
+    specs: list[RobotSpec] = []
+    index: list[tuple[str, int, int, int]] = []
+    end_s = 0.0
+    for g in gaits:
+        cmd = _gait_command(g, speed_m_s, curvature_1_m)
+        ph = phase_grid if g != "standing" else phase_grid[:1]
+        times, headings = _reference_times(g, cmd, params, ph, settle_s)
+        end_s = max(end_s, max(times) + after_s)
+        for di, d in enumerate(dirs):
+            for vi, dv in enumerate(dvs):
+                for pi, (t, h) in enumerate(zip(times, headings, strict=True)):
+                    push = Push.from_velocity_change(t, float(dv), h + float(d), params.robot.mass_kg, push_duration_s)
+                    specs.append(RobotSpec(parameters=params, commands=cmd, pushes=[push]))
+                    index.append((g, di, vi, pi))
+    result = BatchSimulator(specs, workers=workers).run(end_s)
+    survived = {g: np.zeros((directions, len(dvs), phases if g != "standing" else 1), dtype=bool) for g in gaits}
+    for (g, di, vi, pi), fell in zip(index, result.fell, strict=True):
+        survived[g][di, vi, pi] = not fell
+    b0, b1 = one_step_capture_bound(dirs, params, push_duration_s)
+    return PushMapResult(tuple(gaits), dirs, dvs, phase_grid, survived, speed_m_s, curvature_1_m, push_duration_s,
+                         b0, b1, result.wall_time_s, {"robots": len(specs), "robot_steps": result.robot_steps},
+                         params)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """``python -m morphwalk.batch pushmap``: compute the push map, print the summary, draw the figure."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description="Push survival map (direction × Δv × phase) for three gaits.")
+    ap.add_argument("--speed", type=float, default=0.15, help="walking speed [m/s]")
+    ap.add_argument("--curvature", type=float, default=0.0, help="walking curvature [1/m]")
+    ap.add_argument("--directions", type=int, default=24)
+    ap.add_argument("--phases", type=int, default=4)
+    ap.add_argument("--dv-step", type=float, default=0.05, help="Δv grid step [m/s] (up to 1 m/s)")
+    ap.add_argument("--figure", type=Path, default=Path("docs/images/pushmap.png"))
+    ap.add_argument("--data", type=Path, default=None, help="also save() the result into this directory")
+    args = ap.parse_args(argv)
+    dvs = np.round(np.arange(args.dv_step, 1.0 + 1e-9, args.dv_step), 4)
+    res = push_map(speed_m_s=args.speed, curvature_1_m=args.curvature, directions=args.directions,
+                   phases=args.phases, delta_v_m_s=dvs)
+    print(f"# {res.meta['robots']} robots, {res.meta['robot_steps']:,} robot-steps in {res.wall_time_s:.1f} s")
+    for g, s in res.summary().items():
+        per = " ".join(f"{d}:{v:.2f}" for d, v in s["per_direction_m_s"].items())
+        print(f"{g}: survived in every direction and phase up to {s['every_direction_m_s']:.2f} m/s; per direction "
+              f"[deg:m/s] {per}")
+    b1 = dict(zip((f"{math.degrees(d):.0f}" for d in res.directions_rad), res.bound_one_step_m_s, strict=True))
+    print("LIPM 1-step bound [deg:m/s]: " + " ".join(f"{d}:{v:.2f}" for d, v in b1.items()))
+    args.figure.parent.mkdir(parents=True, exist_ok=True)
+    res.figure(args.figure)
+    if args.data is not None:
+        res.save(args.data, figure=False)
+    print(f"wrote {args.figure}")
+

@@ -1,0 +1,59 @@
+"""The push map: survival over direction × Δv × phase, and the LIPM capturability comparison line."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+
+import morphwalk as mw
+from morphwalk.batch.pushmap import PushMapResult, one_step_capture_bound, push_map
+
+
+@functools.cache
+def small_map():
+    """Standing, 4 directions, Δv 0.1 and 1.5 m/s: 8 robots pushed 1.5 s after the start."""
+    return push_map(gaits=("standing",), directions=4, delta_v_m_s=[0.1, 1.5], phases=1, settle_s=1.5, after_s=2.0,
+                    workers=1)
+
+
+def test_small_pushes_are_survived_and_huge_ones_are_not():
+    res = small_map()
+    assert res.survived["standing"].shape == (4, 2, 1)
+    assert res.survived["standing"][:, 0, 0].all()
+    assert not res.survived["standing"][:, 1, 0].any()
+    assert np.allclose(res.largest_survivable("standing")[:, 0], 0.1)
+    assert res.summary()["standing"]["every_direction_m_s"] == pytest.approx(0.1)
+
+
+def test_capture_bounds_follow_the_formula():
+    """Δv₀ = ω d₀, Δv₁ = ω (d₀ + r₁ e^(−ω r₁/v_foot)): forward d₀ = L/2, r₁ = 0.16; left d₀ = (l+W)/2, r₁ = 0.14."""
+    omega = mw.ControllerParameters().zeta
+    b0, b1 = one_step_capture_bound(np.array([0.0, math.pi / 2]))
+    assert b0 == pytest.approx([omega * 0.05, omega * 0.086])
+    assert b1 == pytest.approx([omega * (0.05 + 0.16 * math.exp(-omega * 0.16)),
+                                omega * (0.086 + 0.14 * math.exp(-omega * 0.14))])
+    assert np.all(b1 > b0)
+    x = omega * 0.1                                   # a 0.1 s push: both bounds scale by x eˣ/(eˣ − 1)
+    b0_t, b1_t = one_step_capture_bound(np.array([0.0, math.pi / 2]), push_duration_s=0.1)
+    assert b0_t == pytest.approx(b0 * x * math.exp(x) / math.expm1(x))
+    assert b1_t == pytest.approx(b1 * x * math.exp(x) / math.expm1(x))
+
+
+def test_save_writes_data_and_a_figure(tmp_path):
+    written = small_map().save(tmp_path)
+    assert [p.name for p in written] == ["pushmap.npz", "pushmap.json", "pushmap.png"]
+    data = np.load(tmp_path / "pushmap.npz")
+    assert data["survived_standing"].shape == (4, 2, 1)
+    assert (tmp_path / "pushmap.png").stat().st_size > 10_000
+    back = PushMapResult.load(tmp_path)
+    assert np.array_equal(back.survived["standing"], small_map().survived["standing"])
+
+
+def test_bad_grids_are_refused():
+    with pytest.raises(mw.ParameterError, match="delta_v_m_s must be positive and increasing"):
+        push_map(gaits=("standing",), delta_v_m_s=[0.2, 0.1])
+    with pytest.raises(mw.ParameterError, match="gait = 'running' is not known"):
+        push_map(gaits=("running",))
