@@ -372,17 +372,7 @@ def _leg_ik(model: HumanoidModel, side: str, geometry: LegGeometry, pelvis_posit
         direction = hip_from_ankle_in_foot / distance if distance > 0.0 else np.array([0.0, 0.0, 1.0])
         hip_from_ankle_in_foot = direction * min(max(distance, min_reach), max_reach)
     r_x, r_y, r_z = hip_from_ankle_in_foot
-    length_sq = r_x * r_x + r_y * r_y + r_z * r_z  # [m²]
-    cos_knee = (length_sq - thigh * thigh - shank * shank) / (2.0 * thigh * shank)
-    knee = math.acos(min(max(cos_knee, -1.0), 1.0))
-    ankle_roll = math.atan2(r_y, r_z)
-    if ankle_roll > math.pi / 2:
-        ankle_roll -= math.pi
-    elif ankle_roll <= -math.pi / 2:
-        ankle_roll += math.pi
-    # Angle at the ankle between the shank and the ankle->hip line (triangle hip-knee-ankle).
-    ankle_pitch_offset = math.atan2(thigh * math.sin(knee), shank + thigh * math.cos(knee))
-    ankle_pitch = -math.atan2(r_x, math.copysign(math.hypot(r_y, r_z), r_z)) - ankle_pitch_offset
+    knee, ankle_pitch, ankle_roll = knee_and_ankle_angles(float(r_x), float(r_y), float(r_z), thigh, shank)
     # Hip rotation Rz(yaw) Rx(roll) Ry(pitch) = R_pelvis^T R_sole Rx(-ankle_roll) Ry(-ankle_pitch - knee).
     hip = pelvis_rotation.T @ sole_rotation @ rotation_x(-ankle_roll) @ rotation_y(-ankle_pitch - knee)
     hip_yaw = math.atan2(-hip[0, 1], hip[1, 1])
@@ -404,6 +394,25 @@ def _leg_ik(model: HumanoidModel, side: str, geometry: LegGeometry, pelvis_posit
                 reach=(min_reach, max_reach))
         clamped = True
     return np.clip(angles, lower, upper), clamped, distance
+
+
+def knee_and_ankle_angles(r_x: float, r_y: float, r_z: float, thigh: float, shank: float) -> tuple[float, float, float]:
+    """Knee, ankle pitch and ankle roll [rad] from the hip seen from the ankle in the sole frame [m].
+
+    The knee closes the triangle hip-knee-ankle (law of cosines); the ankle roll turns the sole's z axis
+    toward the hip; the ankle pitch is the direction of the ankle->hip line less the angle at the ankle
+    between the shank and that line.
+    """
+    cos_knee = (r_x * r_x + r_y * r_y + r_z * r_z - thigh * thigh - shank * shank) / (2.0 * thigh * shank)
+    knee = math.acos(min(max(cos_knee, -1.0), 1.0))
+    ankle_roll = math.atan2(r_y, r_z)
+    if ankle_roll > math.pi / 2:
+        ankle_roll -= math.pi
+    elif ankle_roll <= -math.pi / 2:
+        ankle_roll += math.pi
+    ankle_pitch_offset = math.atan2(thigh * math.sin(knee), shank + thigh * math.cos(knee))
+    ankle_pitch = -math.atan2(r_x, math.copysign(math.hypot(r_y, r_z), r_z)) - ankle_pitch_offset
+    return knee, ankle_pitch, ankle_roll
 
 
 def leg_inverse_kinematics(model: HumanoidModel, side: str, pelvis_pose: Pose, foot_pose: Pose | ArrayLike, *,

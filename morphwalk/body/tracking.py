@@ -27,6 +27,7 @@ import numpy as np
 
 from morphwalk.errors import require_extra
 
+from .kinematics import knee_and_ankle_angles
 from .mjcf import load_mujoco_model
 from .model import HumanoidModel, default_humanoid
 from .whole_body import _walking_reference
@@ -102,16 +103,7 @@ class WholeBodyTracker:
             clamped = True
             scale = min(max(distance, low), high) / distance
             r_x, r_y, r_z = r_x * scale, r_y * scale, r_z * scale
-        thigh, shank = self._thigh, self._shank
-        cos_knee = (r_x * r_x + r_y * r_y + r_z * r_z - thigh * thigh - shank * shank) / (2.0 * thigh * shank)
-        knee = math.acos(min(max(cos_knee, -1.0), 1.0))
-        ankle_roll = math.atan2(r_y, r_z)
-        if ankle_roll > math.pi / 2:
-            ankle_roll -= math.pi
-        elif ankle_roll <= -math.pi / 2:
-            ankle_roll += math.pi
-        offset = math.atan2(thigh * math.sin(knee), shank + thigh * math.cos(knee))
-        ankle_pitch = -math.atan2(r_x, math.copysign(math.hypot(r_y, r_z), r_z)) - offset
+        knee, ankle_pitch, ankle_roll = knee_and_ankle_angles(r_x, r_y, r_z, self._thigh, self._shank)
         hip_yaw = math.remainder(fyaw - pelvis_yaw, 2.0 * math.pi)
         angles = [hip_yaw, -ankle_roll, -(ankle_pitch + knee), knee, ankle_pitch, ankle_roll]
         for i in range(6):
