@@ -53,6 +53,11 @@ class _Validated:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParameterError(f"{name} = {value!r} must be a number")
+            try:
+                float(value)
+            except OverflowError:                     # an int beyond the float range
+                raise ParameterError(f"{name} = an integer of {len(str(abs(value)))} digits is out of range: must "
+                                     f"be {_range_text(f.metadata)}") from None
             if isinstance(default, int) and not isinstance(value, int):
                 if float(value).is_integer():
                     object.__setattr__(self, f.name, int(value))

@@ -457,7 +457,10 @@ class _Checker:
                lo_open: bool = False, unit: str = "") -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(key, f"must be a number, got {_type_name(value)} {value!r}")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:                         # a TOML integer beyond the float range
+            raise self.fail(key, f"an integer of {len(str(abs(value)))} digits is out of range") from None
         if not math.isfinite(value):
             raise self.fail(key, f"must be a finite number, got {value!r}")
         u = f" {unit}" if unit else ""
