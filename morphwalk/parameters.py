@@ -89,7 +89,7 @@ class ControllerParameters(_Validated):
     """Gains of the dynamics-morphing COM controller, eqs. (22)(26)(28)(29)."""
 
     section: ClassVar[str] = "controller"
-    com_height_m: float = _p(0.26, 0.0, 10.0, lo_open=True, unit="m", doc="COM height z")
+    com_height_m: float = _p(0.26, 0.01, 10.0, unit="m", doc="COM height z")
     gravity_m_s2: float = _p(9.80665, 0.0, 100.0, lo_open=True, unit="m/s^2", doc="gravity g")
     q_u: float = _p(0.5, 0.0, 100.0, doc="longitudinal pole ratio q_u (0: pure velocity follower)")
     q_w: float = _p(1.5, 0.0, 100.0, lo_open=True, doc="lateral pole ratio q_w; sets the step period")

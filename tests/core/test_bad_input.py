@@ -12,7 +12,7 @@ from morphwalk.errors import CommandError, MorphwalkError, ParameterError
     (mw.ControllerParameters, "q_u", -0.5, r"controller\.q_u = -0\.5 is out of range: must be in \[0, 100\]"),
     (mw.ControllerParameters, "q_w", 0.0, r"controller\.q_w = 0 is out of range: must be in \(0, 100\]"),
     (mw.ControllerParameters, "com_height_m", 0.0, r"controller\.com_height_m = 0 m is out of range: must be in "
-                                                   r"\(0, 10\] m"),
+                                                   r"\[0\.01, 10\] m"),
     (mw.ControllerParameters, "com_height_m", -0.26, r"controller\.com_height_m = -0\.26 m is out of range"),
     (mw.ControllerParameters, "k", float("nan"), r"controller\.k = nan is not a number"),
     (mw.ControllerParameters, "dbar_m", "0.05", r"controller\.dbar_m = '0\.05' must be a number"),
