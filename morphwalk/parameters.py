@@ -135,6 +135,10 @@ class RobotParameters(_Validated):
                                    doc="horizontal speed bound of the kicking foot")
     max_foot_yaw_rate_rad_s: float = _p(6.0, 0.0, 1000.0, lo_open=True, unit="rad/s",
                                         doc="yaw rate bound of the kicking foot")
+    max_swing_s: float = _p(0.6, 0.0, 10.0, lo_open=True, unit="s",
+                            doc="longest swing: the swing progress is at least the time since lift-off over this "
+                                "(about 1.4x the nominal 0.34 s), so a swing always ends even when the ZMP phase is "
+                                "undefined")
 
     def _check(self) -> None:
         if self.min_step_width_m < self.sole_width_m:
@@ -187,6 +191,13 @@ class SimulationParameters(_Validated):
     fall_time_s: float = _p(0.4, 0.0, 10.0, lo_open=True, unit="s", doc="... for this long is a fall")
     fall_com_distance_m: float = _p(0.3, 0.0, 10.0, lo_open=True, unit="m",
                                     doc="COM this far from the support region is a fall at once")
+    stepping_reflex: bool = _p(False, doc="stepping reflex (beyond the paper): step towards the capture point when "
+                                          "it leaves the support region (see docs/spec-notes.md)")
+    reflex_margin_m: float = _p(0.02, 0.0, 1.0, unit="m",
+                                doc="capture point this far outside the (planned) support region triggers the reflex")
+    reflex_swing_s: float = _p(0.25, 0.0, 10.0, lo_open=True, unit="s",
+                               doc="swing time floor of a reflex step: its progress is at least the time since "
+                                   "lift-off over this")
 
 
 _SECTIONS = {"controller": ControllerParameters, "robot": RobotParameters, "limits": CommandLimits,

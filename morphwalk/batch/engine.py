@@ -220,6 +220,8 @@ class BatchEngine:
         S.lift_x, S.lift_y, S.lift_yaw = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
         S.target_x, S.target_y, S.target_yaw = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
         S.progress = np.zeros((n, 2))
+        S.lift_time = np.zeros((n, 2))
+        S.reflex = np.zeros((n, 2), dtype=bool)
         S.phase = np.full(n, DOUBLE_SUPPORT, dtype=np.int64)
         S.zmp_phase = np.full(n, np.nan)
         S.com_x, S.com_y = x0.copy(), y0.copy()
@@ -475,7 +477,8 @@ class BatchEngine:
         # foot control with the ZMP as applied in the current support region
         zx, zy = self._clamp(zdx, zdy)
         alive = ~geometry_fall
-        self._feet(t, cx, cy, heading, delta_u, st_dw, st_vu, v_w_rel, kappa_safe, zx, zy, ~standing, S.rho, alive)
+        self._feet(t, cx, cy, heading, delta_u, st_dw, st_vu, v_w_rel, kappa_safe, zx, zy, ~standing, S.rho, alive,
+                   S.com_vx, S.com_vy)
 
         # support region after foot control, and the ZMP applied to the dynamics
         self._update_polygon()
@@ -590,7 +593,7 @@ class BatchEngine:
 
     def _feet(self, t: float, cx: Array, cy: Array, heading: Array, delta_u: Array, delta_w: Array, v_u: Array,
               v_w: Array, kappa: Array, zx: Array, zy: Array, stepping: Array, lift_scale: Array,
-              alive: Array) -> None:
+              alive: Array, cvx: Array, cvy: Array) -> None:
         S, p = self.state, self.table
         n = S.ids.shape[0]
         zmp_u, zmp_w = K.world_to_moving(zx, zy, cx, cy, heading)
@@ -605,17 +608,47 @@ class BatchEngine:
         phi_left = self._phase_in(LEFT, c_z, zmp_u, delta_w, heading, cx, cy)
         phi_right = self._phase_in(RIGHT, c_z, zmp_u, delta_w, heading, cx, cy)
         S.zmp_phase = np.full(n, np.nan)
+        reflex_on = self.table.stepping_reflex & stepping
+        zeta_all = p["zeta"]
+        xi_x, xi_y = cx + cvx / zeta_all, cy + cvy / zeta_all
 
         # double support: lift the other foot when the ZMP enters a sole on its way out (φ < ½)
         ds = (S.phase == DOUBLE_SUPPORT) & stepping
         lifted_now = np.zeros(n, dtype=bool)
         if ds.any():
             four = np.full(n, 4)
-            in_left = contains4(self._sole(LEFT), four, zx, zy)
-            in_right = contains4(self._sole(RIGHT), four, zx, zy)
-            lift_right = ds & in_left & (phi_left < 0.5)             # left supports, the right foot kicks
-            lift_left = ds & ~lift_right & in_right & (phi_right < 0.5)
-            for mask, kick, phase in ((lift_right, RIGHT, LEFT_SUPPORT), (lift_left, LEFT, RIGHT_SUPPORT)):
+            sole_left, sole_right = self._sole(LEFT), self._sole(RIGHT)
+            in_left = contains4(sole_left, four, zx, zy)
+            in_right = contains4(sole_right, four, zx, zy)
+            reflex_ds = ds & reflex_on
+            reflex_right = np.zeros(n, dtype=bool)
+            reflex_left = np.zeros(n, dtype=bool)
+            if reflex_ds.any():               # stepping reflex: ξ out of the double-support hull
+                hull, count = K.convex_hull(np.concatenate([sole_left, sole_right], axis=1),
+                                            np.ones((n, 8), dtype=bool))
+                _, _, d_xi = K.nearest_point(hull, count, xi_x, xi_y)
+                reflex_ds &= d_xi > p["reflex_margin_m"]
+                # FootController._reflex_foot: the foot that lands nearer ξ, on a tie the farther one
+                reach = p.robot()
+                fx_, fy_, fyaw = S.foot_x, S.foot_y, S.foot_yaw
+                lx, ly, _ = K.limit_to_reach(np.ones(n, dtype=bool), xi_x, xi_y, fyaw[:, LEFT], fx_[:, RIGHT],
+                                             fy_[:, RIGHT], fyaw[:, RIGHT], reach)
+                rx, ry, _ = K.limit_to_reach(np.zeros(n, dtype=bool), xi_x, xi_y, fyaw[:, RIGHT], fx_[:, LEFT],
+                                             fy_[:, LEFT], fyaw[:, LEFT], reach)
+                miss_left, miss_right = np.hypot(lx - xi_x, ly - xi_y), np.hypot(rx - xi_x, ry - xi_y)
+                d_left = np.hypot(fx_[:, LEFT] - xi_x, fy_[:, LEFT] - xi_y)
+                d_right = np.hypot(fx_[:, RIGHT] - xi_x, fy_[:, RIGHT] - xi_y)
+                pick_left = np.where(miss_left < miss_right - 1e-6, True,
+                                     np.where(miss_right < miss_left - 1e-6, False, d_left > d_right))
+                reflex_left = reflex_ds & pick_left
+                reflex_right = reflex_ds & ~reflex_left
+            plain = ds & ~reflex_ds
+            lift_right = plain & in_left & (phi_left < 0.5)          # left supports, the right foot kicks
+            lift_left = plain & ~lift_right & in_right & (phi_right < 0.5)
+            for mask, kick, phase, by_reflex in ((lift_right, RIGHT, LEFT_SUPPORT, False),
+                                                 (lift_left, LEFT, RIGHT_SUPPORT, False),
+                                                 (reflex_right, RIGHT, LEFT_SUPPORT, True),
+                                                 (reflex_left, LEFT, RIGHT_SUPPORT, True)):
                 if not mask.any():
                     continue
                 S.phase = np.where(mask, phase, S.phase)
@@ -623,12 +656,16 @@ class BatchEngine:
                 S.lift_y[mask, kick] = S.foot_y[mask, kick]
                 S.lift_yaw[mask, kick] = S.foot_yaw[mask, kick]
                 S.progress[mask, kick] = 0.0
+                S.lift_time[mask, kick] = t
+                S.reflex[mask, kick] = by_reflex
                 lifted_now |= mask
                 side = "left" if kick == LEFT else "right"
                 for i in np.nonzero(mask & alive)[0]:
                     rec = self.records[S.ids[i]]
-                    rec.events.append(Event(t, "lift-off", side, {"x": float(S.foot_x[i, kick]),
-                                                                   "y": float(S.foot_y[i, kick])}))
+                    data: dict[str, object] = {"x": float(S.foot_x[i, kick]), "y": float(S.foot_y[i, kick])}
+                    if by_reflex:
+                        data["reflex"] = True
+                    rec.events.append(Event(t, "lift-off", side, data))
         ss = S.phase != DOUBLE_SUPPORT
         if not ss.any():
             S.lifted |= lifted_now
@@ -641,8 +678,6 @@ class BatchEngine:
         defined = phi == phi
         S.zmp_phase[idx[defined]] = phi[defined]
         prog = S.progress[idx, ki]
-        prog = np.where(defined & (phi > prog), phi, prog)
-        S.progress[idx, ki] = prog
 
         # landing target from the regulator point SP, eqs. (37)–(42)
         q = {name: sub(p[name], idx) for name in ("zeta", "q_u", "q_w", "foot_distance_m")}
@@ -659,7 +694,35 @@ class BatchEngine:
         robot = {k: sub(v, idx) for k, v in p.robot().items()}
         tx, ty, tyaw = K.limit_to_reach(left_kicks, tx, ty, hd + phi_kf, S.foot_x[idx, si], S.foot_y[idx, si],
                                         S.foot_yaw[idx, si], robot)
+        # stepping reflex: a swing whose planned support region misses ξ steps towards ξ until it lands
+        on = reflex_on[idx]
+        rflx = S.reflex[idx, ki]
+        if on.any():
+            check = on & ~rflx
+            if check.any():
+                planned = K.sole_corners(tx, ty, tyaw, robot["sole_length_m"], robot["sole_width_m"])
+                support_sole = K.sole_corners(S.foot_x[idx, si], S.foot_y[idx, si], S.foot_yaw[idx, si],
+                                              robot["sole_length_m"], robot["sole_width_m"])
+                hull, count = K.convex_hull(np.concatenate([support_sole, planned], axis=1),
+                                            np.ones((idx.shape[0], 8), dtype=bool))
+                _, _, d_xi = K.nearest_point(hull, count, xi_x[idx], xi_y[idx])
+                rflx = rflx | (check & (d_xi > sub(p["reflex_margin_m"], idx)))
+            go = on & rflx
+            if go.any():
+                rx, ry, ryaw = K.limit_to_reach(left_kicks, xi_x[idx], xi_y[idx], tyaw, S.foot_x[idx, si],
+                                                S.foot_y[idx, si], S.foot_yaw[idx, si], robot)
+                go &= np.hypot(rx - xi_x[idx], ry - xi_y[idx]) < np.hypot(tx - xi_x[idx], ty - xi_y[idx])
+                tx, ty, tyaw = np.where(go, rx, tx), np.where(go, ry, ty), np.where(go, ryaw, tyaw)
         S.target_x[idx, ki], S.target_y[idx, ki], S.target_yaw[idx, ki] = tx, ty, tyaw
+        # progress: the largest φ (not for a reflex swing, which is timed), then the swing time floors:
+        # robot.max_swing_s always, simulation.reflex_swing_s for a reflex swing
+        prog = np.where(defined & (phi > prog) & ~rflx, phi, prog)
+        elapsed = t - S.lift_time[idx, ki]
+        floor = elapsed / sub(p["max_swing_s"], idx)
+        prog = np.where(floor > prog, floor, prog)
+        floor = elapsed / sub(p["reflex_swing_s"], idx)
+        prog = np.where(rflx & (floor > prog), floor, prog)
+        S.progress[idx, ki] = prog
 
         # where the smooth swing profile wants the foot, reached at a bounded foot speed
         frac = swing_fraction(prog)
@@ -684,10 +747,12 @@ class BatchEngine:
         hover = sub(p["hover_m"], idx)
         z = lift_scale[idx] * lift_height(prog, np.abs(c_z[idx]), max_height=sub(p["max_lift_height_m"], idx),
                                           dbar=sub(p["dbar"], idx))
-        z = np.where(fast & (z < hover), hover, z)
+        z = np.where((fast | rflx) & (z < hover), hover, z)
         z = np.where(done, hover, z)
         kx, ky, kyaw = np.where(land, tx, kx), np.where(land, ty, ky), np.where(land, tyaw, kyaw)
         z = np.where(land, 0.0, z)
+        rflx = rflx & ~land
+        S.reflex[idx, ki] = rflx
         S.foot_x[idx, ki], S.foot_y[idx, ki], S.foot_yaw[idx, ki], S.foot_z[idx, ki] = kx, ky, kyaw, z
         if land.any():
             landed = idx[land]

@@ -40,7 +40,7 @@ def _derived(p: Parameters) -> dict[str, float]:
         "min_step_width_m": robot.min_step_width_m, "max_step_width_m": robot.max_step_width_m,
         "max_step_yaw_rad": robot.max_step_yaw_rad,
         "max_foot_step_m": robot.max_foot_speed_m_s * dt, "max_foot_turn_rad": robot.max_foot_yaw_rate_rad_s * dt,
-        "hover_m": 2.0 * robot.contact_tolerance_m + 1e-4,
+        "hover_m": 2.0 * robot.contact_tolerance_m + 1e-4, "max_swing_s": robot.max_swing_s,
         # command limits (CommandFilter)
         "max_speed_m_s": lim.max_speed_m_s, "max_acceleration_m_s2": lim.max_acceleration_m_s2,
         "dv": lim.max_acceleration_m_s2 * dt, "dk": lim.max_curvature_rate_1_m_s * dt,
@@ -52,6 +52,7 @@ def _derived(p: Parameters) -> dict[str, float]:
         "stop_speed_threshold_m_s": sim.stop_speed_threshold_m_s,
         "fall_capture_margin_m": sim.fall_capture_margin_m, "fall_time_s": sim.fall_time_s,
         "fall_com_distance_m": sim.fall_com_distance_m,
+        "reflex_margin_m": sim.reflex_margin_m, "reflex_swing_s": sim.reflex_swing_s,
     }
 
 
@@ -83,6 +84,7 @@ class ParameterTable:
             self.values[name] = float(column[0]) if np.all(column == column[0]) else column
         constrain = np.array([p.simulation.constrain_zmp for p in parameters], dtype=bool)
         self.constrain_zmp: np.ndarray = constrain
+        self.stepping_reflex: np.ndarray = np.array([p.simulation.stepping_reflex for p in parameters], dtype=bool)
         self.max_curvature_1_m = [p.max_curvature_1_m for p in parameters]
 
     def __getitem__(self, name: str) -> Value:
@@ -98,6 +100,7 @@ class ParameterTable:
             if isinstance(v, np.ndarray):
                 self.values[name] = v[index]
         self.constrain_zmp = self.constrain_zmp[index]
+        self.stepping_reflex = self.stepping_reflex[index]
 
     def robot(self) -> dict[str, Value]:
         """The robot fields read by :func:`morphwalk.batch.kernels.limit_to_reach`."""

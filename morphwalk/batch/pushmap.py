@@ -234,7 +234,8 @@ def _reference_times(gait: str, command: Command, parameters: Parameters, phases
 def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature_1_m: float = 0.0,
              directions: int = 24, delta_v_m_s: Sequence[float] | None = None, phases: int = 4,
              push_duration_s: float = 0.1, after_s: float = 3.0, settle_s: float = SETTLE_S,
-             parameters: Parameters | None = None, workers: int | None = None) -> PushMapResult:
+             parameters: Parameters | None = None, workers: int | None = None,
+             reflex: bool | None = None) -> PushMapResult:
     """Survival of single pushes over direction × Δv × phase for each gait.
 
     Args:
@@ -248,11 +249,15 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
         settle_s: Time before the first push (the gait settles) [s].
         parameters: Robot and controller (defaults: SPEC §8).
         workers: Worker processes (default: every core).
+        reflex: Override ``simulation.stepping_reflex`` of ``parameters`` (``None``: as given; the
+            stepping reflex is beyond the paper, see docs/spec-notes.md).
 
     Returns:
         The :class:`PushMapResult`.
     """
     params = parameters if parameters is not None else Parameters()
+    if reflex is not None:
+        params = params.with_overrides({"simulation.stepping_reflex": bool(reflex)})
     dvs = np.asarray(delta_v_m_s if delta_v_m_s is not None else np.round(np.arange(0.05, 1.0001, 0.05), 4),
                      dtype=float)
     if dvs.ndim != 1 or len(dvs) == 0 or np.any(dvs <= 0) or np.any(np.diff(dvs) <= 0):
@@ -285,6 +290,39 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
                          params)
 
 
+def reflex_comparison_figure(paper: PushMapResult, reflex: PushMapResult, path: str | Path) -> Path:
+    """Polar figure per gait: Δv survived at every phase, the paper's rule alone against it with the
+    stepping reflex (same grid), with the LIPM one-step bound."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(paper.gaits)
+    fig, axes = plt.subplots(1, n, subplot_kw={"projection": "polar"}, figsize=(4.6 * n, 4.9), dpi=110)
+    axes = np.atleast_1d(axes)
+    closed = np.append(paper.directions_rad, paper.directions_rad[0])
+    fine = np.linspace(-math.pi, math.pi, 361)
+    _, b1 = one_step_capture_bound(fine, paper.parameters, paper.push_duration_s)
+    top = max(float(b1.max()), float(paper.delta_v_m_s.max())) * 1.02
+    for ax, g in zip(axes, paper.gaits, strict=True):
+        for res, color, label in ((paper, "tab:blue", "paper's rule"), (reflex, "tab:red", "with stepping reflex")):
+            w = res.worst_phase(g)
+            ax.plot(closed, np.append(w, w[0]), color=color, lw=2, marker="o", ms=3, label=label)
+        ax.plot(fine, b1, color="k", lw=1.0, ls="--", label="LIPM 1-step bound")
+        ax.set_theta_zero_location("N")
+        ax.set_ylim(0, top)
+        ax.set_title(g, fontsize=10)
+    axes[0].legend(loc="upper left", bbox_to_anchor=(-0.15, -0.05), fontsize=8, ncol=3)
+    fig.suptitle("Largest Δv [m/s] survived at every phase, by push direction (0° = forward, 90° = left)",
+                 fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """``python -m morphwalk.batch pushmap``: compute the push map, print the summary, draw the figure."""
     import argparse
@@ -297,8 +335,22 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--dv-step", type=float, default=0.05, help="Δv grid step [m/s] (up to 1 m/s)")
     ap.add_argument("--figure", type=Path, default=Path("docs/images/pushmap.png"))
     ap.add_argument("--data", type=Path, default=None, help="also save() the result into this directory")
+    ap.add_argument("--compare-reflex", action="store_true",
+                    help="run the map without and with simulation.stepping_reflex; --figure gets the comparison")
     args = ap.parse_args(argv)
     dvs = np.round(np.arange(args.dv_step, 1.0 + 1e-9, args.dv_step), 4)
+    if args.compare_reflex:
+        runs = [push_map(speed_m_s=args.speed, curvature_1_m=args.curvature, directions=args.directions,
+                         phases=args.phases, delta_v_m_s=dvs, reflex=flag) for flag in (False, True)]
+        for name, res in zip(("paper", "reflex"), runs, strict=True):
+            print(f"# {name}: {res.meta['robots']} robots in {res.wall_time_s:.1f} s")
+            for g, s in res.summary().items():
+                per = " ".join(f"{d}:{v:.2f}" for d, v in s["per_direction_m_s"].items())
+                print(f"{name} {g}: every direction {s['every_direction_m_s']:.2f} m/s; [deg:m/s] {per}")
+        args.figure.parent.mkdir(parents=True, exist_ok=True)
+        reflex_comparison_figure(runs[0], runs[1], args.figure)
+        print(f"wrote {args.figure}")
+        return
     res = push_map(speed_m_s=args.speed, curvature_1_m=args.curvature, directions=args.directions,
                    phases=args.phases, delta_v_m_s=dvs)
     print(f"# {res.meta['robots']} robots, {res.meta['robot_steps']:,} robot-steps in {res.wall_time_s:.1f} s")

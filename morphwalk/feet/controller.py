@@ -4,6 +4,25 @@ Phases: double support; left support (the right foot kicks); right support (the 
 In double support, when the ZMP (as applied, inside S) enters a sole on its way out (φ < ½), the
 other foot lifts. During single support the swing progress is the largest φ reached so far, so the
 foot rises and falls once even when a push turns the phase back; the foot is down when φ reaches 1.
+The progress is also at least the time since lift-off over ``robot.max_swing_s``, so a swing ends
+even when φ stays undefined (|c_Z| no longer reaches the inner edge).
+
+Stepping reflex (beyond the paper, ``simulation.stepping_reflex``, off by default): with ξ = p + v/ζ
+the capture point, while walking or stepping (not standing)
+
+* in double support, when ξ is more than ``simulation.reflex_margin_m`` outside the hull of the two
+  soles, a foot lifts at once, whatever the ZMP phase says (the lift-off event carries
+  ``{"reflex": True}``): the one that can land nearer ξ within the reach box of the other foot (a
+  lateral ξ beyond one foot is reachable only by that foot: the feet do not cross), and on a tie
+  (both reach ξ, e.g. a forward push) the one farther from ξ;
+* in single support, when ξ is more than the margin outside the hull of the support sole and the
+  sole at the paper's landing target, the swing becomes a reflex swing until it lands: its target is
+  ξ (yaw from the paper's rule) clipped by :func:`limit_to_reach` when that lands nearer ξ than the
+  paper's target (a foot on the wrong side of ξ keeps the paper's target and just lands soon); its progress
+  no longer follows φ but time: it grows as the time since lift-off over ``simulation.reflex_swing_s`` (never back),
+  so a reflex step lasts at least that long (no chattering lift/land) and lands as soon as that
+  floor and the foot speed allow; it keeps off the floor (at least the hover height) until down.
+  The foot speed and yaw rate bounds hold as for any swing.
 """
 
 from __future__ import annotations
@@ -20,7 +39,7 @@ from morphwalk.geometry.arc import arc_angle_and_offset
 from morphwalk.geometry.frames import moving_to_world, world_to_moving
 from morphwalk.parameters import Parameters
 from morphwalk.results import DOUBLE_SUPPORT, LEFT_SUPPORT, RIGHT_SUPPORT, Event
-from morphwalk.support import contains, sole_corners
+from morphwalk.support import contains, convex_hull, nearest_point, sole_corners
 
 #: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
 INSIDE_TOLERANCE_M = 1e-9
@@ -42,6 +61,8 @@ class Foot:
     target_y: float = 0.0
     target_yaw: float = 0.0
     progress: float = 0.0
+    lift_time: float = 0.0
+    reflex: bool = False
 
 
 class FootController:
@@ -61,6 +82,11 @@ class FootController:
         self._max_foot_step = robot.max_foot_speed_m_s * dt
         self._max_foot_turn = robot.max_foot_yaw_rate_rad_s * dt
         self._hover = 2.0 * robot.contact_tolerance_m + 1e-4   # a lagging foot is off the ground
+        sim = parameters.simulation
+        self._max_swing = robot.max_swing_s
+        self._reflex = sim.stepping_reflex
+        self._reflex_margin = sim.reflex_margin_m
+        self._reflex_swing = sim.reflex_swing_s
 
     # -- queries -------------------------------------------------------------------------------
     def in_contact(self, foot: Foot) -> bool:
@@ -88,7 +114,7 @@ class FootController:
     # -- the step ------------------------------------------------------------------------------
     def update(self, time_s: float, com_x: float, com_y: float, heading: float, delta_u: float,
                delta_w: float, v_u: float, v_w: float, kappa: float, zmp_x: float, zmp_y: float,
-               stepping: bool, lift_scale: float) -> list[Event]:
+               stepping: bool, lift_scale: float, com_vx: float = 0.0, com_vy: float = 0.0) -> list[Event]:
         """One control step of the foot state machine.
 
         Args:
@@ -100,6 +126,7 @@ class FootController:
             zmp_x, zmp_y: Applied ZMP in ΣW (inside the current support region) [m].
             stepping: Whether walking (ρ > 0): lifting is allowed.
             lift_scale: Scale of the lifting height (ρ while switching).
+            com_vx, com_vy: COM velocity in ΣW [m/s] (for the capture point of the stepping reflex).
 
         Returns:
             The events of this step (lift-off, touch-down).
@@ -108,30 +135,60 @@ class FootController:
         zmp_u, zmp_w = world_to_moving(zmp_x, zmp_y, com_x, com_y, heading)
         c_z = zmp_phase_point(zmp_w, delta_w, v_w, zeta=self._zeta, q_w=self._q_w)
         self.zmp_phase = math.nan
+        reflex = self._reflex and stepping
+        xi_x = com_x + com_vx / self._zeta
+        xi_y = com_y + com_vy / self._zeta
         if self.phase == DOUBLE_SUPPORT:
             if not stepping:
                 return events
-            for support, kick, phase in ((self.left, self.right, LEFT_SUPPORT),
-                                         (self.right, self.left, RIGHT_SUPPORT)):
-                if not contains(self.sole(support), zmp_x, zmp_y, INSIDE_TOLERANCE_M):
-                    continue
-                phi = self._phase_in(support, c_z, zmp_u, delta_w, heading, com_x, com_y)
-                if phi == phi and phi < 0.5:
-                    self.phase = phase
-                    kick.lift_x, kick.lift_y, kick.lift_yaw = kick.x, kick.y, kick.yaw
-                    kick.progress = 0.0
-                    events.append(Event(time_s, "lift-off", kick.side, {"x": kick.x, "y": kick.y}))
-                    break
-            else:
-                return events
+            lifted = False
+            if reflex:
+                hull = convex_hull(self.sole(self.left) + self.sole(self.right))
+                if nearest_point(hull, xi_x, xi_y)[2] > self._reflex_margin:
+                    kick = self._reflex_foot(xi_x, xi_y)
+                    self.phase = RIGHT_SUPPORT if kick is self.left else LEFT_SUPPORT
+                    self._lift(kick, time_s, True, events)
+                    lifted = True
+            if not lifted:
+                for support, kick, phase in ((self.left, self.right, LEFT_SUPPORT),
+                                             (self.right, self.left, RIGHT_SUPPORT)):
+                    if not contains(self.sole(support), zmp_x, zmp_y, INSIDE_TOLERANCE_M):
+                        continue
+                    phi = self._phase_in(support, c_z, zmp_u, delta_w, heading, com_x, com_y)
+                    if phi == phi and phi < 0.5:
+                        self.phase = phase
+                        self._lift(kick, time_s, False, events)
+                        break
+                else:
+                    return events
         support = self.left if self.phase == LEFT_SUPPORT else self.right
         kick = self.right if self.phase == LEFT_SUPPORT else self.left
         phi = self._phase_in(support, c_z, zmp_u, delta_w, heading, com_x, com_y)
         if phi == phi:
             self.zmp_phase = phi
-            if phi > kick.progress:
-                kick.progress = phi
         self._retarget(kick, support, com_x, com_y, heading, delta_u, delta_w, v_u, v_w, kappa)
+        if reflex:
+            if not kick.reflex:
+                r = self.parameters.robot
+                planned = sole_corners(kick.target_x, kick.target_y, kick.target_yaw, r.sole_length_m,
+                                       r.sole_width_m)
+                hull = convex_hull(self.sole(support) + planned)
+                kick.reflex = nearest_point(hull, xi_x, xi_y)[2] > self._reflex_margin
+            if kick.reflex:                             # step to ξ if that lands nearer ξ than the plan
+                rx, ry, ryaw = limit_to_reach(kick.side, xi_x, xi_y, kick.target_yaw, support.x, support.y,
+                                              support.yaw, self.parameters.robot)
+                if math.hypot(rx - xi_x, ry - xi_y) < math.hypot(kick.target_x - xi_x, kick.target_y - xi_y):
+                    kick.target_x, kick.target_y, kick.target_yaw = rx, ry, ryaw
+        if phi == phi and phi > kick.progress and not kick.reflex:
+            kick.progress = phi                         # a reflex swing is timed, not phased
+        elapsed = time_s - kick.lift_time
+        floor = elapsed / self._max_swing
+        if floor > kick.progress:
+            kick.progress = floor
+        if kick.reflex:
+            floor = elapsed / self._reflex_swing
+            if floor > kick.progress:
+                kick.progress = floor
         progress = kick.progress
         # where the smooth swing profile wants the foot, reached at a bounded foot speed
         f = swing_fraction(progress)
@@ -151,6 +208,7 @@ class FootController:
             if (math.hypot(kick.target_x - kick.x, kick.target_y - kick.y) <= 1e-12
                     and abs(wrap_angle(kick.target_yaw - kick.yaw)) <= 1e-12):
                 kick.x, kick.y, kick.yaw, kick.z = kick.target_x, kick.target_y, kick.target_yaw, 0.0
+                kick.reflex = False
                 self.phase = DOUBLE_SUPPORT
                 events.append(Event(time_s, "touch-down", kick.side,
                                     {"x": kick.x, "y": kick.y, "yaw": kick.yaw}))
@@ -159,9 +217,38 @@ class FootController:
             return events
         kick.z = lift_scale * lift_height(progress, abs(c_z), max_height=self.parameters.robot.max_lift_height_m,
                                           dbar=self._dbar)
-        if dist > self._max_foot_step and kick.z < self._hover:
+        if (dist > self._max_foot_step or kick.reflex) and kick.z < self._hover:
             kick.z = self._hover
         return events
+
+    def _reflex_foot(self, xi_x: float, xi_y: float) -> Foot:
+        """The foot a double-support reflex lifts: the one whose reachable landing (ξ clipped by
+        :func:`limit_to_reach` from the other foot) comes nearer ξ; on a tie (within 1 µm, e.g. both
+        reach it), the foot farther from ξ."""
+        robot = self.parameters.robot
+        left, right = self.left, self.right
+        lx, ly, _ = limit_to_reach("left", xi_x, xi_y, left.yaw, right.x, right.y, right.yaw, robot)
+        rx, ry, _ = limit_to_reach("right", xi_x, xi_y, right.yaw, left.x, left.y, left.yaw, robot)
+        miss_left = math.hypot(lx - xi_x, ly - xi_y)
+        miss_right = math.hypot(rx - xi_x, ry - xi_y)
+        if miss_left < miss_right - 1e-6:
+            return left
+        if miss_right < miss_left - 1e-6:
+            return right
+        d_left = math.hypot(left.x - xi_x, left.y - xi_y)
+        d_right = math.hypot(right.x - xi_x, right.y - xi_y)
+        return left if d_left > d_right else right
+
+    def _lift(self, kick: Foot, time_s: float, reflex: bool, events: list[Event]) -> None:
+        """Lift ``kick`` off the floor now (the phase is already set)."""
+        kick.lift_x, kick.lift_y, kick.lift_yaw = kick.x, kick.y, kick.yaw
+        kick.progress = 0.0
+        kick.lift_time = time_s
+        kick.reflex = reflex
+        data: dict[str, object] = {"x": kick.x, "y": kick.y}
+        if reflex:
+            data["reflex"] = True
+        events.append(Event(time_s, "lift-off", kick.side, data))
 
     def _retarget(self, kick: Foot, support: Foot, com_x: float, com_y: float, heading: float,
                   delta_u: float, delta_w: float, v_u: float, v_w: float, kappa: float) -> None:

@@ -14,7 +14,8 @@ EQUIVALENCE_S = 8.0
 
 def mixed_specs() -> list[RobotSpec]:
     """The mixed set: stand, step in place, straight, arcs ±, backward, Simulation A with stops, pushes,
-    a given figure-eight, a turn on the spot, a side-step, a fall, and robots with their own parameters."""
+    a given figure-eight, a turn on the spot, a side-step, a fall, robots with their own parameters, and one with the
+    stepping reflex on, pushed sideways (double- and single-support reflexes, then a fall)."""
     base = mw.Parameters()
     sim_a = [mw.CommandSchedule.random(seed, duration_s=EQUIVALENCE_S, interval_s=(0.5, 1.5), speed_range=(-0.1, 0.3),
                                        curvature_range=(-2.0, 2.0), stop_at_s=6.0) for seed in (0, 1)]
@@ -24,6 +25,8 @@ def mixed_specs() -> list[RobotSpec]:
     heavy = base.with_overrides({"robot.mass_kg": 9.0, "controller.q_w": 1.2, "robot.sole_length_m": 0.12,
                                  "robot.sole_width_m": 0.08, "controller.q_u": 0.8})
     light = base.with_overrides({"robot.mass_kg": 4.0, "controller.dbar_m": 0.04, "controller.k": 2.0})
+    reflex = base.with_overrides({"simulation.stepping_reflex": True, "simulation.reflex_swing_s": 0.15,
+                                  "simulation.reflex_margin_m": 0.005, "robot.max_swing_s": 0.5})
     return [
         RobotSpec(label="stand"),
         RobotSpec(commands=mw.Command(step=True), label="step-in-place"),
@@ -43,6 +46,8 @@ def mixed_specs() -> list[RobotSpec]:
         RobotSpec(parameters=heavy, commands=mw.Command(speed=0.2, curvature=1.0), pushes=pushes[:1],
                   label="heavy"),
         RobotSpec(parameters=light, commands=sim_a[1], initial_pose=(0.0, 0.0, math.pi / 2), label="light"),
+        RobotSpec(parameters=reflex, commands=mw.Command(speed=0.15),
+                  pushes=[mw.Push.from_velocity_change(3.1, 0.4, -math.pi / 2, 6.0)], label="reflex-falls"),
     ]
 
 

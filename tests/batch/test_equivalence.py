@@ -59,7 +59,7 @@ def test_the_mixed_set_covers_what_it_claims():
     """The set walks, stops, stands, is pushed, follows a path and has one fall (so equality means something)."""
     kinds = {e.kind for i in range(N_MIXED) for e in batch_run().result(i).events}
     assert {"walk", "stop", "stand", "lift-off", "touch-down", "push", "fall"} <= kinds
-    assert batch_run().fell.tolist() == [label == "falls" for label in LABELS]
+    assert batch_run().fell.tolist() == [label in ("falls", "reflex-falls") for label in LABELS]
     assert batch_run().result(LABELS.index("turn-on-the-spot")).left_foot_pose_in_world[-1, 2] > 1.5
 
 
@@ -118,3 +118,9 @@ def test_duration_matches_the_single_simulator():
     assert r.n_steps == round(EQUIVALENCE_S / 0.001)
     assert r.result(0).time_s[-1] == pytest.approx(EQUIVALENCE_S - 0.001, abs=1e-12)
     assert math.isnan(r.fall_time_s[0])
+
+
+def test_the_reflex_robot_takes_reflex_steps():
+    """The mixed set's reflex robot really exercises the stepping reflex (so the equivalence covers it)."""
+    events = batch_run().records[LABELS.index("reflex-falls")].events
+    assert any(e.kind == "lift-off" and e.data.get("reflex") is True for e in events)
