@@ -36,6 +36,43 @@ END_MARGIN_M = 0.005
 CommandSource = Callable[[float, Any], Command]
 
 
+def check_run_inputs(parameters: Parameters, path: GivenPath | None, pushes: Sequence[Push],
+                     initial_pose: tuple[float, float, float] | None
+                     ) -> tuple[GivenPath | None, tuple[Push, ...], tuple[float, float, float]]:
+    """Validate what a run starts from (shared by :class:`Simulator` and the batch engine).
+
+    Returns:
+        ``(path, pushes, initial_pose)`` with the pushes as a tuple and the pose resolved (a given path's
+        start when ``None``) as three finite floats.
+
+    Raises:
+        ParameterError: a path that is not a :class:`GivenPath` or is too curved for the feet, a push
+            that is not a :class:`Push`, or a malformed or non-finite pose.
+    """
+    if path is not None and not isinstance(path, GivenPath):
+        raise ParameterError(f"path must be a GivenPath (e.g. CurvatureProfilePath), got {type(path).__name__}")
+    if path is not None:
+        kmax = parameters.max_curvature_1_m
+        worst = max(abs(k) for k in path.kappas)
+        if worst > kmax:
+            raise ParameterError(
+                f"the given path's curvature reaches |κ| = {worst:g} 1/m, out of range: must be <= "
+                f"(1 - limits.curvature_margin)/robot.foot_distance_m = {kmax:g} 1/m")
+    pushes = tuple(pushes)
+    for push in pushes:
+        if not isinstance(push, Push):
+            raise ParameterError(f"pushes must be Push objects, got {push!r}")
+    if initial_pose is None:
+        initial_pose = path.start_pose if path is not None else (0.0, 0.0, 0.0)
+    try:
+        x0, y0, h0 = (float(v) for v in initial_pose)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"initial_pose must be (x, y, heading), got {initial_pose!r}") from exc
+    if not all(math.isfinite(v) for v in (x0, y0, h0)):
+        raise ParameterError(f"initial_pose must be finite, got {initial_pose!r}")
+    return path, pushes, (x0, y0, h0)
+
+
 class Simulator:
     """A point-mass biped with two rectangular soles, walking with the dynamics-morphing controller.
 
@@ -63,29 +100,8 @@ class Simulator:
         if not callable(commands):
             raise CommandError(f"commands must be a CommandSchedule, a Command or a callable, got {commands!r}")
         self.commands = commands
-        if path is not None and not isinstance(path, GivenPath):
-            raise ParameterError(f"path must be a GivenPath (e.g. CurvatureProfilePath), got {type(path).__name__}")
-        if path is not None:
-            kmax = self.parameters.max_curvature_1_m
-            worst = max(abs(k) for k in path.kappas)
-            if worst > kmax:
-                raise ParameterError(
-                    f"the given path's curvature reaches |κ| = {worst:g} 1/m, out of range: must be <= "
-                    f"(1 - limits.curvature_margin)/robot.foot_distance_m = {kmax:g} 1/m")
-        self.given_path = path
-        self.pushes = tuple(pushes)
-        for p in self.pushes:
-            if not isinstance(p, Push):
-                raise ParameterError(f"pushes must be Push objects, got {p!r}")
-        if initial_pose is None:
-            initial_pose = path.start_pose if path is not None else (0.0, 0.0, 0.0)
-        try:
-            x0, y0, h0 = (float(v) for v in initial_pose)
-        except (TypeError, ValueError) as exc:
-            raise ParameterError(f"initial_pose must be (x, y, heading), got {initial_pose!r}") from exc
-        if not all(math.isfinite(v) for v in (x0, y0, h0)):
-            raise ParameterError(f"initial_pose must be finite, got {initial_pose!r}")
-        self.initial_pose = (x0, y0, h0)
+        self.given_path, self.pushes, self.initial_pose = check_run_inputs(self.parameters, path, pushes,
+                                                                           initial_pose)
         self.reset()
 
     # -- state -----------------------------------------------------------------------------------

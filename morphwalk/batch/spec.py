@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -11,6 +10,7 @@ from morphwalk.errors import CommandError, ParameterError
 from morphwalk.parameters import Parameters
 from morphwalk.paths.given import GivenPath
 from morphwalk.pushes import Push
+from morphwalk.simulator import check_run_inputs
 
 
 @dataclass
@@ -44,23 +44,8 @@ class RobotSpec:
         if not isinstance(self.commands, CommandSchedule):
             raise CommandError(f"a batch robot's commands must be a CommandSchedule or a Command, got "
                                f"{type(self.commands).__name__} (callable command sources need the single Simulator)")
-        if self.path is not None and not isinstance(self.path, GivenPath):
-            raise ParameterError(f"path must be a GivenPath (e.g. CurvatureProfilePath), "
-                                 f"got {type(self.path).__name__}")
-        self.pushes = tuple(self.pushes)
-        for p in self.pushes:
-            if not isinstance(p, Push):
-                raise ParameterError(f"pushes must be Push objects, got {p!r}")
-        pose = self.initial_pose
-        if pose is None:
-            pose = self.path.start_pose if self.path is not None else (0.0, 0.0, 0.0)
-        try:
-            x0, y0, h0 = (float(v) for v in pose)
-        except (TypeError, ValueError) as exc:
-            raise ParameterError(f"initial_pose must be (x, y, heading), got {pose!r}") from exc
-        if not all(math.isfinite(v) for v in (x0, y0, h0)):
-            raise ParameterError(f"initial_pose must be finite, got {pose!r}")
-        self.initial_pose = (x0, y0, h0)
+        self.path, self.pushes, self.initial_pose = check_run_inputs(self.parameters, self.path, self.pushes,
+                                                                     self.initial_pose)
 
     @property
     def schedule(self) -> CommandSchedule:
