@@ -177,18 +177,7 @@ class PushMapResult:
 
     def figure(self, path: str | Path) -> Path:
         """Polar figure: largest survivable Δv per direction (worst and best phase) and the LIPM bounds."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        n = len(self.gaits)
-        fig, axes = plt.subplots(1, n, subplot_kw={"projection": "polar"}, figsize=(4.6 * n, 4.9), dpi=110)
-        axes = np.atleast_1d(axes)
-        closed = np.append(self.directions_rad, self.directions_rad[0])
-        fine = np.linspace(-math.pi, math.pi, 361)
-        b0, b1 = one_step_capture_bound(fine, self.parameters, self.push_duration_s)
-        top = max(float(b1.max()), float(self.delta_v_m_s.max())) * 1.02
+        plt, fig, axes, closed, fine, (b0, b1), top = _polar_panels(self)
         titles = {"standing": "standing", "stepping": "stepping in place",
                   "walking": f"walking {self.speed_m_s:g} m/s, κ = {self.curvature_1_m:g} 1/m"}
         for ax, g in zip(axes, self.gaits, strict=True):
@@ -290,21 +279,29 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
                          params)
 
 
-def reflex_comparison_figure(paper: PushMapResult, reflex: PushMapResult, path: str | Path) -> Path:
-    """Polar figure per gait: Δv survived at every phase, the paper's rule alone against it with the
-    stepping reflex (same grid), with the LIPM one-step bound."""
+def _polar_panels(result: PushMapResult) -> tuple[Any, Any, np.ndarray, np.ndarray, np.ndarray,
+                                                   tuple[np.ndarray, np.ndarray], float]:
+    """One polar panel per gait: ``(pyplot, figure, axes, closed directions, fine directions,
+    (0-step bound, 1-step bound) on the fine directions, radial limit)``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    n = len(paper.gaits)
+    n = len(result.gaits)
     fig, axes = plt.subplots(1, n, subplot_kw={"projection": "polar"}, figsize=(4.6 * n, 4.9), dpi=110)
     axes = np.atleast_1d(axes)
-    closed = np.append(paper.directions_rad, paper.directions_rad[0])
+    closed = np.append(result.directions_rad, result.directions_rad[0])
     fine = np.linspace(-math.pi, math.pi, 361)
-    _, b1 = one_step_capture_bound(fine, paper.parameters, paper.push_duration_s)
-    top = max(float(b1.max()), float(paper.delta_v_m_s.max())) * 1.02
+    bounds = one_step_capture_bound(fine, result.parameters, result.push_duration_s)
+    top = max(float(bounds[1].max()), float(result.delta_v_m_s.max())) * 1.02
+    return plt, fig, axes, closed, fine, bounds, top
+
+
+def reflex_comparison_figure(paper: PushMapResult, reflex: PushMapResult, path: str | Path) -> Path:
+    """Polar figure per gait: Δv survived at every phase, the paper's rule alone against it with the
+    stepping reflex (same grid), with the LIPM one-step bound."""
+    plt, fig, axes, closed, fine, (_, b1), top = _polar_panels(paper)
     for ax, g in zip(axes, paper.gaits, strict=True):
         for res, color, label in ((paper, "tab:blue", "paper's rule"), (reflex, "tab:red", "with stepping reflex")):
             w = res.worst_phase(g)

@@ -371,3 +371,20 @@ def decimate_polyline(points: np.ndarray, max_points: int) -> np.ndarray:
         return points
     index = np.unique(np.linspace(0, len(points) - 1, max_points).round().astype(int))
     return points[index]
+
+
+def mark_fall(ax: Any, time_s: float, x_m: float, y_m: float) -> Any:
+    """Draw the fall marker (an X at the COM when the fall was detected) and return its artist."""
+    (marker,) = ax.plot([x_m], [y_m], linestyle="none", marker="X", markersize=13, color=FALL_COLOUR,
+                        markeredgecolor="white", zorder=6, label=f"fall at {time_s:.2f} s")
+    marker.set_gid("fall")
+    return marker
+
+
+def finish_top_axes(ax: Any) -> None:
+    """Equal metres on both axes, labelled in [m], with a light grid (every top view)."""
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, linewidth=0.4, alpha=0.6)

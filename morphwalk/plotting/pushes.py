@@ -91,16 +91,8 @@ def plot_push_comparison(pushed: Any, unpushed: Any, *, window_s: tuple[float, f
     fall = _style.fall_point_m(pushed)
     fall_in_window = fall is not None and fall[0] <= stop_s
     if fall_in_window:
-        (marker,) = top.plot([fall[1]], [fall[2]], linestyle="none", marker="X", markersize=13,
-                             color=_style.FALL_COLOUR, markeredgecolor="white", zorder=6,
-                             label=f"fall at {fall[0]:.2f} s")
-        marker.set_gid("fall")
-        handles.append(marker)
-    top.set_aspect("equal", adjustable="datalim")
-    top.autoscale_view()
-    top.set_xlabel("x [m]")
-    top.set_ylabel("y [m]")
-    top.grid(True, linewidth=0.4, alpha=0.6)
+        handles.append(_style.mark_fall(top, fall[0], fall[1], fall[2]))
+    _style.finish_top_axes(top)
     top.set_title(
         f"Footprints around the push at {push.time_s:.2f} s ({push.label()}); "
         "numbers: touch-down time [s]"

@@ -247,19 +247,9 @@ def plot_top_view(
         handles.append(Line2D([], [], color=_style.PUSH_COLOUR, marker=">", linewidth=1.8, label=label))
     fall = _style.fall_point_m(result)
     if fall is not None:
-        fall_time_s, fall_x_m, fall_y_m = fall
-        (fall_marker,) = ax.plot(
-            [fall_x_m], [fall_y_m], linestyle="none", marker="X", markersize=13, color=_style.FALL_COLOUR,
-            markeredgecolor="white", zorder=6, label=f"fall at {fall_time_s:.2f} s",
-        )
-        fall_marker.set_gid("fall")
-        handles.append(fall_marker)
+        handles.append(_style.mark_fall(ax, *fall))
 
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.autoscale_view()
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.grid(True, linewidth=0.4, alpha=0.6)
+    _style.finish_top_axes(ax)
     if title is None:
         title = "Top view: footprints, COM and ZMP"
         if time_shade and marks:
