@@ -28,6 +28,7 @@ from morphwalk.errors import CommandError, ParameterError
 from morphwalk.feet.controller import INSIDE_TOLERANCE_M
 from morphwalk.feet.landing import landing_target
 from morphwalk.feet.phase import zmp_phase, zmp_phase_point
+from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
 from morphwalk.feet.swing import lift_height, swing_fraction
 from morphwalk.geometry.arc import arc_angle_and_offset
 from morphwalk.geometry.frames import MIN_RADIUS_RATIO
@@ -576,6 +577,24 @@ class BatchEngine:
             reasons[i] = (f"the capture point stayed more than {sub(cp_margin, i):g} m outside the "
                           f"support region for {sub(fall_time, i):g} s")
 
+    def _reflex_landing(self, left_kicks: Array, kick_x: Array, kick_y: Array, yaw: Array, support_sole: Array,
+                        support_x: Array, support_y: Array, support_yaw: Array, xi_x: Array, xi_y: Array,
+                        elapsed_s: Array, robot: dict[str, Any], p: ParameterTable,
+                        index: Array | None = None) -> tuple[Array, Array, Array, Array, Array]:
+        """``FootController._reflex_landing``: landing ``(x, y, yaw)`` of reflex steps and the capture
+        point predicted at their touch-down (for the robots at ``index``, default all)."""
+        pick = (lambda name: p[name]) if index is None else (lambda name: sub(p[name], index))
+        zeta, swing, speed = pick("zeta"), pick("reflex_swing_s"), pick("max_foot_speed_m_s")
+        px, py, _ = K.nearest_point(support_sole, np.full(xi_x.shape[0], 4), xi_x, xi_y)
+        ex, ey = xi_x, xi_y
+        for _ in range(2):                              # landing at ξ now, then at ξ predicted for it
+            lx, ly, _ = K.limit_to_reach(left_kicks, ex, ey, yaw, support_x, support_y, support_yaw, robot)
+            horizon = reflex_horizon_s(elapsed_s, np.hypot(lx - kick_x, ly - kick_y), swing_floor_s=swing,
+                                       max_foot_speed_m_s=speed)
+            ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=zeta, horizon_s=horizon)
+        lx, ly, lyaw = K.limit_to_reach(left_kicks, ex, ey, yaw, support_x, support_y, support_yaw, robot)
+        return lx, ly, lyaw, ex, ey
+
     # -- the foot state machine (FootController.update) ------------------------------------------
     def _phase_in(self, foot: int, c_z: Array, zmp_u: Array, delta_w: Array, heading: Array, cx: Array,
                   cy: Array) -> Array:
@@ -626,16 +645,24 @@ class BatchEngine:
             if reflex_ds.any():               # stepping reflex: ξ out of the double-support hull
                 hull, count = K.convex_hull(np.concatenate([sole_left, sole_right], axis=1),
                                             np.ones((n, 8), dtype=bool))
-                _, _, d_xi = K.nearest_point(hull, count, xi_x, xi_y)
-                reflex_ds &= d_xi > p["reflex_margin_m"]
-                # FootController._reflex_foot: the foot that lands nearer ξ, on a tie the farther one
-                reach = p.robot()
+                hx, hy, _ = K.nearest_point(hull, count, xi_x, xi_y)
+                ex, ey = predicted_capture_point(xi_x, xi_y, hx, hy, omega=zeta_all, horizon_s=p["reflex_swing_s"])
+                reflex_ds &= np.hypot(ex - hx, ey - hy) > p["reflex_margin_m"]
+                # FootController._reflex_foot: the step that leaves the predicted ξ nearer the new
+                # support region; on a tie the foot farther from ξ
                 fx_, fy_, fyaw = S.foot_x, S.foot_y, S.foot_yaw
-                lx, ly, _ = K.limit_to_reach(np.ones(n, dtype=bool), xi_x, xi_y, fyaw[:, LEFT], fx_[:, RIGHT],
-                                             fy_[:, RIGHT], fyaw[:, RIGHT], reach)
-                rx, ry, _ = K.limit_to_reach(np.zeros(n, dtype=bool), xi_x, xi_y, fyaw[:, RIGHT], fx_[:, LEFT],
-                                             fy_[:, LEFT], fyaw[:, LEFT], reach)
-                miss_left, miss_right = np.hypot(lx - xi_x, ly - xi_y), np.hypot(rx - xi_x, ry - xi_y)
+                zero = np.zeros(n)
+                miss = []
+                for kick, sole_support in ((LEFT, sole_right), (RIGHT, sole_left)):
+                    sup = 1 - kick
+                    lx, ly, lyaw, ex, ey = self._reflex_landing(
+                        np.full(n, kick == LEFT), fx_[:, kick], fy_[:, kick], fyaw[:, kick], sole_support,
+                        fx_[:, sup], fy_[:, sup], fyaw[:, sup], xi_x, xi_y, zero, p.robot(), p)
+                    landing = K.sole_corners(lx, ly, lyaw, p["sole_length_m"], p["sole_width_m"])
+                    hull, count = K.convex_hull(np.concatenate([sole_support, landing], axis=1),
+                                                np.ones((n, 8), dtype=bool))
+                    miss.append(K.nearest_point(hull, count, ex, ey)[2])
+                miss_left, miss_right = miss
                 d_left = np.hypot(fx_[:, LEFT] - xi_x, fy_[:, LEFT] - xi_y)
                 d_right = np.hypot(fx_[:, RIGHT] - xi_x, fy_[:, RIGHT] - xi_y)
                 pick_left = np.where(miss_left < miss_right - 1e-6, True,
@@ -643,8 +670,14 @@ class BatchEngine:
                 reflex_left = reflex_ds & pick_left
                 reflex_right = reflex_ds & ~reflex_left
             plain = ds & ~reflex_ds
-            lift_right = plain & in_left & (phi_left < 0.5)          # left supports, the right foot kicks
-            lift_left = plain & ~lift_right & in_right & (phi_right < 0.5)
+            hold_left = hold_right = np.ones(n, dtype=bool)
+            gate = plain & reflex_on
+            if gate.any():                    # with the reflex: a sole lifts the other foot only if it holds ξ
+                margin = p["reflex_margin_m"]
+                hold_left = ~gate | (K.nearest_point(sole_left, four, xi_x, xi_y)[2] <= margin)
+                hold_right = ~gate | (K.nearest_point(sole_right, four, xi_x, xi_y)[2] <= margin)
+            lift_right = plain & in_left & hold_left & (phi_left < 0.5)   # left supports, the right foot kicks
+            lift_left = plain & ~lift_right & in_right & hold_right & (phi_right < 0.5)
             for mask, kick, phase, by_reflex in ((lift_right, RIGHT, LEFT_SUPPORT, False),
                                                  (lift_left, LEFT, RIGHT_SUPPORT, False),
                                                  (reflex_right, RIGHT, LEFT_SUPPORT, True),
@@ -694,25 +727,38 @@ class BatchEngine:
         robot = {k: sub(v, idx) for k, v in p.robot().items()}
         tx, ty, tyaw = K.limit_to_reach(left_kicks, tx, ty, hd + phi_kf, S.foot_x[idx, si], S.foot_y[idx, si],
                                         S.foot_yaw[idx, si], robot)
-        # stepping reflex: a swing whose planned support region misses ξ steps towards ξ until it lands
+        # stepping reflex: a swing whose planned support region misses the predicted ξ steps towards
+        # where ξ will be at its touch-down; a reflex step keeps its target once its time is up
         on = reflex_on[idx]
         rflx = S.reflex[idx, ki]
+        frozen = rflx & (prog >= 1.0)
         if on.any():
+            sx, sy, syaw = S.foot_x[idx, si], S.foot_y[idx, si], S.foot_yaw[idx, si]
+            kx0, ky0 = S.foot_x[idx, ki], S.foot_y[idx, ki]
+            support_sole = K.sole_corners(sx, sy, syaw, robot["sole_length_m"], robot["sole_width_m"])
+            elapsed = t - S.lift_time[idx, ki]
+            q_r = {name: sub(p[name], idx) for name in ("reflex_margin_m", "reflex_swing_s", "max_foot_speed_m_s")}
             check = on & ~rflx
             if check.any():
                 planned = K.sole_corners(tx, ty, tyaw, robot["sole_length_m"], robot["sole_width_m"])
-                support_sole = K.sole_corners(S.foot_x[idx, si], S.foot_y[idx, si], S.foot_yaw[idx, si],
-                                              robot["sole_length_m"], robot["sole_width_m"])
+                px, py, _ = K.nearest_point(support_sole, np.full(idx.shape[0], 4), xi_x[idx], xi_y[idx])
+                horizon = reflex_horizon_s(elapsed, np.hypot(tx - kx0, ty - ky0), swing_floor_s=q_r["reflex_swing_s"],
+                                           max_foot_speed_m_s=q_r["max_foot_speed_m_s"])
+                ex, ey = predicted_capture_point(xi_x[idx], xi_y[idx], px, py, omega=q["zeta"], horizon_s=horizon)
                 hull, count = K.convex_hull(np.concatenate([support_sole, planned], axis=1),
                                             np.ones((idx.shape[0], 8), dtype=bool))
-                _, _, d_xi = K.nearest_point(hull, count, xi_x[idx], xi_y[idx])
-                rflx = rflx | (check & (d_xi > sub(p["reflex_margin_m"], idx)))
-            go = on & rflx
+                _, _, d_xi = K.nearest_point(hull, count, ex, ey)
+                rflx = rflx | (check & (d_xi > q_r["reflex_margin_m"]))
+            go = on & rflx & ~frozen
             if go.any():
-                rx, ry, ryaw = K.limit_to_reach(left_kicks, xi_x[idx], xi_y[idx], tyaw, S.foot_x[idx, si],
-                                                S.foot_y[idx, si], S.foot_yaw[idx, si], robot)
-                go &= np.hypot(rx - xi_x[idx], ry - xi_y[idx]) < np.hypot(tx - xi_x[idx], ty - xi_y[idx])
+                rx, ry, ryaw, ex, ey = self._reflex_landing(left_kicks, kx0, ky0, tyaw, support_sole, sx, sy, syaw,
+                                                            xi_x[idx], xi_y[idx], elapsed, robot, p, idx)
+                go &= np.hypot(rx - ex, ry - ey) < np.hypot(tx - ex, ty - ey)
                 tx, ty, tyaw = np.where(go, rx, tx), np.where(go, ry, ty), np.where(go, ryaw, tyaw)
+        if frozen.any():
+            tx = np.where(frozen, S.target_x[idx, ki], tx)
+            ty = np.where(frozen, S.target_y[idx, ki], ty)
+            tyaw = np.where(frozen, S.target_yaw[idx, ki], tyaw)
         S.target_x[idx, ki], S.target_y[idx, ki], S.target_yaw[idx, ki] = tx, ty, tyaw
         # progress: the largest φ (not for a reflex swing, which is timed), then the swing time floors:
         # robot.max_swing_s always, simulation.reflex_swing_s for a reflex swing
@@ -722,6 +768,7 @@ class BatchEngine:
         prog = np.where(floor > prog, floor, prog)
         floor = elapsed / sub(p["reflex_swing_s"], idx)
         prog = np.where(rflx & (floor > prog), floor, prog)
+        prog = np.minimum(prog, 1.0)                               # the floors pass 1 when the foot is late
         S.progress[idx, ki] = prog
 
         # where the smooth swing profile wants the foot, reached at a bounded foot speed

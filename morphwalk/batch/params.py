@@ -39,6 +39,7 @@ def _derived(p: Parameters) -> dict[str, float]:
         "max_step_forward_m": robot.max_step_forward_m, "max_step_backward_m": robot.max_step_backward_m,
         "min_step_width_m": robot.min_step_width_m, "max_step_width_m": robot.max_step_width_m,
         "max_step_yaw_rad": robot.max_step_yaw_rad,
+        "max_foot_speed_m_s": robot.max_foot_speed_m_s,
         "max_foot_step_m": robot.max_foot_speed_m_s * dt, "max_foot_turn_rad": robot.max_foot_yaw_rate_rad_s * dt,
         "hover_m": 2.0 * robot.contact_tolerance_m + 1e-4, "max_swing_s": robot.max_swing_s,
         # command limits (CommandFilter)

@@ -34,6 +34,7 @@ from morphwalk.control.regulator import regulator_zmp
 from morphwalk.feet.landing import landing_target
 from morphwalk.feet.phase import inner_edge_offset, zmp_phase, zmp_phase_point
 from morphwalk.feet.reach import limit_to_reach, wrap_angle
+from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
 from morphwalk.feet.swing import lift_height, swing_fraction
 from morphwalk.geometry.arc import arc_angle_and_offset
 from morphwalk.geometry.frames import moving_to_world, world_to_moving
@@ -144,7 +145,9 @@ class FootController:
             lifted = False
             if reflex:
                 hull = convex_hull(self.sole(self.left) + self.sole(self.right))
-                if nearest_point(hull, xi_x, xi_y)[2] > self._reflex_margin:
+                px, py, _ = nearest_point(hull, xi_x, xi_y)
+                ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=self._zeta, horizon_s=self._reflex_swing)
+                if math.hypot(ex - px, ey - py) > self._reflex_margin:
                     kick = self._reflex_foot(xi_x, xi_y)
                     self.phase = RIGHT_SUPPORT if kick is self.left else LEFT_SUPPORT
                     self._lift(kick, time_s, True, events)
@@ -154,6 +157,8 @@ class FootController:
                                              (self.right, self.left, RIGHT_SUPPORT)):
                     if not contains(self.sole(support), zmp_x, zmp_y, INSIDE_TOLERANCE_M):
                         continue
+                    if reflex and nearest_point(self.sole(support), xi_x, xi_y)[2] > self._reflex_margin:
+                        continue                        # the support sole alone could not hold ξ
                     phi = self._phase_in(support, c_z, zmp_u, delta_w, heading, com_x, com_y)
                     if phi == phi and phi < 0.5:
                         self.phase = phase
@@ -166,19 +171,27 @@ class FootController:
         phi = self._phase_in(support, c_z, zmp_u, delta_w, heading, com_x, com_y)
         if phi == phi:
             self.zmp_phase = phi
-        self._retarget(kick, support, com_x, com_y, heading, delta_u, delta_w, v_u, v_w, kappa)
-        if reflex:
-            if not kick.reflex:
-                r = self.parameters.robot
-                planned = sole_corners(kick.target_x, kick.target_y, kick.target_yaw, r.sole_length_m,
-                                       r.sole_width_m)
-                hull = convex_hull(self.sole(support) + planned)
-                kick.reflex = nearest_point(hull, xi_x, xi_y)[2] > self._reflex_margin
-            if kick.reflex:                             # step to ξ if that lands nearer ξ than the plan
-                rx, ry, ryaw = limit_to_reach(kick.side, xi_x, xi_y, kick.target_yaw, support.x, support.y,
-                                              support.yaw, self.parameters.robot)
-                if math.hypot(rx - xi_x, ry - xi_y) < math.hypot(kick.target_x - xi_x, kick.target_y - xi_y):
-                    kick.target_x, kick.target_y, kick.target_yaw = rx, ry, ryaw
+        if not (kick.reflex and kick.progress >= 1.0):  # a reflex step keeps its target once its time is up
+            self._retarget(kick, support, com_x, com_y, heading, delta_u, delta_w, v_u, v_w, kappa)
+            if reflex:
+                if not kick.reflex:
+                    r = self.parameters.robot
+                    planned = sole_corners(kick.target_x, kick.target_y, kick.target_yaw, r.sole_length_m,
+                                           r.sole_width_m)
+                    support_sole = self.sole(support)
+                    px, py, _ = nearest_point(support_sole, xi_x, xi_y)
+                    horizon = reflex_horizon_s(time_s - kick.lift_time,
+                                               math.hypot(kick.target_x - kick.x, kick.target_y - kick.y),
+                                               swing_floor_s=self._reflex_swing,
+                                               max_foot_speed_m_s=r.max_foot_speed_m_s)
+                    ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=self._zeta, horizon_s=horizon)
+                    hull = convex_hull(support_sole + planned)
+                    kick.reflex = nearest_point(hull, ex, ey)[2] > self._reflex_margin
+                if kick.reflex:                         # step to ξ at touch-down if that lands nearer it
+                    rx, ry, ryaw, ex, ey = self._reflex_landing(kick, support, xi_x, xi_y, kick.target_yaw,
+                                                                time_s - kick.lift_time)
+                    if math.hypot(rx - ex, ry - ey) < math.hypot(kick.target_x - ex, kick.target_y - ey):
+                        kick.target_x, kick.target_y, kick.target_yaw = rx, ry, ryaw
         if phi == phi and phi > kick.progress and not kick.reflex:
             kick.progress = phi                         # a reflex swing is timed, not phased
         elapsed = time_s - kick.lift_time
@@ -189,6 +202,8 @@ class FootController:
             floor = elapsed / self._reflex_swing
             if floor > kick.progress:
                 kick.progress = floor
+        if kick.progress > 1.0:
+            kick.progress = 1.0                         # the time floors pass 1 when the foot is late
         progress = kick.progress
         # where the smooth swing profile wants the foot, reached at a bounded foot speed
         f = swing_fraction(progress)
@@ -221,16 +236,34 @@ class FootController:
             kick.z = self._hover
         return events
 
-    def _reflex_foot(self, xi_x: float, xi_y: float) -> Foot:
-        """The foot a double-support reflex lifts: the one whose reachable landing (ξ clipped by
-        :func:`limit_to_reach` from the other foot) comes nearer ξ; on a tie (within 1 µm, e.g. both
-        reach it), the foot farther from ξ."""
+    def _reflex_landing(self, kick: Foot, support: Foot, xi_x: float, xi_y: float, yaw: float,
+                        elapsed_s: float) -> tuple[float, float, float, float, float]:
+        """Landing of a reflex step of ``kick`` from ``support``: the capture point predicted at
+        touch-down (the ZMP held at the point of the support sole nearest ξ), clipped by
+        :func:`limit_to_reach`. Returns ``(x, y, yaw)`` of the landing and the predicted ξ."""
         robot = self.parameters.robot
+        px, py, _ = nearest_point(self.sole(support), xi_x, xi_y)
+        ex, ey = xi_x, xi_y
+        for _ in range(2):                              # landing at ξ now, then at ξ predicted for it
+            lx, ly, lyaw = limit_to_reach(kick.side, ex, ey, yaw, support.x, support.y, support.yaw, robot)
+            horizon = reflex_horizon_s(elapsed_s, math.hypot(lx - kick.x, ly - kick.y),
+                                       swing_floor_s=self._reflex_swing, max_foot_speed_m_s=robot.max_foot_speed_m_s)
+            ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=self._zeta, horizon_s=horizon)
+        lx, ly, lyaw = limit_to_reach(kick.side, ex, ey, yaw, support.x, support.y, support.yaw, robot)
+        return lx, ly, lyaw, ex, ey
+
+    def _reflex_foot(self, xi_x: float, xi_y: float) -> Foot:
+        """The foot a double-support reflex lifts: the one whose reflex step leaves the predicted
+        capture point nearer the new support region (support sole and landing sole); on a tie (within
+        1 µm, e.g. both contain it), the foot farther from ξ."""
+        r = self.parameters.robot
+        miss = []
+        for kick, support in ((self.left, self.right), (self.right, self.left)):
+            lx, ly, lyaw, ex, ey = self._reflex_landing(kick, support, xi_x, xi_y, kick.yaw, 0.0)
+            hull = convex_hull(self.sole(support) + sole_corners(lx, ly, lyaw, r.sole_length_m, r.sole_width_m))
+            miss.append(nearest_point(hull, ex, ey)[2])
+        miss_left, miss_right = miss
         left, right = self.left, self.right
-        lx, ly, _ = limit_to_reach("left", xi_x, xi_y, left.yaw, right.x, right.y, right.yaw, robot)
-        rx, ry, _ = limit_to_reach("right", xi_x, xi_y, right.yaw, left.x, left.y, left.yaw, robot)
-        miss_left = math.hypot(lx - xi_x, ly - xi_y)
-        miss_right = math.hypot(rx - xi_x, ry - xi_y)
         if miss_left < miss_right - 1e-6:
             return left
         if miss_right < miss_left - 1e-6:

@@ -15,7 +15,7 @@ EQUIVALENCE_S = 8.0
 def mixed_specs() -> list[RobotSpec]:
     """The mixed set: stand, step in place, straight, arcs ±, backward, Simulation A with stops, pushes,
     a given figure-eight, a turn on the spot, a side-step, a fall, robots with their own parameters, and one with the
-    stepping reflex on, pushed sideways (double- and single-support reflexes, then a fall)."""
+    stepping reflex on, pushed sideways (double- and single-support reflexes), once recovering and once falling."""
     base = mw.Parameters()
     sim_a = [mw.CommandSchedule.random(seed, duration_s=EQUIVALENCE_S, interval_s=(0.5, 1.5), speed_range=(-0.1, 0.3),
                                        curvature_range=(-2.0, 2.0), stop_at_s=6.0) for seed in (0, 1)]
@@ -47,7 +47,9 @@ def mixed_specs() -> list[RobotSpec]:
                   label="heavy"),
         RobotSpec(parameters=light, commands=sim_a[1], initial_pose=(0.0, 0.0, math.pi / 2), label="light"),
         RobotSpec(parameters=reflex, commands=mw.Command(speed=0.15),
-                  pushes=[mw.Push.from_velocity_change(3.1, 0.4, -math.pi / 2, 6.0)], label="reflex-falls"),
+                  pushes=[mw.Push.from_velocity_change(3.1, 0.4, -math.pi / 2, 6.0)], label="reflex-recovers"),
+        RobotSpec(parameters=reflex, commands=mw.Command(speed=0.15),
+                  pushes=[mw.Push.from_velocity_change(3.1, 0.5, -math.pi / 2, 6.0)], label="reflex-falls"),
     ]
 
 

@@ -120,7 +120,10 @@ def test_duration_matches_the_single_simulator():
     assert math.isnan(r.fall_time_s[0])
 
 
-def test_the_reflex_robot_takes_reflex_steps():
-    """The mixed set's reflex robot really exercises the stepping reflex (so the equivalence covers it)."""
-    events = batch_run().records[LABELS.index("reflex-falls")].events
-    assert any(e.kind == "lift-off" and e.data.get("reflex") is True for e in events)
+def test_the_reflex_robots_take_reflex_steps():
+    """The mixed set's reflex robots really exercise the stepping reflex (so the equivalence covers it):
+    both lift feet by the reflex; one recovers, the other falls."""
+    for label in ("reflex-recovers", "reflex-falls"):
+        events = batch_run().records[LABELS.index(label)].events
+        assert any(e.kind == "lift-off" and e.data.get("reflex") is True for e in events), label
+    assert not batch_run().fell[LABELS.index("reflex-recovers")]
