@@ -273,7 +273,8 @@ class Parameters:
             for f in dataclasses.fields(cls):
                 meta = f.metadata
                 rows.append({"name": f"{name}.{f.name}", "default": f.default, "unit": meta.get("unit", ""),
-                             "range": _range_text(meta) if "lo" in meta else "",
+                             "range": ("true or false" if isinstance(f.default, bool)
+                                       else _range_text(meta) if "lo" in meta else ""),
                              "doc": meta.get("doc", "")})
             out[name] = rows
         return out

@@ -223,6 +223,7 @@ class BatchEngine:
         S.progress = np.zeros((n, 2))
         S.lift_time = np.zeros((n, 2))
         S.reflex = np.zeros((n, 2), dtype=bool)
+        S.reflex_lift = np.zeros((n, 2), dtype=bool)
         S.phase = np.full(n, DOUBLE_SUPPORT, dtype=np.int64)
         S.zmp_phase = np.full(n, np.nan)
         S.com_x, S.com_y = x0.copy(), y0.copy()
@@ -586,12 +587,10 @@ class BatchEngine:
         pick = (lambda name: p[name]) if index is None else (lambda name: sub(p[name], index))
         zeta, swing, speed = pick("zeta"), pick("reflex_swing_s"), pick("max_foot_speed_m_s")
         px, py, _ = K.nearest_point(support_sole, np.full(xi_x.shape[0], 4), xi_x, xi_y)
-        ex, ey = xi_x, xi_y
-        for _ in range(2):                              # landing at ξ now, then at ξ predicted for it
-            lx, ly, _ = K.limit_to_reach(left_kicks, ex, ey, yaw, support_x, support_y, support_yaw, robot)
-            horizon = reflex_horizon_s(elapsed_s, np.hypot(lx - kick_x, ly - kick_y), swing_floor_s=swing,
-                                       max_foot_speed_m_s=speed)
-            ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=zeta, horizon_s=horizon)
+        lx, ly, _ = K.limit_to_reach(left_kicks, xi_x, xi_y, yaw, support_x, support_y, support_yaw, robot)
+        horizon = reflex_horizon_s(elapsed_s, np.hypot(lx - kick_x, ly - kick_y), swing_floor_s=swing,
+                                   max_foot_speed_m_s=speed)
+        ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=zeta, horizon_s=horizon)
         lx, ly, lyaw = K.limit_to_reach(left_kicks, ex, ey, yaw, support_x, support_y, support_yaw, robot)
         return lx, ly, lyaw, ex, ey
 
@@ -670,14 +669,8 @@ class BatchEngine:
                 reflex_left = reflex_ds & pick_left
                 reflex_right = reflex_ds & ~reflex_left
             plain = ds & ~reflex_ds
-            hold_left = hold_right = np.ones(n, dtype=bool)
-            gate = plain & reflex_on
-            if gate.any():                    # with the reflex: a sole lifts the other foot only if it holds ξ
-                margin = p["reflex_margin_m"]
-                hold_left = ~gate | (K.nearest_point(sole_left, four, xi_x, xi_y)[2] <= margin)
-                hold_right = ~gate | (K.nearest_point(sole_right, four, xi_x, xi_y)[2] <= margin)
-            lift_right = plain & in_left & hold_left & (phi_left < 0.5)   # left supports, the right foot kicks
-            lift_left = plain & ~lift_right & in_right & hold_right & (phi_right < 0.5)
+            lift_right = plain & in_left & (phi_left < 0.5)          # left supports, the right foot kicks
+            lift_left = plain & ~lift_right & in_right & (phi_right < 0.5)
             for mask, kick, phase, by_reflex in ((lift_right, RIGHT, LEFT_SUPPORT, False),
                                                  (lift_left, LEFT, RIGHT_SUPPORT, False),
                                                  (reflex_right, RIGHT, LEFT_SUPPORT, True),
@@ -691,6 +684,7 @@ class BatchEngine:
                 S.progress[mask, kick] = 0.0
                 S.lift_time[mask, kick] = t
                 S.reflex[mask, kick] = by_reflex
+                S.reflex_lift[mask, kick] = by_reflex
                 lifted_now |= mask
                 side = "left" if kick == LEFT else "right"
                 for i in np.nonzero(mask & alive)[0]:
@@ -760,9 +754,9 @@ class BatchEngine:
             ty = np.where(frozen, S.target_y[idx, ki], ty)
             tyaw = np.where(frozen, S.target_yaw[idx, ki], tyaw)
         S.target_x[idx, ki], S.target_y[idx, ki], S.target_yaw[idx, ki] = tx, ty, tyaw
-        # progress: the largest φ (not for a reflex swing, which is timed), then the swing time floors:
-        # robot.max_swing_s always, simulation.reflex_swing_s for a reflex swing
-        prog = np.where(defined & (phi > prog) & ~rflx, phi, prog)
+        # progress: the largest φ (not for a swing the reflex lifted, which is timed), then the swing
+        # time floors: robot.max_swing_s always, simulation.reflex_swing_s for a reflex swing; at most 1
+        prog = np.where(defined & (phi > prog) & ~S.reflex_lift[idx, ki], phi, prog)
         elapsed = t - S.lift_time[idx, ki]
         floor = elapsed / sub(p["max_swing_s"], idx)
         prog = np.where(floor > prog, floor, prog)
@@ -798,6 +792,7 @@ class BatchEngine:
         z = np.where(done, hover, z)
         kx, ky, kyaw = np.where(land, tx, kx), np.where(land, ty, ky), np.where(land, tyaw, kyaw)
         z = np.where(land, 0.0, z)
+        landed_reflex = rflx & land
         rflx = rflx & ~land
         S.reflex[idx, ki] = rflx
         S.foot_x[idx, ki], S.foot_y[idx, ki], S.foot_yaw[idx, ki], S.foot_z[idx, ki] = kx, ky, kyaw, z
@@ -808,7 +803,10 @@ class BatchEngine:
                 rec = self.records[S.ids[idx[j]]]
                 side = "left" if ki[j] == LEFT else "right"
                 x_, y_, yaw_ = float(tx[j]), float(ty[j]), float(tyaw[j])
-                rec.events.append(Event(t, "touch-down", side, {"x": x_, "y": y_, "yaw": yaw_}))
+                data = {"x": x_, "y": y_, "yaw": yaw_}
+                if landed_reflex[j]:
+                    data["reflex"] = True
+                rec.events.append(Event(t, "touch-down", side, data))
                 rec.footprints.append(Footprint(t, side, x_, y_, yaw_))
         S.lifted |= lifted_now
 

@@ -137,6 +137,14 @@ class PushMapResult:
         """``(D,)`` the largest Δv survived at every phase tried [m/s]."""
         return self.largest_survivable(gait).min(axis=1)
 
+    def phase_mean(self, gait: str) -> np.ndarray:
+        """``(D,)`` the largest survivable Δv averaged over the phases tried [m/s]."""
+        return self.largest_survivable(gait).mean(axis=1)
+
+    def survived_fraction(self, gait: str) -> float:
+        """Fraction of the (direction, Δv, phase) grid survived: the size of the survivable region."""
+        return float(self.survived[gait].mean())
+
     def summary(self) -> dict[str, Any]:
         """Per gait: the Δv survived in every direction and phase, and per direction (degrees)."""
         out: dict[str, Any] = {}
@@ -144,7 +152,10 @@ class PushMapResult:
             worst = self.worst_phase(g)
             out[g] = {"every_direction_m_s": float(worst.min()),
                       "per_direction_m_s": {f"{math.degrees(d):.0f}": float(v)
-                                            for d, v in zip(self.directions_rad, worst, strict=True)}}
+                                            for d, v in zip(self.directions_rad, worst, strict=True)},
+                      "phase_mean_m_s": {f"{math.degrees(d):.0f}": round(float(v), 4)
+                                         for d, v in zip(self.directions_rad, self.phase_mean(g), strict=True)},
+                      "survived_fraction": round(self.survived_fraction(g), 4)}
         return out
 
     @classmethod
@@ -304,14 +315,16 @@ def reflex_comparison_figure(paper: PushMapResult, reflex: PushMapResult, path: 
     plt, fig, axes, closed, fine, (_, b1), top = _polar_panels(paper)
     for ax, g in zip(axes, paper.gaits, strict=True):
         for res, color, label in ((paper, "tab:blue", "paper's rule"), (reflex, "tab:red", "with stepping reflex")):
-            w = res.worst_phase(g)
-            ax.plot(closed, np.append(w, w[0]), color=color, lw=2, marker="o", ms=3, label=label)
+            w, m = res.worst_phase(g), res.phase_mean(g)
+            ax.plot(closed, np.append(w, w[0]), color=color, lw=2, marker="o", ms=3, label=f"{label}: every phase")
+            ax.plot(closed, np.append(m, m[0]), color=color, lw=1.0, ls="-.", label=f"{label}: mean over phases")
         ax.plot(fine, b1, color="k", lw=1.0, ls="--", label="LIPM 1-step bound")
         ax.set_theta_zero_location("N")
         ax.set_ylim(0, top)
         ax.set_title(g, fontsize=10)
     axes[0].legend(loc="upper left", bbox_to_anchor=(-0.15, -0.05), fontsize=8, ncol=3)
-    fig.suptitle("Largest Δv [m/s] survived at every phase, by push direction (0° = forward, 90° = left)",
+    fig.suptitle("Largest Δv [m/s] survived at every phase and on average over the phases, by push direction "
+                 "(0° = forward, 90° = left)",
                  fontsize=10)
     fig.tight_layout()
     path = Path(path)
@@ -343,7 +356,12 @@ def main(argv: Sequence[str] | None = None) -> None:
             print(f"# {name}: {res.meta['robots']} robots in {res.wall_time_s:.1f} s")
             for g, s in res.summary().items():
                 per = " ".join(f"{d}:{v:.2f}" for d, v in s["per_direction_m_s"].items())
-                print(f"{name} {g}: every direction {s['every_direction_m_s']:.2f} m/s; [deg:m/s] {per}")
+                mean = " ".join(f"{d}:{v:.3f}" for d, v in s["phase_mean_m_s"].items())
+                print(f"{name} {g}: every direction {s['every_direction_m_s']:.2f} m/s; survived "
+                      f"{100 * s['survived_fraction']:.1f} % of the grid; every phase [deg:m/s] {per}; "
+                      f"mean over phases {mean}")
+            if args.data is not None:
+                res.save(args.data / name, figure=False)
         args.figure.parent.mkdir(parents=True, exist_ok=True)
         reflex_comparison_figure(runs[0], runs[1], args.figure)
         print(f"wrote {args.figure}")

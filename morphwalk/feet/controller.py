@@ -64,6 +64,7 @@ class Foot:
     progress: float = 0.0
     lift_time: float = 0.0
     reflex: bool = False
+    reflex_lift: bool = False
 
 
 class FootController:
@@ -157,8 +158,6 @@ class FootController:
                                              (self.right, self.left, RIGHT_SUPPORT)):
                     if not contains(self.sole(support), zmp_x, zmp_y, INSIDE_TOLERANCE_M):
                         continue
-                    if reflex and nearest_point(self.sole(support), xi_x, xi_y)[2] > self._reflex_margin:
-                        continue                        # the support sole alone could not hold ξ
                     phi = self._phase_in(support, c_z, zmp_u, delta_w, heading, com_x, com_y)
                     if phi == phi and phi < 0.5:
                         self.phase = phase
@@ -192,8 +191,8 @@ class FootController:
                                                                 time_s - kick.lift_time)
                     if math.hypot(rx - ex, ry - ey) < math.hypot(kick.target_x - ex, kick.target_y - ey):
                         kick.target_x, kick.target_y, kick.target_yaw = rx, ry, ryaw
-        if phi == phi and phi > kick.progress and not kick.reflex:
-            kick.progress = phi                         # a reflex swing is timed, not phased
+        if phi == phi and phi > kick.progress and not kick.reflex_lift:
+            kick.progress = phi                         # a swing lifted by the reflex is timed, not phased
         elapsed = time_s - kick.lift_time
         floor = elapsed / self._max_swing
         if floor > kick.progress:
@@ -223,10 +222,12 @@ class FootController:
             if (math.hypot(kick.target_x - kick.x, kick.target_y - kick.y) <= 1e-12
                     and abs(wrap_angle(kick.target_yaw - kick.yaw)) <= 1e-12):
                 kick.x, kick.y, kick.yaw, kick.z = kick.target_x, kick.target_y, kick.target_yaw, 0.0
-                kick.reflex = False
                 self.phase = DOUBLE_SUPPORT
-                events.append(Event(time_s, "touch-down", kick.side,
-                                    {"x": kick.x, "y": kick.y, "yaw": kick.yaw}))
+                data: dict[str, object] = {"x": kick.x, "y": kick.y, "yaw": kick.yaw}
+                if kick.reflex:
+                    data["reflex"] = True
+                kick.reflex = False
+                events.append(Event(time_s, "touch-down", kick.side, data))
                 return events
             kick.z = self._hover                           # late: skim the floor until on target
             return events
@@ -243,12 +244,10 @@ class FootController:
         :func:`limit_to_reach`. Returns ``(x, y, yaw)`` of the landing and the predicted ξ."""
         robot = self.parameters.robot
         px, py, _ = nearest_point(self.sole(support), xi_x, xi_y)
-        ex, ey = xi_x, xi_y
-        for _ in range(2):                              # landing at ξ now, then at ξ predicted for it
-            lx, ly, lyaw = limit_to_reach(kick.side, ex, ey, yaw, support.x, support.y, support.yaw, robot)
-            horizon = reflex_horizon_s(elapsed_s, math.hypot(lx - kick.x, ly - kick.y),
-                                       swing_floor_s=self._reflex_swing, max_foot_speed_m_s=robot.max_foot_speed_m_s)
-            ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=self._zeta, horizon_s=horizon)
+        lx, ly, _ = limit_to_reach(kick.side, xi_x, xi_y, yaw, support.x, support.y, support.yaw, robot)
+        horizon = reflex_horizon_s(elapsed_s, math.hypot(lx - kick.x, ly - kick.y), swing_floor_s=self._reflex_swing,
+                                   max_foot_speed_m_s=robot.max_foot_speed_m_s)
+        ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=self._zeta, horizon_s=horizon)
         lx, ly, lyaw = limit_to_reach(kick.side, ex, ey, yaw, support.x, support.y, support.yaw, robot)
         return lx, ly, lyaw, ex, ey
 
@@ -278,6 +277,7 @@ class FootController:
         kick.progress = 0.0
         kick.lift_time = time_s
         kick.reflex = reflex
+        kick.reflex_lift = reflex
         data: dict[str, object] = {"x": kick.x, "y": kick.y}
         if reflex:
             data["reflex"] = True

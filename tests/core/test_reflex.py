@@ -17,6 +17,11 @@ def _reflex_lifts(result: mw.SimulationResult) -> list[mw.Event]:
     return [e for e in result.events if e.kind == "lift-off" and e.data.get("reflex")]
 
 
+def _reflex_steps(result: mw.SimulationResult) -> list[mw.Event]:
+    """Touch-downs of reflex steps (lifted by the reflex or turned into one in the air)."""
+    return [e for e in result.events if e.kind == "touch-down" and e.data.get("reflex")]
+
+
 def _swings(result: mw.SimulationResult) -> list[float]:
     """Durations [s] from each lift-off to the next touch-down of the same foot."""
     out, lifted = [], {}
@@ -47,7 +52,7 @@ def test_reflex_leaves_undisturbed_walking_alone(command):
     on = off.with_overrides({"simulation.stepping_reflex": True})
     a, b = mw.Simulator(off, command).run(5.0), mw.Simulator(on, command).run(5.0)
     assert [(f.x, f.y, f.yaw) for f in a.footprints] == [(f.x, f.y, f.yaw) for f in b.footprints]
-    assert not _reflex_lifts(b)
+    assert not _reflex_lifts(b) and not _reflex_steps(b)
 
 
 def test_swing_time_floor_ends_every_swing():
@@ -71,18 +76,35 @@ def test_reflex_steps_keep_the_zmp_inside_and_the_feet_apart():
     assert feet_overlap_samples(r) == []
 
 
-def test_reflex_survives_a_push_the_papers_rule_does_not():
-    """Walking 0.15 m/s, pushed straight backward by Δv = 0.4 m/s at a touch-down (push map phase 0,
-    docs/pushmap.md): the paper's rule falls, the reflex lifts a foot at once and survives, with the
-    ZMP in the support region and the soles apart. (No *lateral* push of the default push-map grid is
-    survived only with the reflex; see docs/pushmap.md.)"""
+@pytest.mark.parametrize(("direction_rad", "time_s", "delta_v"),
+                         [(-math.pi, 4.252, 0.4), (-math.pi / 2, 4.304, 0.4), (-math.pi / 2, 4.304, 0.45)],
+                         ids=["backward", "right-0.40", "right-0.45"])
+def test_reflex_survives_pushes_the_papers_rule_does_not(direction_rad, time_s, delta_v):
+    """Walking 0.15 m/s, pushed for 0.1 s straight backward at a touch-down (push map phase 0) or to the
+    right 52 ms after it (phase 1/8; docs/pushmap.md): the paper's rule falls, the reflex survives, with
+    the ZMP in the support region and the soles apart."""
     off = mw.Parameters()
     on = off.with_overrides({"simulation.stepping_reflex": True})
-    push = [mw.Push.from_velocity_change(4.252, 0.4, -math.pi, off.robot.mass_kg, 0.1)]
-    paper = mw.Simulator(off, WALK, pushes=push).run(7.3)
-    reflex = mw.Simulator(on, WALK, pushes=push).run(7.3)
+    push = [mw.Push.from_velocity_change(time_s, delta_v, direction_rad, off.robot.mass_kg, 0.1)]
+    paper = mw.Simulator(off, WALK, pushes=push).run(time_s + 3.0)
+    reflex = mw.Simulator(on, WALK, pushes=push).run(time_s + 3.0)
     assert paper.fell
     assert not reflex.fell
-    assert _reflex_lifts(reflex)
+    assert _reflex_steps(reflex)
     assert float(np.max(zmp_distance_outside_support(reflex))) <= 1e-9
     assert feet_overlap_samples(reflex) == []
+
+
+def test_reflex_step_lands_where_the_capture_point_will_be():
+    """The reflex landing aims at the capture point predicted for its touch-down: ξ(T) = p + (ξ − p)e^{ωT}."""
+    from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
+
+    omega = mw.Parameters().controller.zeta
+    x, y = predicted_capture_point(0.10, -0.02, 0.05, 0.0, omega=omega, horizon_s=0.2)
+    assert (x, y) == pytest.approx((0.05 + 0.05 * math.exp(0.2 * omega), -0.02 * math.exp(0.2 * omega)), abs=1e-15)
+    assert predicted_capture_point(0.1, 0.2, 0.1, 0.2, omega=omega, horizon_s=5.0) == (0.1, 0.2)   # ξ on p stays
+    xs, ys = predicted_capture_point(np.array([0.1, 0.2]), np.zeros(2), 0.0, 0.0, omega=omega, horizon_s=np.zeros(2))
+    assert xs.tolist() == [0.1, 0.2] and ys.tolist() == [0.0, 0.0]
+    assert reflex_horizon_s(0.1, 0.05, swing_floor_s=0.25, max_foot_speed_m_s=1.0) == pytest.approx(0.15)
+    assert reflex_horizon_s(0.1, 0.3, swing_floor_s=0.25, max_foot_speed_m_s=1.0) == pytest.approx(0.3)
+    assert reflex_horizon_s(0.4, 0.0, swing_floor_s=0.25, max_foot_speed_m_s=1.0) == 0.0   # time is up
