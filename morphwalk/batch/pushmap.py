@@ -189,8 +189,6 @@ class PushMapResult:
     def figure(self, path: str | Path) -> Path:
         """Polar figure: largest survivable Δv per direction (worst and best phase) and the LIPM bounds."""
         plt, fig, axes, closed, fine, (b0, b1), top = _polar_panels(self)
-        titles = {"standing": "standing", "stepping": "stepping in place",
-                  "walking": f"walking {self.speed_m_s:g} m/s, κ = {self.curvature_1_m:g} 1/m"}
         for ax, g in zip(axes, self.gaits, strict=True):
             lv = self.largest_survivable(g)
             worst, best = lv.min(axis=1), lv.max(axis=1)
@@ -200,17 +198,9 @@ class PushMapResult:
                     label="survived at every phase")
             ax.plot(fine, b1, color="k", lw=1.2, ls="--", label="LIPM 1-step bound (same reach)")
             ax.plot(fine, b0, color="0.5", lw=1.0, ls=":", label="LIPM 0-step bound")
-            ax.set_theta_zero_location("N")
-            ax.set_ylim(0, top)
-            ax.set_title(titles[g], fontsize=10)
-        axes[0].legend(loc="upper left", bbox_to_anchor=(-0.15, -0.05), fontsize=8, ncol=2)
-        fig.suptitle(f"Largest survivable Δv [m/s] by push direction (0° = forward, 90° = left); "
-                     f"push {self.push_duration_s:g} s", fontsize=10)
-        fig.tight_layout()
-        path = Path(path)
-        fig.savefig(path)
-        plt.close(fig)
-        return path
+        return _finish_panels(plt, fig, axes, self, top, path,
+                              f"Largest survivable Δv [m/s] by push direction (0° = forward, 90° = left); "
+                              f"push {self.push_duration_s:g} s, {len(self.phases)} phases per step")
 
 
 def _reference_times(gait: str, command: Command, parameters: Parameters, phases: np.ndarray,
@@ -300,13 +290,36 @@ def _polar_panels(result: PushMapResult) -> tuple[Any, Any, np.ndarray, np.ndarr
     import matplotlib.pyplot as plt
 
     n = len(result.gaits)
-    fig, axes = plt.subplots(1, n, subplot_kw={"projection": "polar"}, figsize=(4.6 * n, 4.9), dpi=110)
+    fig, axes = plt.subplots(1, n, subplot_kw={"projection": "polar"}, figsize=(4.2 * n, 5.0), dpi=110)
     axes = np.atleast_1d(axes)
     closed = np.append(result.directions_rad, result.directions_rad[0])
     fine = np.linspace(-math.pi, math.pi, 361)
     bounds = one_step_capture_bound(fine, result.parameters, result.push_duration_s)
     top = max(float(bounds[1].max()), float(result.delta_v_m_s.max())) * 1.02
     return plt, fig, axes, closed, fine, bounds, top
+
+
+def _finish_panels(plt: Any, fig: Any, axes: np.ndarray, result: PushMapResult, top: float, path: str | Path,
+                   title: str) -> Path:
+    """Orientation (0° = forward at the top, 90° = left), radial ticks, gait titles, one legend below."""
+    titles = {"standing": "standing", "stepping": "stepping in place",
+              "walking": f"walking {result.speed_m_s:g} m/s, κ = {result.curvature_1_m:g} 1/m"}
+    ticks = [t for t in (0.25, 0.5, 0.75, 1.0, 1.25, 1.5) if t < top]
+    for ax, g in zip(axes, result.gaits, strict=True):
+        ax.set_theta_zero_location("N")
+        ax.set_ylim(0, top)
+        ax.set_rticks(ticks)
+        ax.set_rlabel_position(112.5)
+        ax.tick_params(labelsize=8)
+        ax.set_title(titles[g], fontsize=10, pad=14)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 3), fontsize=8, frameon=False)
+    fig.suptitle(title + "; radius: Δv [m/s]", fontsize=10)
+    fig.tight_layout(rect=(0, 0.1, 1, 0.95))
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
 
 
 def reflex_comparison_figure(paper: PushMapResult, reflex: PushMapResult, path: str | Path) -> Path:
@@ -319,18 +332,9 @@ def reflex_comparison_figure(paper: PushMapResult, reflex: PushMapResult, path: 
             ax.plot(closed, np.append(w, w[0]), color=color, lw=2, marker="o", ms=3, label=f"{label}: every phase")
             ax.plot(closed, np.append(m, m[0]), color=color, lw=1.0, ls="-.", label=f"{label}: mean over phases")
         ax.plot(fine, b1, color="k", lw=1.0, ls="--", label="LIPM 1-step bound")
-        ax.set_theta_zero_location("N")
-        ax.set_ylim(0, top)
-        ax.set_title(g, fontsize=10)
-    axes[0].legend(loc="upper left", bbox_to_anchor=(-0.15, -0.05), fontsize=8, ncol=3)
-    fig.suptitle("Largest Δv [m/s] survived at every phase and on average over the phases, by push direction "
-                 "(0° = forward, 90° = left)",
-                 fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _finish_panels(plt, fig, axes, paper, top, path,
+                          "Largest Δv [m/s] survived at every phase and on average over the phases, by push "
+                          f"direction (0° = forward, 90° = left); {len(paper.phases)} phases per step")
 
 
 def main(argv: Sequence[str] | None = None) -> None:

@@ -57,3 +57,45 @@ def test_bad_grids_are_refused():
         push_map(gaits=("standing",), delta_v_m_s=[0.2, 0.1])
     with pytest.raises(mw.ParameterError, match="gait = 'running' is not known"):
         push_map(gaits=("running",))
+
+
+def _synthetic(survived: np.ndarray) -> PushMapResult:
+    dirs = np.array([0.0, math.pi / 2])
+    b0, b1 = one_step_capture_bound(dirs)
+    return PushMapResult(("walking",), dirs, np.array([0.1, 0.2, 0.3]), np.array([0.0, 0.5]), {"walking": survived},
+                         0.15, 0.0, 0.1, b0, b1)
+
+
+def test_phase_mean_and_survived_fraction():
+    """Largest survivable Δv counts only unbroken survival from the smallest Δv; the fraction is of the grid."""
+    ok = np.zeros((2, 3, 2), dtype=bool)
+    ok[0, :, 0] = True                 # forward, phase 0: every Δv
+    ok[0, 0, 1] = ok[0, 2, 1] = True   # forward, phase ½: 0.1, then a fall at 0.2 (0.3 does not count)
+    ok[1, :2, 0] = True                # left, phase 0: up to 0.2; phase ½: nothing
+    res = _synthetic(ok)
+    assert res.largest_survivable("walking").tolist() == [[0.3, 0.1], [0.2, 0.0]]
+    assert res.worst_phase("walking").tolist() == [0.1, 0.0]
+    assert res.phase_mean("walking") == pytest.approx([0.2, 0.1])
+    assert res.survived_fraction("walking") == pytest.approx(7 / 12)
+    summary = res.summary()["walking"]
+    assert summary["survived_fraction"] == 0.5833 and summary["phase_mean_m_s"] == {"0": 0.2, "90": 0.1}
+
+
+def test_reflex_comparison_figure(tmp_path):
+    from morphwalk.batch.pushmap import reflex_comparison_figure
+
+    ok = np.ones((2, 3, 2), dtype=bool)
+    path = reflex_comparison_figure(_synthetic(~ok), _synthetic(ok), tmp_path / "cmp.png")
+    assert path.stat().st_size > 10_000
+
+
+def test_the_reflex_enlarges_the_walking_map():
+    """Walking 0.15 m/s, pushed at a touch-down (phase 0) and half a step later, backward / right / forward /
+    left by Δv 0.25 and 0.4 m/s: the paper's rule falls from the backward 0.4 and the rightward 0.25 at
+    phase 0 (docs/pushmap.md); the stepping reflex survives every cell."""
+    kwargs = {"gaits": ("walking",), "directions": 4, "phases": 2, "delta_v_m_s": [0.25, 0.4], "workers": 1}
+    paper, reflex = (push_map(reflex=flag, **kwargs).survived["walking"] for flag in (False, True))
+    back, right = 0, 1                                       # directions −180°, −90°
+    assert not paper[back, 1, 0] and not paper[right, 0, 0]
+    assert paper.sum() == paper.size - 2
+    assert reflex.all()
