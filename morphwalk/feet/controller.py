@@ -8,21 +8,27 @@ The progress is also at least the time since lift-off over ``robot.max_swing_s``
 even when φ stays undefined (|c_Z| no longer reaches the inner edge).
 
 Stepping reflex (beyond the paper, ``simulation.stepping_reflex``, off by default): with ξ = p + v/ζ
-the capture point, while walking or stepping (not standing)
+the capture point and ξ̂ = p* + (ξ − p*) e^{ζT} where it will be T from now with the ZMP held at the
+point p* of the support nearest ξ (:mod:`morphwalk.feet.reflex`), while walking or stepping (not
+standing):
 
-* in double support, when ξ is more than ``simulation.reflex_margin_m`` outside the hull of the two
-  soles, a foot lifts at once, whatever the ZMP phase says (the lift-off event carries
-  ``{"reflex": True}``): the one that can land nearer ξ within the reach box of the other foot (a
-  lateral ξ beyond one foot is reachable only by that foot: the feet do not cross), and on a tie
-  (both reach ξ, e.g. a forward push) the one farther from ξ;
-* in single support, when ξ is more than the margin outside the hull of the support sole and the
-  sole at the paper's landing target, the swing becomes a reflex swing until it lands: its target is
-  ξ (yaw from the paper's rule) clipped by :func:`limit_to_reach` when that lands nearer ξ than the
-  paper's target (a foot on the wrong side of ξ keeps the paper's target and just lands soon); its progress
-  no longer follows φ but time: it grows as the time since lift-off over ``simulation.reflex_swing_s`` (never back),
-  so a reflex step lasts at least that long (no chattering lift/land) and lands as soon as that
-  floor and the foot speed allow; it keeps off the floor (at least the hover height) until down.
-  The foot speed and yaw rate bounds hold as for any swing.
+* in double support, when ξ̂ for T = ``simulation.reflex_swing_s`` is more than
+  ``simulation.reflex_margin_m`` outside the hull of the two soles (that is, ξ has left the hull by
+  more than the margin times e^{−ζT}), a foot lifts at once, whatever the ZMP phase says (the lift-off
+  event carries ``{"reflex": True}``): the one whose reflex step leaves ξ̂ nearer the new support
+  region (support sole and landing sole; a lateral ξ beyond one foot is reachable only by that foot:
+  the feet do not cross), and on a tie (both contain it, e.g. a forward push) the one farther from ξ;
+* in single support, when ξ̂ at the time the swing could land (the rest of the reflex swing time, or
+  the time to the paper's target at the foot speed bound) is more than the margin outside the hull of
+  the support sole and the sole at the paper's landing target, the swing becomes a reflex swing until
+  it lands: its target is ξ̂ (yaw from the paper's rule) clipped by :func:`limit_to_reach`, when that
+  lands nearer ξ̂ than the paper's target (a foot on the wrong side keeps the paper's target), and it
+  is frozen once the swing's progress reaches 1, so the foot can land;
+* the progress of a reflex swing is at least the time since lift-off over ``simulation.reflex_swing_s``
+  (never back); a swing the reflex lifted follows time only (no chattering lift/land), a paper swing
+  turned into a reflex swing keeps its φ progress too. A reflex swing keeps off the floor (at least
+  the hover height) until down, and its touch-down event carries ``{"reflex": True}``. The foot speed
+  and yaw rate bounds hold as for any swing.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from morphwalk import SimulationResult
-from morphwalk.scenarios import builtin_names, load_scenario
+from morphwalk.scenarios import builtin_names, load_scenario, parse_override
 
 _RESULTS: dict[str, SimulationResult] = {}
 
@@ -97,3 +97,12 @@ def test_sim_b_survives_its_pushes() -> None:
     result = _run("sim-b")
     assert len(result.events_of("push")) == 7
     assert result.metrics()["distance_m"] > 4.0
+
+
+def test_push_reflex_survives_with_the_reflex_and_falls_without_it() -> None:
+    """push-reflex: the stepping reflex takes reflex steps and survives; the paper's rule alone falls."""
+    result = _run("push-reflex")
+    assert not result.fell
+    assert any(e.kind == "touch-down" and e.data.get("reflex") for e in result.events)
+    scenario = load_scenario("push-reflex", overrides=[parse_override("simulation.stepping_reflex=false")])
+    assert scenario.simulator().run(scenario.duration_s).fell
