@@ -1,6 +1,6 @@
 """Fall rate over random command sequences inside the envelope, from the batch engine.
 
-Run: nice -n 10 python scripts/fall_rate.py [--sequences 1000] [--duration 60] [--seed0 0]
+Run: nice -n 10 python scripts/fall_rate.py [--sequences 1000] [--duration 60] [--seed0 0] [--reflex]
 
 Each sequence: speed v ∈ [−0.3, 0.3] m/s and curvature |κ| ≤ 3 1/m, a new command every 0.5–3 s,
 then a stop 4 s before the end (``morphwalk.batch.robustness.sequence``). Prints the fall rate and,
@@ -17,6 +17,7 @@ import time
 
 from morphwalk.batch import BatchSimulator
 from morphwalk.batch.robustness import check_invariants, sequence_specs
+from morphwalk.parameters import Parameters
 
 
 def main() -> None:
@@ -26,15 +27,18 @@ def main() -> None:
     ap.add_argument("--seed0", type=int, default=0, help="first seed (seeds seed0 .. seed0+sequences-1)")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--monitor-every", type=int, default=5, help="invariant checks every this many steps")
+    ap.add_argument("--reflex", action="store_true", help="with simulation.stepping_reflex on (beyond the paper)")
     args = ap.parse_args()
     seeds = list(range(args.seed0, args.seed0 + args.sequences))
-    specs = sequence_specs(seeds, args.duration)
+    params = Parameters().with_overrides({"simulation.stepping_reflex": True}) if args.reflex else Parameters()
+    specs = sequence_specs(seeds, args.duration, params)
     t0 = time.perf_counter()
     result = BatchSimulator(specs, workers=args.workers).run(args.duration, monitor_every=args.monitor_every)
     wall = time.perf_counter() - t0
     report = check_invariants(result)
     print(f"# {args.sequences} sequences × {args.duration:g} s (seeds {seeds[0]}–{seeds[-1]}), "
-          f"v ∈ [−0.3, 0.3] m/s, |κ| ≤ 3 1/m, changes every 0.5–3 s, stop at {args.duration - 4:g} s")
+          f"v ∈ [−0.3, 0.3] m/s, |κ| ≤ 3 1/m, changes every 0.5–3 s, stop at {args.duration - 4:g} s"
+          + (", stepping reflex on" if args.reflex else ""))
     print(f"# {result.robot_steps:,} robot-steps in {wall:.1f} s ({result.robot_steps / wall:,.0f} robot-steps/s)")
     print(f"fall rate: {len(report.falls)}/{report.robots} = {report.fall_rate:.4f}")
     print(f"max ZMP outside the support region: {report.max_zmp_outside_support_m:.3g} m")

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,6 +46,7 @@ from morphwalk.commands import Command
 from morphwalk.errors import ParameterError
 from morphwalk.parameters import Parameters
 from morphwalk.pushes import Push
+from morphwalk.results import atomic_write_text
 
 from .simulator import BatchSimulator
 from .spec import RobotSpec
@@ -176,12 +178,14 @@ class PushMapResult:
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         written = [out / "pushmap.npz", out / "pushmap.json"]
-        np.savez_compressed(written[0], directions_rad=self.directions_rad, delta_v_m_s=self.delta_v_m_s,
+        tmp = out / ".pushmap.npz.tmp.npz"                 # each file appears whole or not at all
+        np.savez_compressed(tmp, directions_rad=self.directions_rad, delta_v_m_s=self.delta_v_m_s,
                             phases=self.phases, **{f"survived_{g}": v for g, v in self.survived.items()},
                             bound_zero_step_m_s=self.bound_zero_step_m_s, bound_one_step_m_s=self.bound_one_step_m_s)
-        written[1].write_text(json.dumps({"speed_m_s": self.speed_m_s, "curvature_1_m": self.curvature_1_m,
-                                          "push_duration_s": self.push_duration_s, **self.meta,
-                                          "largest_survivable": self.summary()}, indent=1), encoding="utf-8")
+        os.replace(tmp, written[0])
+        atomic_write_text(written[1], json.dumps({"speed_m_s": self.speed_m_s, "curvature_1_m": self.curvature_1_m,
+                                                  "push_duration_s": self.push_duration_s, **self.meta,
+                                                  "largest_survivable": self.summary()}, indent=1))
         if figure:
             written.append(self.figure(out / "pushmap.png"))
         return written
@@ -317,8 +321,10 @@ def _finish_panels(plt: Any, fig: Any, axes: np.ndarray, result: PushMapResult, 
     fig.suptitle(title + "; radius: Δv [m/s]", fontsize=10)
     fig.tight_layout(rect=(0, 0.1, 1, 0.95))
     path = Path(path)
-    fig.savefig(path)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    fig.savefig(tmp)
     plt.close(fig)
+    os.replace(tmp, path)
     return path
 
 

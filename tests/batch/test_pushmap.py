@@ -45,6 +45,7 @@ def test_capture_bounds_follow_the_formula():
 def test_save_writes_data_and_a_figure(tmp_path):
     written = small_map().save(tmp_path)
     assert [p.name for p in written] == ["pushmap.npz", "pushmap.json", "pushmap.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pushmap.json", "pushmap.npz", "pushmap.png"]  # no temp
     data = np.load(tmp_path / "pushmap.npz")
     assert data["survived_standing"].shape == (4, 2, 1)
     assert (tmp_path / "pushmap.png").stat().st_size > 10_000
