@@ -10,6 +10,7 @@ import pytest
 
 from morphwalk.batch import BatchSimulator
 from morphwalk.batch.robustness import check_invariants, sequence, sequence_specs
+from morphwalk.parameters import Parameters
 
 LONG = os.environ.get("MORPHWALK_LONG") == "1"
 
@@ -27,6 +28,13 @@ def test_short_form_keeps_every_invariant():
     assert report.max_zmp_outside_support_m < 1e-9
     assert report.feet_overlap_robots == []
     assert report.airborne_robots == []
+
+
+def test_short_form_with_the_stepping_reflex_keeps_every_invariant():
+    """The same sequences (10 of them) with the stepping reflex on: no fall, ZMP in S, soles apart, at rest."""
+    params = Parameters().with_overrides({"simulation.stepping_reflex": True})
+    report = check_invariants(BatchSimulator(sequence_specs(range(10), 20.0, params)).run(20.0, monitor_every=2))
+    assert report.ok, report
 
 
 def test_short_form_never_hangs_in_single_support():
