@@ -642,32 +642,47 @@ class BatchEngine:
             reflex_right = np.zeros(n, dtype=bool)
             reflex_left = np.zeros(n, dtype=bool)
             if reflex_ds.any():               # stepping reflex: ξ out of the double-support hull
-                hull, count = K.convex_hull(np.concatenate([sole_left, sole_right], axis=1),
-                                            np.ones((n, 8), dtype=bool))
-                hx, hy, _ = K.nearest_point(hull, count, xi_x, xi_y)
-                ex, ey = predicted_capture_point(xi_x, xi_y, hx, hy, omega=zeta_all, horizon_s=p["reflex_swing_s"])
-                reflex_ds &= np.hypot(ex - hx, ey - hy) > p["reflex_margin_m"]
-                # FootController._reflex_foot: the step that leaves the predicted ξ nearer the new
-                # support region; on a tie the foot farther from ξ
-                fx_, fy_, fyaw = S.foot_x, S.foot_y, S.foot_yaw
-                zero = np.zeros(n)
-                miss = []
-                for kick, sole_support in ((LEFT, sole_right), (RIGHT, sole_left)):
-                    sup = 1 - kick
-                    lx, ly, lyaw, ex, ey = self._reflex_landing(
-                        np.full(n, kick == LEFT), fx_[:, kick], fy_[:, kick], fyaw[:, kick], sole_support,
-                        fx_[:, sup], fy_[:, sup], fyaw[:, sup], xi_x, xi_y, zero, p.robot(), p)
-                    landing = K.sole_corners(lx, ly, lyaw, p["sole_length_m"], p["sole_width_m"])
-                    hull, count = K.convex_hull(np.concatenate([sole_support, landing], axis=1),
-                                                np.ones((n, 8), dtype=bool))
-                    miss.append(K.nearest_point(hull, count, ex, ey)[2])
-                miss_left, miss_right = miss
-                d_left = np.hypot(fx_[:, LEFT] - xi_x, fy_[:, LEFT] - xi_y)
-                d_right = np.hypot(fx_[:, RIGHT] - xi_x, fy_[:, RIGHT] - xi_y)
-                pick_left = np.where(miss_left < miss_right - 1e-6, True,
-                                     np.where(miss_right < miss_left - 1e-6, False, d_left > d_right))
-                reflex_left = reflex_ds & pick_left
-                reflex_right = reflex_ds & ~reflex_left
+                # the hull is at least as near ξ as either sole: only robots whose ξ is farther than the
+                # trigger distance margin·e^{−ζT} from both soles need the hull (an exact shortcut)
+                margin, swing = p["reflex_margin_m"], p["reflex_swing_s"]
+                near = np.minimum(K.nearest_point(sole_left, four, xi_x, xi_y)[2],
+                                  K.nearest_point(sole_right, four, xi_x, xi_y)[2])
+                cand = np.nonzero(reflex_ds & (near > margin * np.exp(-zeta_all * swing)))[0]
+                reflex_ds = np.zeros(n, dtype=bool)
+                if cand.shape[0]:
+                    sl, sr = sole_left[cand], sole_right[cand]
+                    hull, count = K.convex_hull(np.concatenate([sl, sr], axis=1),
+                                                np.ones((cand.shape[0], 8), dtype=bool))
+                    cx_, cy_ = xi_x[cand], xi_y[cand]
+                    hx, hy, _ = K.nearest_point(hull, count, cx_, cy_)
+                    ex, ey = predicted_capture_point(cx_, cy_, hx, hy, omega=sub(zeta_all, cand),
+                                                     horizon_s=sub(swing, cand))
+                    reflex_ds[cand] = np.hypot(ex - hx, ey - hy) > sub(margin, cand)
+                trig = np.nonzero(reflex_ds)[0]
+                if trig.shape[0]:
+                    # FootController._reflex_foot: the step that leaves the predicted ξ nearer the new
+                    # support region; on a tie the foot farther from ξ
+                    fx_, fy_, fyaw = S.foot_x[trig], S.foot_y[trig], S.foot_yaw[trig]
+                    tx_, ty_ = xi_x[trig], xi_y[trig]
+                    reach = {k: sub(v, trig) for k, v in p.robot().items()}
+                    m = trig.shape[0]
+                    miss = []
+                    for kick, sole_support in ((LEFT, sole_right[trig]), (RIGHT, sole_left[trig])):
+                        sup = 1 - kick
+                        lx, ly, lyaw, ex, ey = self._reflex_landing(
+                            np.full(m, kick == LEFT), fx_[:, kick], fy_[:, kick], fyaw[:, kick], sole_support,
+                            fx_[:, sup], fy_[:, sup], fyaw[:, sup], tx_, ty_, np.zeros(m), reach, p, trig)
+                        landing = K.sole_corners(lx, ly, lyaw, reach["sole_length_m"], reach["sole_width_m"])
+                        hull, count = K.convex_hull(np.concatenate([sole_support, landing], axis=1),
+                                                    np.ones((m, 8), dtype=bool))
+                        miss.append(K.nearest_point(hull, count, ex, ey)[2])
+                    miss_left, miss_right = miss
+                    d_left = np.hypot(fx_[:, LEFT] - tx_, fy_[:, LEFT] - ty_)
+                    d_right = np.hypot(fx_[:, RIGHT] - tx_, fy_[:, RIGHT] - ty_)
+                    pick_left = np.where(miss_left < miss_right - 1e-6, True,
+                                         np.where(miss_right < miss_left - 1e-6, False, d_left > d_right))
+                    reflex_left[trig] = pick_left
+                    reflex_right[trig] = ~pick_left
             plain = ds & ~reflex_ds
             lift_right = plain & in_left & (phi_left < 0.5)          # left supports, the right foot kicks
             lift_left = plain & ~lift_right & in_right & (phi_right < 0.5)
@@ -734,15 +749,22 @@ class BatchEngine:
             q_r = {name: sub(p[name], idx) for name in ("reflex_margin_m", "reflex_swing_s", "max_foot_speed_m_s")}
             check = on & ~rflx
             if check.any():
+                four_ss = np.full(idx.shape[0], 4)
                 planned = K.sole_corners(tx, ty, tyaw, robot["sole_length_m"], robot["sole_width_m"])
-                px, py, _ = K.nearest_point(support_sole, np.full(idx.shape[0], 4), xi_x[idx], xi_y[idx])
+                px, py, _ = K.nearest_point(support_sole, four_ss, xi_x[idx], xi_y[idx])
                 horizon = reflex_horizon_s(elapsed, np.hypot(tx - kx0, ty - ky0), swing_floor_s=q_r["reflex_swing_s"],
                                            max_foot_speed_m_s=q_r["max_foot_speed_m_s"])
                 ex, ey = predicted_capture_point(xi_x[idx], xi_y[idx], px, py, omega=q["zeta"], horizon_s=horizon)
-                hull, count = K.convex_hull(np.concatenate([support_sole, planned], axis=1),
-                                            np.ones((idx.shape[0], 8), dtype=bool))
-                _, _, d_xi = K.nearest_point(hull, count, ex, ey)
-                rflx = rflx | (check & (d_xi > q_r["reflex_margin_m"]))
+                # ξ̂ lies on the ray from p* through ξ, so p* is its nearest support point too; the hull is
+                # needed only where ξ̂ is beyond the margin from both soles (an exact shortcut)
+                near = np.minimum(np.hypot(ex - px, ey - py), K.nearest_point(planned, four_ss, ex, ey)[2])
+                cand = np.nonzero(check & (near > q_r["reflex_margin_m"]))[0]
+                if cand.shape[0]:
+                    hull, count = K.convex_hull(np.concatenate([support_sole[cand], planned[cand]], axis=1),
+                                                np.ones((cand.shape[0], 8), dtype=bool))
+                    _, _, d_xi = K.nearest_point(hull, count, ex[cand], ey[cand])
+                    rflx = rflx.copy()
+                    rflx[cand] |= d_xi > sub(q_r["reflex_margin_m"], cand)
             go = on & rflx & ~frozen
             if go.any():
                 rx, ry, ryaw, ex, ey = self._reflex_landing(left_kicks, kx0, ky0, tyaw, support_sole, sx, sy, syaw,
