@@ -739,7 +739,7 @@ class BatchEngine:
         # stepping reflex: a swing whose planned support region misses the predicted ξ steps towards
         # where ξ will be at its touch-down; a reflex step keeps its target once its time is up
         on = reflex_on[idx]
-        rflx = S.reflex[idx, ki]
+        rflx = S.reflex[idx, ki]                                   # a copy (fancy indexing)
         frozen = rflx & (prog >= 1.0)
         if on.any():
             sx, sy, syaw = S.foot_x[idx, si], S.foot_y[idx, si], S.foot_yaw[idx, si]
@@ -763,7 +763,6 @@ class BatchEngine:
                     hull, count = K.convex_hull(np.concatenate([support_sole[cand], planned[cand]], axis=1),
                                                 np.ones((cand.shape[0], 8), dtype=bool))
                     _, _, d_xi = K.nearest_point(hull, count, ex[cand], ey[cand])
-                    rflx = rflx.copy()
                     rflx[cand] |= d_xi > sub(q_r["reflex_margin_m"], cand)
             go = on & rflx & ~frozen
             if go.any():
