@@ -6,7 +6,7 @@ Writes ``docs/images/tracking-grid.png``, ``docs/images/tracking-step.png`` and 
 
 Run from the repository root::
 
-    nice -n 10 /work/venv/bin/python scripts/tracking_figures.py
+    nice -n 10 python scripts/tracking_figures.py
 """
 
 from __future__ import annotations
