@@ -578,15 +578,15 @@ class BatchEngine:
             reasons[i] = (f"the capture point stayed more than {sub(cp_margin, i):g} m outside the "
                           f"support region for {sub(fall_time, i):g} s")
 
-    def _reflex_landing(self, left_kicks: Array, kick_x: Array, kick_y: Array, yaw: Array, support_sole: Array,
+    def _reflex_landing(self, left_kicks: Array, kick_x: Array, kick_y: Array, yaw: Array, px: Array, py: Array,
                         support_x: Array, support_y: Array, support_yaw: Array, xi_x: Array, xi_y: Array,
                         elapsed_s: Array, robot: dict[str, Any], p: ParameterTable,
                         index: Array | None = None) -> tuple[Array, Array, Array, Array, Array]:
         """``FootController._reflex_landing``: landing ``(x, y, yaw)`` of reflex steps and the capture
-        point predicted at their touch-down (for the robots at ``index``, default all)."""
+        point predicted at their touch-down with the ZMP held at ``(px, py)``, the support sole's point
+        nearest ξ (for the robots at ``index``, default all)."""
         pick = (lambda name: p[name]) if index is None else (lambda name: sub(p[name], index))
         zeta, swing, speed = pick("zeta"), pick("reflex_swing_s"), pick("max_foot_speed_m_s")
-        px, py, _ = K.nearest_point(support_sole, np.full(xi_x.shape[0], 4), xi_x, xi_y)
         lx, ly, _ = K.limit_to_reach(left_kicks, xi_x, xi_y, yaw, support_x, support_y, support_yaw, robot)
         horizon = reflex_horizon_s(elapsed_s, np.hypot(lx - kick_x, ly - kick_y), swing_floor_s=swing,
                                    max_foot_speed_m_s=speed)
@@ -669,8 +669,9 @@ class BatchEngine:
                     miss = []
                     for kick, sole_support in ((LEFT, sole_right[trig]), (RIGHT, sole_left[trig])):
                         sup = 1 - kick
+                        hold_x, hold_y, _ = K.nearest_point(sole_support, np.full(m, 4), tx_, ty_)
                         lx, ly, lyaw, ex, ey = self._reflex_landing(
-                            np.full(m, kick == LEFT), fx_[:, kick], fy_[:, kick], fyaw[:, kick], sole_support,
+                            np.full(m, kick == LEFT), fx_[:, kick], fy_[:, kick], fyaw[:, kick], hold_x, hold_y,
                             fx_[:, sup], fy_[:, sup], fyaw[:, sup], tx_, ty_, np.zeros(m), reach, p, trig)
                         landing = K.sole_corners(lx, ly, lyaw, reach["sole_length_m"], reach["sole_width_m"])
                         hull, count = K.convex_hull(np.concatenate([sole_support, landing], axis=1),
@@ -747,11 +748,11 @@ class BatchEngine:
             support_sole = K.sole_corners(sx, sy, syaw, robot["sole_length_m"], robot["sole_width_m"])
             elapsed = t - S.lift_time[idx, ki]
             q_r = {name: sub(p[name], idx) for name in ("reflex_margin_m", "reflex_swing_s", "max_foot_speed_m_s")}
+            four_ss = np.full(idx.shape[0], 4)
+            px, py, _ = K.nearest_point(support_sole, four_ss, xi_x[idx], xi_y[idx])   # p*: the ZMP's best hold
             check = on & ~rflx
             if check.any():
-                four_ss = np.full(idx.shape[0], 4)
                 planned = K.sole_corners(tx, ty, tyaw, robot["sole_length_m"], robot["sole_width_m"])
-                px, py, _ = K.nearest_point(support_sole, four_ss, xi_x[idx], xi_y[idx])
                 horizon = reflex_horizon_s(elapsed, np.hypot(tx - kx0, ty - ky0), swing_floor_s=q_r["reflex_swing_s"],
                                            max_foot_speed_m_s=q_r["max_foot_speed_m_s"])
                 ex, ey = predicted_capture_point(xi_x[idx], xi_y[idx], px, py, omega=q["zeta"], horizon_s=horizon)
@@ -766,7 +767,7 @@ class BatchEngine:
                     rflx[cand] |= d_xi > sub(q_r["reflex_margin_m"], cand)
             go = on & rflx & ~frozen
             if go.any():
-                rx, ry, ryaw, ex, ey = self._reflex_landing(left_kicks, kx0, ky0, tyaw, support_sole, sx, sy, syaw,
+                rx, ry, ryaw, ex, ey = self._reflex_landing(left_kicks, kx0, ky0, tyaw, px, py, sx, sy, syaw,
                                                             xi_x[idx], xi_y[idx], elapsed, robot, p, idx)
                 go &= np.hypot(rx - ex, ry - ey) < np.hypot(tx - ex, ty - ey)
                 tx, ty, tyaw = np.where(go, rx, tx), np.where(go, ry, ty), np.where(go, ryaw, tyaw)

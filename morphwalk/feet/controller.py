@@ -179,12 +179,12 @@ class FootController:
         if not (kick.reflex and kick.progress >= 1.0):  # a reflex step keeps its target once its time is up
             self._retarget(kick, support, com_x, com_y, heading, delta_u, delta_w, v_u, v_w, kappa)
             if reflex:
+                support_sole = self.sole(support)
+                px, py, _ = nearest_point(support_sole, xi_x, xi_y)   # p*: the ZMP's best hold on ξ
                 if not kick.reflex:
                     r = self.parameters.robot
                     planned = sole_corners(kick.target_x, kick.target_y, kick.target_yaw, r.sole_length_m,
                                            r.sole_width_m)
-                    support_sole = self.sole(support)
-                    px, py, _ = nearest_point(support_sole, xi_x, xi_y)
                     horizon = reflex_horizon_s(time_s - kick.lift_time,
                                                math.hypot(kick.target_x - kick.x, kick.target_y - kick.y),
                                                swing_floor_s=self._reflex_swing,
@@ -193,7 +193,7 @@ class FootController:
                     hull = convex_hull(support_sole + planned)
                     kick.reflex = nearest_point(hull, ex, ey)[2] > self._reflex_margin
                 if kick.reflex:                         # step to ξ at touch-down if that lands nearer it
-                    rx, ry, ryaw, ex, ey = self._reflex_landing(kick, support, xi_x, xi_y, kick.target_yaw,
+                    rx, ry, ryaw, ex, ey = self._reflex_landing(kick, support, px, py, xi_x, xi_y, kick.target_yaw,
                                                                 time_s - kick.lift_time)
                     if math.hypot(rx - ex, ry - ey) < math.hypot(kick.target_x - ex, kick.target_y - ey):
                         kick.target_x, kick.target_y, kick.target_yaw = rx, ry, ryaw
@@ -243,13 +243,12 @@ class FootController:
             kick.z = self._hover
         return events
 
-    def _reflex_landing(self, kick: Foot, support: Foot, xi_x: float, xi_y: float, yaw: float,
-                        elapsed_s: float) -> tuple[float, float, float, float, float]:
+    def _reflex_landing(self, kick: Foot, support: Foot, px: float, py: float, xi_x: float, xi_y: float,
+                        yaw: float, elapsed_s: float) -> tuple[float, float, float, float, float]:
         """Landing of a reflex step of ``kick`` from ``support``: the capture point predicted at
-        touch-down (the ZMP held at the point of the support sole nearest ξ), clipped by
+        touch-down with the ZMP held at ``(px, py)``, the point of the support sole nearest ξ, clipped by
         :func:`limit_to_reach`. Returns ``(x, y, yaw)`` of the landing and the predicted ξ."""
         robot = self.parameters.robot
-        px, py, _ = nearest_point(self.sole(support), xi_x, xi_y)
         lx, ly, _ = limit_to_reach(kick.side, xi_x, xi_y, yaw, support.x, support.y, support.yaw, robot)
         horizon = reflex_horizon_s(elapsed_s, math.hypot(lx - kick.x, ly - kick.y), swing_floor_s=self._reflex_swing,
                                    max_foot_speed_m_s=robot.max_foot_speed_m_s)
@@ -264,8 +263,10 @@ class FootController:
         r = self.parameters.robot
         miss = []
         for kick, support in ((self.left, self.right), (self.right, self.left)):
-            lx, ly, lyaw, ex, ey = self._reflex_landing(kick, support, xi_x, xi_y, kick.yaw, 0.0)
-            hull = convex_hull(self.sole(support) + sole_corners(lx, ly, lyaw, r.sole_length_m, r.sole_width_m))
+            support_sole = self.sole(support)
+            px, py, _ = nearest_point(support_sole, xi_x, xi_y)
+            lx, ly, lyaw, ex, ey = self._reflex_landing(kick, support, px, py, xi_x, xi_y, kick.yaw, 0.0)
+            hull = convex_hull(support_sole + sole_corners(lx, ly, lyaw, r.sole_length_m, r.sole_width_m))
             miss.append(nearest_point(hull, ex, ey)[2])
         miss_left, miss_right = miss
         left, right = self.left, self.right
