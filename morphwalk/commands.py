@@ -1,9 +1,9 @@
 """First-person motion commands, schedules, and the limits applied before they reach the controller.
 
 A :class:`Command` holds the desired speed along the path ``v_u^d`` [m/s] and the curvature κ [1/m]
-(paper §II-C), plus what the paper cannot express (SPEC §6, §10): a yaw rate for turning on the spot
+(paper §II-C), plus what the paper cannot express (docs/spec-notes.md §6, §10): a yaw rate for turning on the spot
 and a lateral speed for side-steps. Commands may change abruptly at any time;
-:class:`CommandFilter` rate-limits them (SPEC §6–§7) so the controller stays smooth.
+:class:`CommandFilter` rate-limits them (docs/spec-notes.md §6–§7) so the controller stays smooth.
 """
 
 from __future__ import annotations
@@ -175,7 +175,7 @@ def _approach(current: float, target: float, max_step: float) -> float:
 
 
 class CommandFilter:
-    """Rate and magnitude limits between the raw command and the controller (SPEC §6–§7).
+    """Rate and magnitude limits between the raw command and the controller (docs/spec-notes.md §6–§7).
 
     Applied: speed bound and acceleration limit; lateral speed bound and acceleration; curvature
     rate limit, the turn-rate limit ``|κ v| <= ω_max`` and the geometric bound

@@ -2,7 +2,7 @@
 
 - the applied ZMP never leaves the support region (3);
 - the soles never overlap;
-- a landing foot never lands in the band between the tracks (SPEC §4.2).
+- a landing foot never lands in the band between the tracks (docs/spec-notes.md §4.2).
 """
 
 from __future__ import annotations

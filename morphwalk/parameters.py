@@ -1,7 +1,7 @@
 """Parameters of the controller, the robot, the command limits and the simulation.
 
 All are frozen dataclasses validated when built: a bad value raises :class:`ParameterError` whose
-message names the parameter, the value and the valid range. Defaults follow SPEC §8 (the paper's
+message names the parameter, the value and the valid range. Defaults follow docs/spec-notes.md §8 (the paper's
 robot "mighty"); values the paper leaves open were chosen by evaluation (see ``docs/parameters.md``).
 """
 
@@ -158,7 +158,7 @@ class RobotParameters(_Validated):
 
 @dataclass(frozen=True)
 class CommandLimits(_Validated):
-    """Limits on the commands reaching the controller (SPEC §6–§7)."""
+    """Limits on the commands reaching the controller (docs/spec-notes.md §6–§7)."""
 
     section: ClassVar[str] = "limits"
     max_speed_m_s: float = _p(0.30, 0.0, 5.0, lo_open=True, unit="m/s", doc="|v_u^d| bound")
@@ -223,7 +223,7 @@ class Parameters:
 
     @property
     def max_curvature_1_m(self) -> float:
-        """Largest admissible |κ| [1/m]: |κ|·l <= 1 - margin (SPEC §7)."""
+        """Largest admissible |κ| [1/m]: |κ|·l <= 1 - margin (docs/spec-notes.md §7)."""
         return (1.0 - self.limits.curvature_margin) / self.robot.foot_distance_m
 
     def to_dict(self) -> dict[str, dict[str, Any]]:

@@ -77,7 +77,7 @@ class Simulator:
     """A point-mass biped with two rectangular soles, walking with the dynamics-morphing controller.
 
     Args:
-        parameters: All parameters (defaults: SPEC §8).
+        parameters: All parameters (defaults: docs/spec-notes.md §8).
         commands: A :class:`CommandSchedule`, a single :class:`Command`, or a callable
             ``(time_s, simulator) -> Command`` queried every control step.
         path: A given path to follow (:class:`GivenPath`); ``None`` for first-person commands.
@@ -248,11 +248,11 @@ class Simulator:
             speed, _, yaw_rate, lateral = self.applied  # the curvature does not matter at rest
             if speed == 0.0 and yaw_rate == 0.0 and lateral == 0.0 and self.feet.phase == DOUBLE_SUPPORT \
                     and abs(self.state.v_u) < self.parameters.simulation.stop_speed_threshold_m_s:
-                self._start_standing()                 # ρ → 0 only in double support (SPEC §6)
+                self._start_standing()                 # ρ → 0 only in double support (spec-notes §6)
 
     def _estimate(self, cx: float, cy: float, cvx: float, cvy: float, kappa_cmd: float, yaw_rate: float,
                   lateral: float, dt: float) -> tuple[MovingFrameState, float, float]:
-        """Reference update (SPEC §5) and the state in ΣM: returns (state, Δu, κ)."""
+        """Reference update (docs/spec-notes.md §5) and the state in ΣM: returns (state, Δu, κ)."""
         path = self.path
         if self.mode == STANDING:
             st = moving_frame_state(cx, cy, cvx, cvy, self.stand_x, self.stand_y, self.stand_heading, 0.0)
@@ -313,7 +313,7 @@ class Simulator:
                                                                    self.state.delta_w)
         self.applied = (v_d, kappa_cmd, yaw_rate, lateral)
 
-        # reference update (SPEC §5) and estimate: the state in ΣM
+        # reference update (spec-notes §5) and estimate: the state in ΣM
         cx, cy, cvx, cvy = self.com_x, self.com_y, self.com_vx, self.com_vy
         try:
             st, delta_u, kappa = self._estimate(cx, cy, cvx, cvy, kappa_cmd, yaw_rate, lateral, dt)
@@ -382,7 +382,7 @@ class Simulator:
         self.time_s = self.step_index * dt
         self.events += step_events
 
-        # fall detection (SPEC §7)
+        # fall detection (spec-notes §7)
         if p.simulation.constrain_zmp:
             self._check_fall(ctrl.zeta, dt)
         return step_events

@@ -53,7 +53,7 @@ def main() -> None:
         lines.append(f"| {q_w:g} | {c.lateral_period_s / 2:.3f} | {1000 * c.limit_cycle_amplitude_m:.1f} | "
                      f"{max_speed(p):.3f} |")
     lines += ["", "### What bounds the speed: sole length and swing-foot speed", "",
-              "SPEC §10 estimates the sole-length bound v_max ≈ (L/2)/(π/(2ζ√q_w) − (q_u+1)/ζ) ≈ 0.29 m/s for "
+              "docs/spec-notes.md §10 estimates v_max ≈ (L/2)/(π/(ζ√q_w) − (q_u+1)/ζ) ≈ 0.29 m/s for "
               "L = 0.10 m; with the landing rule and the clamp the robot here walks a little faster, and the "
               "bound on the kicking foot's speed (it travels twice the step length per swing) comes first.", "",
               "| sole length [m] | max foot speed [m/s] | max walking speed [m/s] |", "|---|---|---|"]

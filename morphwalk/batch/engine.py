@@ -414,7 +414,7 @@ class BatchEngine:
         v_d, kappa_cmd, yaw_rate, lateral = f_speed, np.where(S.given, S.ref[:, 3], kappa), f_yaw, f_lat
         S.applied = np.stack([v_d, kappa_cmd, yaw_rate, lateral], axis=1)
 
-        # reference update (SPEC §5) and the state in ΣM
+        # reference update (spec-notes §5) and the state in ΣM
         cx, cy, cvx, cvy = S.com_x, S.com_y, S.com_vx, S.com_vy
         moving = ~standing
         cmd = moving & ~S.given
@@ -520,7 +520,7 @@ class BatchEngine:
         self.step_index += 1
         self.time_s = self.step_index * dt
 
-        # falls (SPEC §7)
+        # falls (spec-notes §7)
         fell = np.zeros(n, dtype=bool)
         reasons: dict[int, str] = {}
         for i in np.nonzero(geometry_fall)[0]:

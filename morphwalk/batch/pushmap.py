@@ -77,7 +77,7 @@ def one_step_capture_bound(directions_rad: np.ndarray, parameters: Parameters | 
 
     Args:
         directions_rad: Push directions relative to the heading [rad].
-        parameters: The robot (defaults: SPEC §8).
+        parameters: The robot (defaults: docs/spec-notes.md §8).
         push_duration_s: Push duration ``T`` [s] (0: an impulse).
     """
     p = parameters if parameters is not None else Parameters()
@@ -241,7 +241,7 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
         push_duration_s: Push duration [s].
         after_s: A robot still up this long after its push survived [s].
         settle_s: Time before the first push (the gait settles) [s].
-        parameters: Robot and controller (defaults: SPEC §8).
+        parameters: Robot and controller (defaults: docs/spec-notes.md §8).
         workers: Worker processes (default: every core).
         reflex: Override ``simulation.stepping_reflex`` of ``parameters`` (``None``: as given; the
             stepping reflex is beyond the paper, see docs/spec-notes.md).

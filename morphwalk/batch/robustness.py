@@ -1,7 +1,7 @@
 """Random command sequences inside the envelope, and the invariants a batch run must keep.
 
 The envelope tested: speed ``v ∈ [−0.3, 0.3]`` m/s, curvature ``|κ| ≤ 3`` 1/m, a new command every
-0.5–3 s, then a stop (SPEC §10). Each sequence is seeded, so a failure names the seed that reproduces
+0.5–3 s, then a stop (docs/spec-notes.md §10). Each sequence is seeded, so a failure names the seed that reproduces
 it with the single simulator: ``Simulator(commands=sequence(seed, ...))``.
 """
 

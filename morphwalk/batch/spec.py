@@ -18,7 +18,7 @@ class RobotSpec:
     """The inputs of one robot, as the arguments of :class:`morphwalk.Simulator`.
 
     Attributes:
-        parameters: All parameters (defaults: SPEC §8). Robots of one batch must share ``simulation.dt_s``.
+        parameters: All parameters (defaults: spec-notes §8). Robots of one batch must share ``simulation.dt_s``.
         commands: A :class:`CommandSchedule` or a single :class:`Command` (callables are not
             supported in a batch: they would be called per robot and per step).
         path: A given path to follow, or ``None`` for first-person commands.

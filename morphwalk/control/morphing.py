@@ -1,7 +1,7 @@
 """Desired ZMP of the dynamics-morphing controller in the moving frame ΣM, eqs. (22)(26)(28)(29).
 
 ``(u_Z, w_Z)`` is the desired ZMP relative to the COM in ΣM. The last term of (28) cancels the
-Coriolis acceleration and the last term of (29) the centrifugal one (SPEC §3 gives the signs; the
+Coriolis acceleration and the last term of (29) the centrifugal one (docs/spec-notes.md §3 gives the signs; the
 printed eqs. (19) and (25) have sign errors). κ = 0 reduces exactly to the straight controller (30)(31).
 """
 

@@ -1,4 +1,4 @@
-"""The foot state machine: support/kick from the ZMP phase, swing, landing (SPEC §4).
+"""The foot state machine: support/kick from the ZMP phase, swing, landing (docs/spec-notes.md §4).
 
 Phases: double support; left support (the right foot kicks); right support (the left foot kicks).
 In double support, when the ZMP (as applied, inside S) enters a sole on its way out (φ < ½), the

@@ -1,4 +1,4 @@
-"""Where the kicking foot lands: eqs. (37)–(42) with the collision rule of SPEC §4.2.
+"""Where the kicking foot lands: eqs. (37)–(42) with the collision rule of docs/spec-notes.md §4.2.
 
 Each foot has a track, the arc concentric with the path at lateral offset +l/2 (left) or −l/2
 (right). A landing foot may not land in the band between the tracks. If the regulator point SP lies

@@ -1,4 +1,4 @@
-"""Keep a landing target within the leg's reach and clear of the support sole (SPEC §4.2)."""
+"""Keep a landing target within the leg's reach and clear of the support sole (docs/spec-notes.md §4.2)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""World frame ΣW ↔ moving frame ΣM, and the robot's state in ΣM (paper §II-B/C, SPEC §2).
+"""World frame ΣW ↔ moving frame ΣM, and the robot's state in ΣM (paper §II-B/C, docs/spec-notes.md §2).
 
 ΣM has its origin at the COM; its u axis is the tangent, at the COM, of the arc concentric with the
 path through the COM (walking direction) and w is u turned +90° (left). The referential point lies

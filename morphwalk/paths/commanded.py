@@ -1,6 +1,6 @@
 """The reference path of first-person commands, generated where the robot is.
 
-The referential point moves with the robot (SPEC §5): every control step it is moved along the
+The referential point moves with the robot (docs/spec-notes.md §5): every control step it is moved along the
 path to the COM's foot point. The path ahead of it is the arc of the applied curvature κ, so a
 new command bends the path right where the robot is — the first-person behaviour of the paper.
 A yaw rate turns the path about the referential point (turning on the spot); a lateral speed

@@ -156,7 +156,7 @@ def test_stepping_tracks_the_point_mass(stepping: PhysicsResult) -> None:
     assert stepping.com_rms_difference_m < 0.005
     assert stepping.zmp_rms_difference_m < 0.03
     sway = stepping.com_measured_in_world[1000:, 1]
-    assert 0.012 < 0.5 * (sway.max() - sway.min()) < 0.025  # [m] SPEC §10: ±20 mm for the point mass
+    assert 0.012 < 0.5 * (sway.max() - sway.min()) < 0.025  # [m] spec-notes §10: ±20 mm for the point mass
     assert stepping.max_ik_com_residual_m < 1e-4
 
 

@@ -1,4 +1,4 @@
-"""Command limits (SPEC §6–§7), schedules, and given paths."""
+"""Command limits (docs/spec-notes.md §6–§7), schedules, and given paths."""
 
 import math
 

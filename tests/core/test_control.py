@@ -12,7 +12,7 @@ GAINS = {"zeta": 6.14, "q_u": 0.5, "q_w": 1.5, "k": 1.0, "dbar": 0.05}
 
 
 def test_regulator_worked_check_of_spec():
-    """SPEC §3 worked check: ζ = 1, κ = 1, q = 1, state (0.2, -0.2, 0.2, -0.2) gives SP = (0.14, -0.25)."""
+    """spec-notes §3 worked check: ζ = 1, κ = 1, q = 1, state (0.2, -0.2, 0.2, -0.2) gives SP = (0.14, -0.25)."""
     u_sp, w_sp = regulator_zmp(0.2, -0.2, 0.2, -0.2, kappa=1.0, zeta=1.0, q_u=1.0, q_w=1.0)
     assert u_sp == pytest.approx(0.14, abs=1e-12)
     assert w_sp == pytest.approx(-0.25, abs=1e-12)

@@ -12,7 +12,7 @@ ZETA, Q_W, DBAR = 6.14, 1.5, 0.05
 
 
 def test_landing_worked_check_of_spec():
-    """SPEC §4.2: κ = 1, l = 1, Δw = 2√3, SP = (2, 1): left lands at (0.25, 1 + 1.75√3), right on SP."""
+    """docs/spec-notes.md §4.2: κ = 1, l = 1, Δw = 2√3, SP = (2, 1): left lands at (0.25, 1 + 1.75√3), right on SP."""
     left = landing_target("left", 2.0, 1.0, 2 * math.sqrt(3), kappa=1.0, foot_distance=1.0)
     right = landing_target("right", 2.0, 1.0, 2 * math.sqrt(3), kappa=1.0, foot_distance=1.0)
     assert left == pytest.approx((0.25, 1 + 1.75 * math.sqrt(3)), abs=1e-14)

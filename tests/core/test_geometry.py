@@ -16,7 +16,7 @@ from morphwalk.geometry import (
 
 
 def test_worked_check_angle_and_offset():
-    """SPEC §4.2: κ = 1, Δw = 2√3, SP = (2, 1): φ_SP = π/6, Δw_SP = 3."""
+    """docs/spec-notes.md §4.2: κ = 1, Δw = 2√3, SP = (2, 1): φ_SP = π/6, Δw_SP = 3."""
     phi, dw = arc_angle_and_offset(2.0, 1.0, 2 * math.sqrt(3), 1.0)
     assert phi == pytest.approx(math.pi / 6, abs=1e-15)
     assert dw == pytest.approx(3.0, abs=1e-14)

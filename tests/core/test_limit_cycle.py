@@ -63,7 +63,7 @@ def test_simulator_with_unconstrained_zmp_shows_the_cycle():
 
 
 def test_cycle_radius_for_partial_rho():
-    """For e^-k < ρ < 1 the radius is d̄/(q_w+1)·sqrt(1 + ln ρ / k) (SPEC §3)."""
+    """For e^-k < ρ < 1 the radius is d̄/(q_w+1)·sqrt(1 + ln ρ / k) (docs/spec-notes.md §3)."""
     rho = 0.6
     dt = 0.001
     step = lipm_step_coefficients(CTRL.zeta, dt)

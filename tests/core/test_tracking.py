@@ -20,7 +20,7 @@ def test_speed_and_lateral_tracking(name):
 
 
 def test_step_length_is_speed_times_half_period():
-    """SPEC §10: step length = v·T/2 on straight lines."""
+    """docs/spec-notes.md §10: step length = v·T/2 on straight lines."""
     for v in (0.1, 0.2):
         r = run(f"straight:{v}")
         m = r.metrics(settle_s=5.0)

@@ -36,7 +36,7 @@ def test_feet_never_overlap(name):
 
 @pytest.mark.parametrize("name", [w for w in WALKS if not w.startswith("sim-b")])
 def test_landing_foot_never_in_the_band_between_tracks(name):
-    """Every touch-down lies at least l/2 from the path on the foot's own side (SPEC §4.2)."""
+    """Every touch-down lies at least l/2 from the path on the foot's own side (docs/spec-notes.md §4.2)."""
     r = run(name)
     offsets = [o for t, _, o in diagnostics.landing_offsets_from_path(r) if t < 35.0 or name != "figure-eight"]
     half = 0.5 * r.parameters.robot.foot_distance_m
@@ -49,7 +49,7 @@ def test_never_both_feet_lifted():
 
 
 def test_stepping_in_place_matches_the_limit_cycle():
-    """Step period 2π/(ζ√q_w)/2 and lateral COM sway d̄/(q_w+1) (SPEC §10: 0.418 s, ±20 mm)."""
+    """Step period 2π/(ζ√q_w)/2 and lateral COM sway d̄/(q_w+1) (docs/spec-notes.md §10: 0.418 s, ±20 mm)."""
     r = run("in-place")
     m = r.metrics(settle_s=5.0)
     ctrl = r.parameters.controller
