@@ -1,96 +1,193 @@
 """The support region S (3): the convex hull of the soles in contact, and the ZMP clamp onto it.
 
 Soles are rectangles (length along the foot's heading, width across). Polygons are lists of
-``(x, y)`` tuples in counter-clockwise order. Everything is plain Python over floats: these run
-every control step.
+``(x, y)`` tuples in counter-clockwise order. Each rule is written once, as a compiled function over
+coordinate arrays (``*_xy``) that the engine's kernel calls; the list functions of this module are
+thin views of them for Python callers.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from morphwalk.engine.jit import njit
+
 Point = tuple[float, float]
 Polygon = list[Point]
 
 
+@njit
+def sole_corner(x: float, y: float, yaw: float, length: float, width: float, k: int) -> tuple[float, float]:
+    """Corner ``k`` (0 front right, 1 front left, 2 rear left, 3 rear right) of a sole [m]."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    hl = 0.5 * length if k < 2 else -0.5 * length
+    hw = -0.5 * width if (k == 0 or k == 3) else 0.5 * width
+    return x + c * hl - s * hw, y + s * hl + c * hw
+
+
+@njit
+def sole_xy(x: float, y: float, yaw: float, length: float,
+            width: float) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
+    """The four corners of a sole as ``(xs, ys)`` tuples (see :func:`sole_corner`)."""
+    x0, y0 = sole_corner(x, y, yaw, length, width, 0)
+    x1, y1 = sole_corner(x, y, yaw, length, width, 1)
+    x2, y2 = sole_corner(x, y, yaw, length, width, 2)
+    x3, y3 = sole_corner(x, y, yaw, length, width, 3)
+    return (x0, x1, x2, x3), (y0, y1, y2, y3)
+
+
 def sole_corners(x: float, y: float, yaw: float, length: float, width: float) -> Polygon:
     """Corners of a sole centred at ``(x, y)`` [m] with heading ``yaw`` [rad], counter-clockwise."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    hl, hw = 0.5 * length, 0.5 * width
-    return [(x + c * hl - s * -hw, y + s * hl + c * -hw),   # front right
-            (x + c * hl - s * hw, y + s * hl + c * hw),     # front left
-            (x - c * hl - s * hw, y - s * hl + c * hw),     # rear left
-            (x - c * hl - s * -hw, y - s * hl + c * -hw)]   # rear right
+    return [sole_corner(x, y, yaw, length, width, k) for k in range(4)]
 
 
-def _cross(o: Point, a: Point, b: Point) -> float:
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+@njit
+def convex_hull_xy(xs: np.ndarray, ys: np.ndarray, n: int, out_x: np.ndarray, out_y: np.ndarray) -> int:
+    """Convex hull (Andrew's monotone chain) of the first ``n`` points, counter-clockwise, collinear
+    points dropped, into ``out_x, out_y`` (room for ``2n``); returns the vertex count.
+
+    ``xs, ys`` are sorted in place (lexicographically) and exact duplicates removed first.
+    """
+    for i in range(1, n):                       # insertion sort by (x, y): at most 8 points
+        kx, ky = xs[i], ys[i]
+        j = i - 1
+        while j >= 0 and (xs[j] > kx or (xs[j] == kx and ys[j] > ky)):
+            xs[j + 1], ys[j + 1] = xs[j], ys[j]
+            j -= 1
+        xs[j + 1], ys[j + 1] = kx, ky
+    m = 0
+    for i in range(n):                          # drop exact duplicates (a set of points)
+        if m > 0 and xs[i] == xs[m - 1] and ys[i] == ys[m - 1]:
+            continue
+        xs[m], ys[m] = xs[i], ys[i]
+        m += 1
+    if m <= 2:
+        for i in range(m):
+            out_x[i], out_y[i] = xs[i], ys[i]
+        return m
+    h = 0
+    for i in range(m):                          # lower chain
+        while h >= 2 and _cross(out_x[h - 2], out_y[h - 2], out_x[h - 1], out_y[h - 1], xs[i], ys[i]) <= 0.0:
+            h -= 1
+        out_x[h], out_y[h] = xs[i], ys[i]
+        h += 1
+    start = h - 1                               # the upper chain starts at the last lower point
+    out_x[start], out_y[start] = xs[m - 1], ys[m - 1]
+    h = start + 1
+    for i in range(m - 2, -1, -1):              # upper chain
+        while h - start >= 2 and _cross(out_x[h - 2], out_y[h - 2], out_x[h - 1], out_y[h - 1], xs[i], ys[i]) <= 0.0:
+            h -= 1
+        out_x[h], out_y[h] = xs[i], ys[i]
+        h += 1
+    return h - 1                                # the last point repeats the first
+
+
+@njit
+def _cross(ox: float, oy: float, ax: float, ay: float, bx: float, by: float) -> float:
+    return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
 
 
 def convex_hull(points: list[Point]) -> Polygon:
     """Convex hull (Andrew's monotone chain), counter-clockwise, collinear points dropped."""
-    pts = sorted(set(points))
-    if len(pts) <= 2:
-        return pts
-    lower: Polygon = []
-    for p in pts:
-        while len(lower) >= 2 and _cross(lower[-2], lower[-1], p) <= 0.0:
-            lower.pop()
-        lower.append(p)
-    upper: Polygon = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and _cross(upper[-2], upper[-1], p) <= 0.0:
-            upper.pop()
-        upper.append(p)
-    return lower[:-1] + upper[:-1]
+    n = len(points)
+    xs = np.array([p[0] for p in points], dtype=float)
+    ys = np.array([p[1] for p in points], dtype=float)
+    out_x, out_y = np.empty(2 * n + 1), np.empty(2 * n + 1)
+    m = convex_hull_xy(xs, ys, n, out_x, out_y)
+    return [(float(out_x[i]), float(out_y[i])) for i in range(m)]
 
 
-def contains(polygon: Polygon, x: float, y: float, tolerance: float = 1e-12) -> bool:
-    """True if ``(x, y)`` lies in the convex CCW polygon (points on an edge count as inside)."""
-    n = len(polygon)
+@njit
+def contains_xy(px: np.ndarray, py: np.ndarray, n: int, x: float, y: float, tolerance: float) -> bool:
+    """True if ``(x, y)`` lies in the convex CCW polygon of ``n`` vertices (on an edge is inside,
+    within ``tolerance`` [m])."""
     for i in range(n):
-        ax, ay = polygon[i]
-        bx, by = polygon[(i + 1) % n]
-        ex, ey = bx - ax, by - ay
+        j = i + 1 if i + 1 < n else 0
+        ax, ay = px[i], py[i]
+        ex, ey = px[j] - ax, py[j] - ay
         if ex * (y - ay) - ey * (x - ax) < -tolerance * math.hypot(ex, ey):
             return False
     return True
 
 
-def nearest_point(polygon: Polygon, x: float, y: float) -> tuple[float, float, float]:
-    """Nearest point of the convex CCW polygon to ``(x, y)`` and the distance to it [m] (0 inside)."""
-    if contains(polygon, x, y):
+@njit
+def nearest_point_xy(px: np.ndarray, py: np.ndarray, n: int, x: float, y: float) -> tuple[float, float, float]:
+    """Nearest point of the convex CCW polygon of ``n`` vertices to ``(x, y)`` and the distance [m]
+    (0 inside; an empty polygon leaves the point where it is)."""
+    if contains_xy(px, py, n, x, y, 1e-12):
         return x, y, 0.0
     best_x, best_y, best_d2 = x, y, math.inf
-    n = len(polygon)
     for i in range(n):
-        ax, ay = polygon[i]
-        bx, by = polygon[(i + 1) % n]
-        ex, ey = bx - ax, by - ay
+        j = i + 1 if i + 1 < n else 0
+        ax, ay = px[i], py[i]
+        ex, ey = px[j] - ax, py[j] - ay
         e2 = ex * ex + ey * ey
         t = 0.0 if e2 == 0.0 else ((x - ax) * ex + (y - ay) * ey) / e2
         t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        px, py = ax + t * ex, ay + t * ey
-        d2 = (x - px) ** 2 + (y - py) ** 2
+        qx, qy = ax + t * ex, ay + t * ey
+        d2 = (x - qx) ** 2 + (y - qy) ** 2
         if d2 < best_d2:
-            best_x, best_y, best_d2 = px, py, d2
+            best_x, best_y, best_d2 = qx, qy, d2
     return best_x, best_y, math.sqrt(best_d2)
+
+
+def _arrays(polygon: Polygon) -> tuple[np.ndarray, np.ndarray]:
+    return (np.array([p[0] for p in polygon], dtype=float), np.array([p[1] for p in polygon], dtype=float))
+
+
+def contains(polygon: Polygon, x: float, y: float, tolerance: float = 1e-12) -> bool:
+    """True if ``(x, y)`` lies in the convex CCW polygon (points on an edge count as inside)."""
+    px, py = _arrays(polygon)
+    return bool(contains_xy(px, py, len(polygon), float(x), float(y), float(tolerance)))
+
+
+def nearest_point(polygon: Polygon, x: float, y: float) -> tuple[float, float, float]:
+    """Nearest point of the convex CCW polygon to ``(x, y)`` and the distance to it [m] (0 inside)."""
+    px, py = _arrays(polygon)
+    nx, ny, d = nearest_point_xy(px, py, len(polygon), float(x), float(y))
+    return float(nx), float(ny), float(d)
+
+
+@njit
+def _separated_along(nx: float, ny: float, ax: np.ndarray, ay: np.ndarray, na: int, bx: np.ndarray,
+                     by: np.ndarray, nb: int, clearance: float) -> bool:
+    lo_a, hi_a, lo_b, hi_b = math.inf, -math.inf, math.inf, -math.inf
+    for k in range(na):
+        v = nx * ax[k] + ny * ay[k]
+        lo_a, hi_a = min(lo_a, v), max(hi_a, v)
+    for k in range(nb):
+        v = nx * bx[k] + ny * by[k]
+        lo_b, hi_b = min(lo_b, v), max(hi_b, v)
+    return hi_a + clearance <= lo_b or hi_b + clearance <= lo_a
+
+
+@njit
+def polygons_overlap_xy(ax: np.ndarray, ay: np.ndarray, na: int, bx: np.ndarray, by: np.ndarray, nb: int,
+                        clearance: float) -> bool:
+    """Separating-axis test of two convex CCW polygons; ``clearance`` [m] is a gap they must keep."""
+    return not (_an_edge_separates(ax, ay, na, ax, ay, na, bx, by, nb, clearance)
+                or _an_edge_separates(bx, by, nb, ax, ay, na, bx, by, nb, clearance))
+
+
+@njit
+def _an_edge_separates(px: np.ndarray, py: np.ndarray, n: int, ax: np.ndarray, ay: np.ndarray, na: int,
+                       bx: np.ndarray, by: np.ndarray, nb: int, clearance: float) -> bool:
+    """Whether the normal of an edge of polygon ``p`` (one of ``a``, ``b``) separates ``a`` and ``b``."""
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        nx, ny = py[i] - py[j], px[j] - px[i]   # outward normal of a CCW edge
+        norm = math.hypot(nx, ny)
+        if norm == 0.0:
+            continue
+        if _separated_along(nx / norm, ny / norm, ax, ay, na, bx, by, nb, clearance):
+            return True
+    return False
 
 
 def polygons_overlap(a: Polygon, b: Polygon, clearance: float = 0.0) -> bool:
     """Separating-axis test of two convex polygons; ``clearance`` [m] is a gap they must keep."""
-    for poly in (a, b):
-        n = len(poly)
-        for i in range(n):
-            ax, ay = poly[i]
-            bx, by = poly[(i + 1) % n]
-            nx, ny = ay - by, bx - ax   # outward normal of a CCW edge
-            norm = math.hypot(nx, ny)
-            if norm == 0.0:
-                continue
-            nx, ny = nx / norm, ny / norm
-            pa = [nx * px + ny * py for px, py in a]
-            pb = [nx * px + ny * py for px, py in b]
-            if max(pa) + clearance <= min(pb) or max(pb) + clearance <= min(pa):
-                return False
-    return True
+    ax, ay = _arrays(a)
+    bx, by = _arrays(b)
+    return bool(polygons_overlap_xy(ax, ay, len(a), bx, by, len(b), float(clearance)))

@@ -29,11 +29,18 @@ def landing_target(side: str, u_sp: Real, w_sp: Real, delta_w: Real, *, kappa: R
     Returns:
         ``(u_kf, w_kf)`` in ΣM [m]. The foot's heading there is the path tangent at angle φ_SP.
     """
-    phi_sp, delta_w_sp = arc_angle_and_offset(u_sp, w_sp, delta_w, kappa)
-    if side == "left":
-        delta_r = xp.maximum(0.0, 0.5 * foot_distance + delta_w_sp)
-    elif side == "right":
-        delta_r = xp.minimum(0.0, -0.5 * foot_distance + delta_w_sp)
-    else:
+    if side not in ("left", "right"):
         raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+    return landing_target_on_side(1.0 if side == "left" else -1.0, u_sp, w_sp, delta_w, kappa=kappa,
+                                  foot_distance=foot_distance)
+
+
+def landing_target_on_side(side_sign: float, u_sp: Real, w_sp: Real, delta_w: Real, *, kappa: Real,
+                           foot_distance: float) -> tuple[Real, Real]:
+    """:func:`landing_target` with the side as a sign: ``+1`` the left foot kicks, ``−1`` the right."""
+    phi_sp, delta_w_sp = arc_angle_and_offset(u_sp, w_sp, delta_w, kappa)
+    if side_sign > 0.0:
+        delta_r = xp.maximum(0.0, 0.5 * foot_distance + delta_w_sp)
+    else:
+        delta_r = xp.minimum(0.0, -0.5 * foot_distance + delta_w_sp)
     return u_sp - delta_r * xp.sin(phi_sp), w_sp + delta_r * xp.cos(phi_sp)

@@ -19,6 +19,11 @@ from morphwalk._xp import Real
 TWO_PI = 2.0 * math.pi
 
 
+def zmp_phase_coordinates(w_z: Real, delta_w: Real, v_w: Real, *, zeta: float, q_w: float) -> tuple[Real, Real]:
+    """Real and imaginary parts of the ZMP phase point ``c_Z`` of eq. (32) [m] (see :func:`zmp_phase_point`)."""
+    return w_z - delta_w, -(q_w + 1.0) * v_w / (zeta * xp.sqrt(q_w))
+
+
 def zmp_phase_point(w_z: Real, delta_w: Real, v_w: Real, *, zeta: float, q_w: float) -> complex | np.ndarray:
     """ZMP phase point ``c_Z = (w_Z − Δw) − i (q_w+1) v_w / (ζ√q_w)``, eq. (32).
 
@@ -32,11 +37,29 @@ def zmp_phase_point(w_z: Real, delta_w: Real, v_w: Real, *, zeta: float, q_w: fl
     Returns:
         ``c_Z`` [m] (complex, or a complex array for array input).
     """
-    real = w_z - delta_w
-    imag = -(q_w + 1.0) * v_w / (zeta * math.sqrt(q_w))
+    real, imag = zmp_phase_coordinates(w_z, delta_w, v_w, zeta=zeta, q_w=q_w)
     if xp.is_array(real, imag):
         return np.asarray(real) + 1j * np.asarray(imag)
     return complex(real, imag)
+
+
+def zmp_phase_of(re: float, im: float, a: float, side_sign: float) -> float:
+    """:func:`zmp_phase` of ``c_Z = re + i im`` for one sole, the side as a sign (``+1`` left, ``−1`` right)."""
+    chord2 = re * re + im * im - a * a
+    if chord2 <= 0.0:
+        return math.nan
+    if side_sign * (re - a) < 0.0:                       # not in the sole
+        return 0.0 if side_sign * im < 0.0 else 1.0
+    beta = math.atan2(math.sqrt(chord2), a)
+    theta = math.atan2(im, re)
+    if side_sign > 0.0:
+        phi = ((theta + beta) % TWO_PI) / (2.0 * beta)
+    else:
+        phi = ((theta - beta) % TWO_PI) / (TWO_PI - 2.0 * beta)
+    return 0.0 if phi < 0.0 else (1.0 if phi > 1.0 else phi)
+
+
+_zmp_phase_elementwise = np.vectorize(zmp_phase_of, otypes=[float])
 
 
 def zmp_phase(c_z: complex | np.ndarray, a: Real, side: str) -> Real:
@@ -61,35 +84,8 @@ def zmp_phase(c_z: complex | np.ndarray, a: Real, side: str) -> Real:
         raise ValueError(f"side must be 'left' or 'right', got {side!r}")
     sign = 1.0 if side == "left" else -1.0
     if isinstance(c_z, np.ndarray) or isinstance(a, np.ndarray):
-        re, im = np.real(c_z), np.imag(c_z)
-        a = np.asarray(a, dtype=float)
-        r2 = re * re + im * im
-        chord2 = r2 - a * a
-        with np.errstate(invalid="ignore", divide="ignore"):
-            half = np.sqrt(np.maximum(chord2, 0.0))
-            beta = np.arctan2(half, a)                   # angle of c̄_1 (left) / c̄_0 (right)
-            theta = np.arctan2(im, re)
-            if side == "left":
-                phi = np.mod(theta + beta, TWO_PI) / (2.0 * beta)
-            else:
-                phi = np.mod(theta - beta, TWO_PI) / (TWO_PI - 2.0 * beta)
-            inside = sign * (re - a) >= 0.0
-            outside_phase = np.where(sign * im < 0.0, 0.0, 1.0)
-            phi = np.where(inside, np.clip(phi, 0.0, 1.0), outside_phase)
-            return np.where(chord2 > 0.0, phi, np.nan)
-    re, im = c_z.real, c_z.imag
-    chord2 = re * re + im * im - a * a
-    if chord2 <= 0.0:
-        return math.nan
-    if sign * (re - a) < 0.0:                            # not in the sole
-        return 0.0 if sign * im < 0.0 else 1.0
-    beta = math.atan2(math.sqrt(chord2), a)
-    theta = math.atan2(im, re)
-    if side == "left":
-        phi = ((theta + beta) % TWO_PI) / (2.0 * beta)
-    else:
-        phi = ((theta - beta) % TWO_PI) / (TWO_PI - 2.0 * beta)
-    return 0.0 if phi < 0.0 else (1.0 if phi > 1.0 else phi)
+        return _zmp_phase_elementwise(np.real(c_z), np.imag(c_z), np.asarray(a, dtype=float), sign)
+    return zmp_phase_of(c_z.real, c_z.imag, a, sign)
 
 
 def inner_edge_offset(side: str, sole_u: float, sole_w: float, sole_yaw_in_frame: float,

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import math
 
+from morphwalk.engine.jit import njit
 from morphwalk.parameters import RobotParameters
-from morphwalk.support import polygons_overlap, sole_corners
+from morphwalk.support import polygons_overlap_xy, sole_xy
 
 #: Gap [m] kept between the soles when a target is pushed out of an overlap.
 SOLE_CLEARANCE_M = 0.004
@@ -14,6 +15,35 @@ SOLE_CLEARANCE_M = 0.004
 def wrap_angle(angle: float) -> float:
     """Angle wrapped to (−π, π]."""
     return math.atan2(math.sin(angle), math.cos(angle))
+
+
+@njit
+def limit_to_reach_of(side_sign: float, target_x: float, target_y: float, target_yaw: float,
+                      support_x: float, support_y: float, support_yaw: float, max_step_backward: float,
+                      max_step_forward: float, min_step_width: float, max_step_width: float, max_step_yaw: float,
+                      sole_length: float, sole_width: float) -> tuple[float, float, float]:
+    """:func:`limit_to_reach` with the side as a sign (``+1``: the left foot kicks) and the robot's
+    reach as numbers [m, rad]."""
+    c, s = math.cos(support_yaw), math.sin(support_yaw)
+    dx, dy = target_x - support_x, target_y - support_y
+    forward = c * dx + s * dy
+    lateral = -s * dx + c * dy
+    side = side_sign
+    forward = min(max(forward, -max_step_backward), max_step_forward)
+    width = min(max(side * lateral, min_step_width), max_step_width)
+    dyaw = math.atan2(math.sin(target_yaw - support_yaw), math.cos(target_yaw - support_yaw))
+    dyaw = min(max(dyaw, -max_step_yaw), max_step_yaw)
+    yaw = support_yaw + dyaw
+    sx, sy = sole_xy(support_x, support_y, support_yaw, sole_length, sole_width)
+    x, y = support_x, support_y
+    for _ in range(64):
+        x = support_x + c * forward - s * side * width
+        y = support_y + s * forward + c * side * width
+        kx, ky = sole_xy(x, y, yaw, sole_length, sole_width)
+        if not polygons_overlap_xy(kx, ky, 4, sx, sy, 4, SOLE_CLEARANCE_M):
+            break
+        width += 0.002
+    return x, y, yaw
 
 
 def limit_to_reach(kicking_side: str, target_x: float, target_y: float, target_yaw: float,
@@ -29,22 +59,9 @@ def limit_to_reach(kicking_side: str, target_x: float, target_y: float, target_y
     Returns:
         The landing pose ``(x, y, yaw)`` in ΣW.
     """
-    c, s = math.cos(support_yaw), math.sin(support_yaw)
-    dx, dy = target_x - support_x, target_y - support_y
-    forward = c * dx + s * dy
-    lateral = -s * dx + c * dy
-    side = 1.0 if kicking_side == "left" else -1.0
-    forward = min(max(forward, -robot.max_step_backward_m), robot.max_step_forward_m)
-    width = min(max(side * lateral, robot.min_step_width_m), robot.max_step_width_m)
-    dyaw = wrap_angle(target_yaw - support_yaw)
-    dyaw = min(max(dyaw, -robot.max_step_yaw_rad), robot.max_step_yaw_rad)
-    yaw = support_yaw + dyaw
-    support = sole_corners(support_x, support_y, support_yaw, robot.sole_length_m, robot.sole_width_m)
-    for _ in range(64):
-        x = support_x + c * forward - s * side * width
-        y = support_y + s * forward + c * side * width
-        sole = sole_corners(x, y, yaw, robot.sole_length_m, robot.sole_width_m)
-        if not polygons_overlap(sole, support, SOLE_CLEARANCE_M):
-            break
-        width += 0.002
-    return x, y, yaw
+    x, y, yaw = limit_to_reach_of(
+        1.0 if kicking_side == "left" else -1.0, float(target_x), float(target_y), float(target_yaw),
+        float(support_x), float(support_y), float(support_yaw), robot.max_step_backward_m, robot.max_step_forward_m,
+        robot.min_step_width_m, robot.max_step_width_m, robot.max_step_yaw_rad, robot.sole_length_m,
+        robot.sole_width_m)
+    return float(x), float(y), float(yaw)

@@ -44,6 +44,41 @@ def rotate(x: float, y: float, angle: float) -> tuple[float, float]:
     return c * x - s * y, s * x + c * y
 
 
+def moving_frame_coordinates(com_x: float, com_y: float, com_vx: float, com_vy: float,
+                             ref_x: float, ref_y: float, ref_heading: float,
+                             kappa: float) -> tuple[float, float, float, float, float, float]:
+    """The fields of :func:`moving_frame_state` as a plain tuple, unchecked (``ratio`` may be ~0).
+
+    Returns:
+        ``(delta_u, delta_w, v_u, v_w, frame_heading, radius_ratio)``.
+    """
+    c, s = math.cos(ref_heading), math.sin(ref_heading)
+    dx, dy = com_x - ref_x, com_y - ref_y
+    a = c * dx + s * dy          # COM ahead of the referential point, along its tangent [m]
+    b = -s * dx + c * dy         # COM left of the referential point [m]
+    ka, one_minus_kb = kappa * a, 1.0 - kappa * b
+    ratio = math.sqrt(ka * ka + one_minus_kb * one_minus_kb)   # 1 + κΔw
+    delta_w = (kappa * (a * a + b * b) - 2.0 * b) / (ratio + 1.0)
+    phi = math.atan2(ka, one_minus_kb)           # angle of the COM about the centre, from the reference
+    delta_u = -(a if kappa == 0.0 else phi / kappa)
+    heading = ref_heading + phi
+    ch, sh = math.cos(heading), math.sin(heading)
+    v_u = ch * com_vx + sh * com_vy
+    v_w = -sh * com_vx + ch * com_vy
+    return delta_u, delta_w, v_u, v_w, heading, ratio
+
+
+def singular_radius_ratio(ratio: float) -> bool:
+    """Whether ``1 + κΔw`` is too small (or not finite): the COM is at the centre of the path's arc."""
+    return ratio < MIN_RADIUS_RATIO or not math.isfinite(ratio)
+
+
+def singular_frame_message(ratio: float, kappa: float) -> str:
+    """What :func:`moving_frame_state` says when the frame is singular."""
+    return (f"1 + κΔw = {ratio:g} <= 0: the COM is at the centre of the path's arc (κ = {kappa:g} 1/m); "
+            f"reduce the curvature")
+
+
 def moving_frame_state(com_x: float, com_y: float, com_vx: float, com_vy: float,
                        ref_x: float, ref_y: float, ref_heading: float, kappa: float) -> MovingFrameState:
     """State (Δu, Δw, v_u, v_w) of the COM relative to the path through the referential point.
@@ -61,24 +96,10 @@ def moving_frame_state(com_x: float, com_y: float, com_vx: float, com_vy: float,
     Raises:
         GeometryError: if the COM is at the arc centre (``1 + κΔw`` ≈ 0).
     """
-    c, s = math.cos(ref_heading), math.sin(ref_heading)
-    dx, dy = com_x - ref_x, com_y - ref_y
-    a = c * dx + s * dy          # COM ahead of the referential point, along its tangent [m]
-    b = -s * dx + c * dy         # COM left of the referential point [m]
-    ka, one_minus_kb = kappa * a, 1.0 - kappa * b
-    ratio = math.sqrt(ka * ka + one_minus_kb * one_minus_kb)   # 1 + κΔw
-    if ratio < MIN_RADIUS_RATIO or not math.isfinite(ratio):
-        raise GeometryError(
-            f"1 + κΔw = {ratio:g} <= 0: the COM is at the centre of the path's arc (κ = {kappa:g} 1/m); "
-            f"reduce the curvature")
-    delta_w = (kappa * (a * a + b * b) - 2.0 * b) / (ratio + 1.0)
-    phi = math.atan2(ka, one_minus_kb)           # angle of the COM about the centre, from the reference
-    delta_u = -(a if kappa == 0.0 else phi / kappa)
-    heading = ref_heading + phi
-    ch, sh = math.cos(heading), math.sin(heading)
-    v_u = ch * com_vx + sh * com_vy
-    v_w = -sh * com_vx + ch * com_vy
-    return MovingFrameState(delta_u, delta_w, v_u, v_w, heading, ratio)
+    out = moving_frame_coordinates(com_x, com_y, com_vx, com_vy, ref_x, ref_y, ref_heading, kappa)
+    if singular_radius_ratio(out[5]):
+        raise GeometryError(singular_frame_message(out[5], kappa))
+    return MovingFrameState(*out)
 
 
 def moving_to_world(u: float, w: float, com_x: float, com_y: float, frame_heading: float) -> tuple[float, float]:

@@ -23,6 +23,18 @@ def _finite_list(name: str, values: Sequence[float]) -> list[float]:
     return out
 
 
+def pose_on_segments(xs: Sequence[float], ys: Sequence[float], hs: Sequence[float], kappas: Sequence[float],
+                     segment_length_m: float, length_m: float, n_segments: int,
+                     s: float) -> tuple[float, float, float, float]:
+    """``(x, y, heading, kappa)`` at arc length ``s`` [m] (clamped to the ends) of a path of
+    ``n_segments`` constant-curvature segments starting at ``(xs[i], ys[i], hs[i])`` with ``kappas[i]``."""
+    s = min(max(s, 0.0), length_m)
+    i = min(int(s / segment_length_m), n_segments - 1)
+    k = kappas[i]
+    x, y, h = advance_on_arc(xs[i], ys[i], hs[i], k, s - i * segment_length_m)
+    return x, y, h, k
+
+
 class GivenPath:
     """A path sampled as constant-curvature segments.
 
@@ -54,12 +66,8 @@ class GivenPath:
 
     # -- the referential point --------------------------------------------------------------
     def _update_pose(self) -> None:
-        s = min(max(self.s, 0.0), self.length_m)
-        i = min(int(s / self.segment_length_m), len(self.kappas) - 1)
-        k = self.kappas[i]
-        self.x, self.y, self.heading = advance_on_arc(self.xs[i], self.ys[i], self.hs[i], k,
-                                                      s - i * self.segment_length_m)
-        self.kappa = k
+        self.x, self.y, self.heading, self.kappa = pose_on_segments(
+            self.xs, self.ys, self.hs, self.kappas, self.segment_length_m, self.length_m, len(self.kappas), self.s)
 
     def move_along(self, ds: float) -> None:
         """Move the referential point ``ds`` [m] along the path (clamped to its ends)."""

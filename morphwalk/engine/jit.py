@@ -1,0 +1,162 @@
+"""Compiling the equation functions once, for the kernel, from their own source.
+
+The equation modules (``control/``, ``feet/``, ``geometry/``, ``dynamics.py``, ``paths/arcs.py``) are
+plain Python functions that take floats or numpy arrays. The kernel calls *compiled twins* of them:
+:func:`twin` makes, from the very same code object, a function whose keyword-only parameters are
+ordinary ones (numba cannot bind keyword-only parameters) and whose globals point at compiled
+twins of what it calls: the elementwise helpers of :mod:`morphwalk._xp` become their scalar
+``math`` forms and the ``1 + κΔw`` guard returns the ratio (the kernel checks it and records a
+geometry fall, rather than raising). So each equation has one source, and the Python function and
+its compiled twin cannot drift apart.
+
+``NUMBA_DISABLE_JIT=1`` turns every compiled function back into plain Python (same code, same
+results; slow, for debugging).
+
+The compiled code is cached on disk (``cache=True``): next to the sources when that folder is
+writable, else in numba's user-wide cache (``NUMBA_CACHE_DIR`` if set; this module sets it to
+``~/.cache/morphwalk/numba`` when the package folder is read-only and nothing else was chosen).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import types
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+
+def _default_cache_dir() -> None:
+    """Point numba's cache at the user's cache folder when the package folder is not writable."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    package = Path(__file__).resolve().parent.parent
+    if os.access(package, os.W_OK):
+        return
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    os.environ["NUMBA_CACHE_DIR"] = str(base / "morphwalk" / "numba")
+
+
+_default_cache_dir()
+
+import numba  # noqa: E402  (after the cache folder is chosen)
+
+#: True when ``NUMBA_DISABLE_JIT=1``: everything runs as plain Python.
+DISABLED: bool = bool(numba.config.DISABLE_JIT)
+
+
+def njit(func: Callable[..., Any] | None = None, **options: Any) -> Any:
+    """``numba.njit`` with the engine's defaults (``cache=True``, no fastmath: results equal Python's)."""
+    options.setdefault("cache", True)
+    if func is None:
+        return lambda f: numba.njit(f, **options)
+    return numba.njit(func, **options)
+
+
+def _positional(func: types.FunctionType, glb: dict[str, Any]) -> types.FunctionType:
+    """``func`` from the same code object with its keyword-only parameters made positional."""
+    code = func.__code__
+    n_pos, n_kw = code.co_argcount, code.co_kwonlyargcount
+    flat = code.replace(co_argcount=n_pos + n_kw, co_kwonlyargcount=0)
+    out = types.FunctionType(flat, glb, func.__name__, None, func.__closure__)
+    names = code.co_varnames[: n_pos + n_kw]
+    pos_defaults = list(func.__defaults__ or ())
+    kw_defaults = func.__kwdefaults__ or {}
+    # defaults of the flattened signature: those of the trailing parameters, as long as each has one
+    first_pos_default = n_pos - len(pos_defaults)
+    tail: list[Any] = []
+    for j in range(len(names) - 1, -1, -1):
+        name = names[j]
+        if j >= n_pos and name in kw_defaults:
+            tail.insert(0, kw_defaults[name])
+        elif j < n_pos and j >= first_pos_default:
+            tail.insert(0, pos_defaults[j - first_pos_default])
+        else:
+            break
+    out.__defaults__ = tuple(tail) or None
+    out.__qualname__ = func.__qualname__
+    out.__module__ = func.__module__
+    out.__doc__ = func.__doc__
+    return out
+
+
+_TWINS: dict[Any, Any] = {}
+
+
+def _scalar_xp() -> types.ModuleType:
+    """:mod:`morphwalk._xp` for floats only, compiled (the kernel never passes arrays)."""
+    mod = types.ModuleType("morphwalk._xp_scalar")
+
+    def is_array(*values: Any) -> bool:
+        return False
+
+    def maximum(a: float, b: float) -> float:
+        return a if a > b else b
+
+    def minimum(a: float, b: float) -> float:
+        return a if a < b else b
+
+    def where(cond: bool, a: float, b: float) -> float:
+        return a if cond else b
+
+    def any_true(cond: bool) -> bool:
+        return bool(cond)
+
+    for name, f in (("sqrt", math.sqrt), ("exp", math.exp), ("sin", math.sin), ("cos", math.cos),
+                    ("tan", math.tan), ("atan2", math.atan2)):
+        setattr(mod, name, f)
+    for f in (maximum, minimum, where, any_true):
+        setattr(mod, f.__name__, njit(f))
+    mod.is_array = njit(is_array)
+    return mod
+
+
+def _unchecked_radius_ratio(delta_w: float, kappa: float) -> float:
+    """``1 + κΔw`` without the check (the kernel tests it and records a geometry fall)."""
+    return 1.0 + kappa * delta_w
+
+
+def twin(func: Callable[..., Any]) -> Any:
+    """The compiled twin of an equation function (made once; see the module docstring)."""
+    if func in _TWINS:
+        return _TWINS[func]
+    assert isinstance(func, types.FunctionType), func
+    if DISABLED:                       # plain Python: the function itself
+        _TWINS[func] = func
+        return func
+    from morphwalk import _xp
+    from morphwalk.control import _checks
+
+    glb = dict(func.__globals__)
+    for name in func.__code__.co_names:
+        value = glb.get(name)
+        if value is _xp:
+            glb[name] = _substitute("xp", _scalar_xp)
+        elif value is _checks.radius_ratio:
+            glb[name] = _substitute("radius_ratio", lambda: njit(_unchecked_radius_ratio))
+        elif isinstance(value, types.FunctionType) and value.__module__.startswith("morphwalk"):
+            glb[name] = twin(value)
+    compiled = njit(_positional(func, glb))
+    _TWINS[func] = compiled
+    return compiled
+
+
+_MADE: dict[str, Any] = {}
+
+
+def _substitute(key: str, make: Callable[[], Any]) -> Any:
+    if key not in _MADE:
+        _MADE[key] = make()
+    return _MADE[key]
+
+
+def recarray(array: Any) -> Any:
+    """A structured array as the kernel wants it: as is when compiled, a record array in plain
+    Python (``NUMBA_DISABLE_JIT=1``; attribute access to fields then works the same way)."""
+    import numpy as np
+
+    return array.view(np.recarray) if DISABLED else array
+
+
+__all__ = ["DISABLED", "njit", "recarray", "twin"]
