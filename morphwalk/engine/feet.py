@@ -1,0 +1,342 @@
+"""Foot control, the kernel's block: support/kick from the ZMP phase, swing, landing (docs/spec-notes.md §4).
+
+Phases: double support; left support (the right foot kicks); right support (the left foot kicks).
+In double support, when the ZMP (as applied, inside S) enters a sole on its way out (φ < ½), the
+other foot lifts. During single support the swing progress is the largest φ reached so far, so the
+foot rises and falls once even when a push turns the phase back; the foot is down when φ reaches 1.
+The progress is also at least the time since lift-off over ``robot.max_swing_s``, so a swing ends
+even when φ stays undefined (|c_Z| no longer reaches the inner edge).
+
+Stepping reflex (beyond the paper, ``simulation.stepping_reflex``, off by default): with ξ = p + v/ζ
+the capture point and ξ̂ = p* + (ξ − p*) e^{ζT} where it will be T from now with the ZMP held at the
+point p* of the support nearest ξ (:mod:`morphwalk.feet.reflex`), while walking or stepping (not
+standing):
+
+* in double support, when ξ̂ for T = ``simulation.reflex_swing_s`` is more than
+  ``simulation.reflex_margin_m`` outside the hull of the two soles (that is, ξ has left the hull by
+  more than the margin times e^{−ζT}), a foot lifts at once, whatever the ZMP phase says (the lift-off
+  event carries ``{"reflex": True}``): the one whose reflex step leaves ξ̂ nearer the new support
+  region (support sole and landing sole; a lateral ξ beyond one foot is reachable only by that foot:
+  the feet do not cross), and on a tie (both contain it, e.g. a forward push) the one farther from ξ;
+* in single support, when ξ̂ at the time the swing could land (the rest of the reflex swing time, or
+  the time to the paper's target at the foot speed bound) is more than the margin outside the hull of
+  the support sole and the sole at the paper's landing target, the swing becomes a reflex swing until
+  it lands: its target is ξ̂ (yaw from the paper's rule) clipped by :func:`limit_to_reach`, when that
+  lands nearer ξ̂ than the paper's target (a foot on the wrong side keeps the paper's target), and it
+  is frozen once the swing's progress reaches 1, so the foot can land;
+* the progress of a reflex swing is at least the time since lift-off over ``simulation.reflex_swing_s``
+  (never back); a swing the reflex lifted follows time only (no chattering lift/land), a paper swing
+  turned into a reflex swing keeps its φ progress too. A reflex swing keeps off the floor (at least
+  the hover height) until down, and its touch-down event carries ``{"reflex": True}``. The foot speed
+  and yaw rate bounds hold as for any swing.
+
+Every function here takes the robot's :data:`~morphwalk.engine.layout.STATE` record ``s``, its
+:data:`~morphwalk.engine.layout.PARAMS` record ``p``, and where needed its event buffer ``ev`` and a
+scratch array ``work`` (4 × 17 floats) for polygons.
+"""
+
+from __future__ import annotations
+
+import math
+
+from morphwalk.control.regulator import regulator_zmp
+from morphwalk.engine.jit import njit, twin
+from morphwalk.engine.layout import (
+    DOUBLE_SUPPORT_PHASE,
+    EV_LIFT_OFF,
+    EV_TOUCH_DOWN,
+    LEFT,
+    LEFT_SUPPORT,
+    RIGHT,
+    RIGHT_SUPPORT,
+    STANDING,
+)
+from morphwalk.feet.landing import landing_target_on_side
+from morphwalk.feet.phase import inner_edge_offset, zmp_phase_coordinates, zmp_phase_of
+from morphwalk.feet.reach import limit_to_reach_of
+from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
+from morphwalk.feet.swing import lift_height, swing_fraction
+from morphwalk.geometry.arc import arc_angle_and_offset
+from morphwalk.geometry.frames import moving_to_world, world_to_moving
+from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_corner
+
+#: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
+INSIDE_TOLERANCE_M = 1e-9
+
+_regulator_zmp = twin(regulator_zmp)
+_landing_target = twin(landing_target_on_side)
+_inner_edge_offset = twin(inner_edge_offset)
+_zmp_phase_coordinates = twin(zmp_phase_coordinates)
+_zmp_phase_of = twin(zmp_phase_of)
+_predicted_capture_point = twin(predicted_capture_point)
+_reflex_horizon_s = twin(reflex_horizon_s)
+_lift_height = twin(lift_height)
+_swing_fraction = twin(swing_fraction)
+_arc_angle_and_offset = twin(arc_angle_and_offset)
+_moving_to_world = twin(moving_to_world)
+_world_to_moving = twin(world_to_moving)
+
+
+@njit
+def _wrap(angle: float) -> float:
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+@njit
+def side_sign(foot: int) -> float:
+    """``+1`` for the left foot, ``−1`` for the right."""
+    return 1.0 if foot == LEFT else -1.0
+
+
+@njit
+def in_contact(s, p, foot: int) -> bool:
+    """Whether ``foot`` touches the floor."""
+    return s.foot_z[foot] <= p.contact_tolerance_m
+
+
+@njit
+def sole_into(s, p, foot: int, xs, ys, offset: int) -> None:
+    """The four corners of ``foot``'s sole into ``xs[offset:offset+4], ys[…]``."""
+    for k in range(4):
+        xs[offset + k], ys[offset + k] = sole_corner(s.foot_x[foot], s.foot_y[foot], s.foot_yaw[foot],
+                                                     p.sole_length_m, p.sole_width_m, k)
+
+
+@njit
+def pose_sole_into(x: float, y: float, yaw: float, p, xs, ys, offset: int) -> None:
+    """The four corners of a sole at ``(x, y, yaw)`` into ``xs[offset:offset+4], ys[…]``."""
+    for k in range(4):
+        xs[offset + k], ys[offset + k] = sole_corner(x, y, yaw, p.sole_length_m, p.sole_width_m, k)
+
+
+@njit
+def hull_distance(work, n: int, x: float, y: float) -> tuple[float, float, float]:
+    """Nearest point and distance from ``(x, y)`` to the hull of the ``n`` points in ``work[0], work[1]``."""
+    m = convex_hull_xy(work[0], work[1], n, work[2], work[3])
+    return nearest_point_xy(work[2], work[3], m, x, y)
+
+
+@njit
+def add_event(s, ev, time_s: float, kind: int, foot: int, x: float, y: float, yaw: float, reflex: bool,
+              index: int) -> None:
+    """Append an event to the robot's buffer (room is kept by the run loop)."""
+    e = ev[s.n_events]
+    e.time_s, e.kind, e.foot = time_s, kind, foot
+    e.x, e.y, e.yaw, e.reflex, e.index = x, y, yaw, reflex, index
+    s.n_events += 1
+
+
+@njit
+def phase_in(s, p, support: int, re: float, im: float, zmp_u: float) -> float:
+    """The ZMP phase φ across the sole of ``support`` (NaN when undefined)."""
+    heading = s.frame_heading
+    su, sw = _world_to_moving(s.foot_x[support], s.foot_y[support], s.com_x, s.com_y, heading)
+    yaw = s.foot_yaw[support] - heading
+    if support == LEFT:
+        a = _inner_edge_offset("left", su, sw, yaw, p.sole_width_m, zmp_u, s.delta_w)
+    else:
+        a = _inner_edge_offset("right", su, sw, yaw, p.sole_width_m, zmp_u, s.delta_w)
+    return _zmp_phase_of(re, im, a, side_sign(support))
+
+
+@njit
+def lift(s, ev, kick: int, time_s: float, reflex: bool) -> None:
+    """Lift ``kick`` off the floor now (the phase is already set)."""
+    s.lift_x[kick], s.lift_y[kick], s.lift_yaw[kick] = s.foot_x[kick], s.foot_y[kick], s.foot_yaw[kick]
+    s.progress[kick] = 0.0
+    s.lift_time[kick] = time_s
+    s.reflex[kick] = reflex
+    s.reflex_lift[kick] = reflex
+    s.lifted_since_start = True
+    add_event(s, ev, time_s, EV_LIFT_OFF, kick, s.foot_x[kick], s.foot_y[kick], 0.0, reflex, -1)
+
+
+@njit
+def reflex_landing(s, p, kick: int, support: int, px: float, py: float, xi_x: float, xi_y: float, yaw: float,
+                   elapsed_s: float) -> tuple[float, float, float, float, float]:
+    """Landing of a reflex step of ``kick`` from ``support``: the capture point predicted at touch-down
+    with the ZMP held at ``(px, py)``, the point of the support sole nearest ξ, clipped by the reach.
+    Returns ``(x, y, yaw)`` of the landing and the predicted ξ."""
+    sign = side_sign(kick)
+    sx, sy, syaw = s.foot_x[support], s.foot_y[support], s.foot_yaw[support]
+    lx, ly, _ = limit_to_reach_of(sign, xi_x, xi_y, yaw, sx, sy, syaw, p.max_step_backward_m, p.max_step_forward_m,
+                                  p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad, p.sole_length_m,
+                                  p.sole_width_m)
+    horizon = _reflex_horizon_s(elapsed_s, math.hypot(lx - s.foot_x[kick], ly - s.foot_y[kick]),
+                                p.reflex_swing_s, p.max_foot_speed_m_s)
+    ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
+    lx, ly, lyaw = limit_to_reach_of(sign, ex, ey, yaw, sx, sy, syaw, p.max_step_backward_m, p.max_step_forward_m,
+                                     p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad, p.sole_length_m,
+                                     p.sole_width_m)
+    return lx, ly, lyaw, ex, ey
+
+
+@njit
+def reflex_foot(s, p, work, xi_x: float, xi_y: float) -> int:
+    """The foot a double-support reflex lifts: the one whose reflex step leaves the predicted capture
+    point nearer the new support region (support sole and landing sole); on a tie (within 1 µm, e.g.
+    both contain it), the foot farther from ξ."""
+    miss_left = miss_right = 0.0
+    for kick in (LEFT, RIGHT):
+        support = RIGHT if kick == LEFT else LEFT
+        sole_into(s, p, support, work[0], work[1], 0)
+        px, py, _ = nearest_point_xy(work[0], work[1], 4, xi_x, xi_y)
+        lx, ly, lyaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, s.foot_yaw[kick], 0.0)
+        pose_sole_into(lx, ly, lyaw, p, work[0], work[1], 4)
+        miss = hull_distance(work, 8, ex, ey)[2]
+        if kick == LEFT:
+            miss_left = miss
+        else:
+            miss_right = miss
+    if miss_left < miss_right - 1e-6:
+        return LEFT
+    if miss_right < miss_left - 1e-6:
+        return RIGHT
+    d_left = math.hypot(s.foot_x[LEFT] - xi_x, s.foot_y[LEFT] - xi_y)
+    d_right = math.hypot(s.foot_x[RIGHT] - xi_x, s.foot_y[RIGHT] - xi_y)
+    return LEFT if d_left > d_right else RIGHT
+
+
+@njit
+def retarget(s, p, kick: int, support: int, delta_u: float, v_w: float) -> None:
+    """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42)."""
+    u_sp, w_sp = _regulator_zmp(delta_u, s.delta_w, s.v_u, v_w, s.kappa, p.zeta, p.q_u, p.q_w)
+    u_kf, w_kf = _landing_target(side_sign(kick), u_sp, w_sp, s.delta_w, s.kappa, p.foot_distance_m)
+    phi_kf, _ = _arc_angle_and_offset(u_kf, w_kf, s.delta_w, s.kappa)
+    heading = s.frame_heading
+    tx, ty = _moving_to_world(u_kf, w_kf, s.com_x, s.com_y, heading)
+    s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = limit_to_reach_of(
+        side_sign(kick), tx, ty, heading + phi_kf, s.foot_x[support], s.foot_y[support], s.foot_yaw[support],
+        p.max_step_backward_m, p.max_step_forward_m, p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad,
+        p.sole_length_m, p.sole_width_m)
+
+
+@njit
+def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: float, zmp_x: float, zmp_y: float,
+                   reflex: bool, xi_x: float, xi_y: float) -> bool:
+    """In double support: lift a foot (reflex, or the ZMP entering a sole on its way out)? Returns
+    whether one lifted (the phase is then single support)."""
+    if reflex:
+        sole_into(s, p, LEFT, work[0], work[1], 0)
+        sole_into(s, p, RIGHT, work[0], work[1], 4)
+        px, py, _ = hull_distance(work, 8, xi_x, xi_y)
+        ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, p.reflex_swing_s)
+        if math.hypot(ex - px, ey - py) > p.reflex_margin_m:
+            kick = reflex_foot(s, p, work, xi_x, xi_y)
+            s.phase = RIGHT_SUPPORT if kick == LEFT else LEFT_SUPPORT
+            lift(s, ev, kick, time_s, True)
+            return True
+    for support in (LEFT, RIGHT):
+        sole_into(s, p, support, work[0], work[1], 0)
+        if not contains_xy(work[0], work[1], 4, zmp_x, zmp_y, INSIDE_TOLERANCE_M):
+            continue
+        phi = phase_in(s, p, support, re, im, zmp_u)
+        if phi == phi and phi < 0.5:
+            s.phase = LEFT_SUPPORT if support == LEFT else RIGHT_SUPPORT
+            lift(s, ev, RIGHT if support == LEFT else LEFT, time_s, False)
+            return True
+    return False
+
+
+@njit
+def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: float, xi_y: float) -> None:
+    """Stepping reflex in single support: turn the swing into a reflex swing when the predicted ξ
+    misses the planned support region, and then aim it at ξ at touch-down if that lands nearer it."""
+    sole_into(s, p, support, work[0], work[1], 0)
+    px, py, _ = nearest_point_xy(work[0], work[1], 4, xi_x, xi_y)   # p*: the ZMP's best hold on ξ
+    elapsed = time_s - s.lift_time[kick]
+    tx, ty, tyaw = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
+    if not s.reflex[kick]:
+        horizon = _reflex_horizon_s(elapsed, math.hypot(tx - s.foot_x[kick], ty - s.foot_y[kick]),
+                                    p.reflex_swing_s, p.max_foot_speed_m_s)
+        ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
+        pose_sole_into(tx, ty, tyaw, p, work[0], work[1], 4)
+        s.reflex[kick] = hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m
+    if s.reflex[kick]:
+        rx, ry, ryaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, elapsed)
+        if math.hypot(rx - ex, ry - ey) < math.hypot(tx - ex, ty - ey):
+            s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = rx, ry, ryaw
+
+
+@njit
+def swing_progress(s, p, kick: int, phi: float, time_s: float) -> float:
+    """The swing's progress: the largest φ (not for a swing the reflex lifted, which is timed), then
+    the time floors (``robot.max_swing_s``; ``simulation.reflex_swing_s`` for a reflex swing); at most 1."""
+    if phi == phi and phi > s.progress[kick] and not s.reflex_lift[kick]:
+        s.progress[kick] = phi
+    elapsed = time_s - s.lift_time[kick]
+    floor = elapsed / p.max_swing_s
+    if floor > s.progress[kick]:
+        s.progress[kick] = floor
+    if s.reflex[kick]:
+        floor = elapsed / p.reflex_swing_s
+        if floor > s.progress[kick]:
+            s.progress[kick] = floor
+    if s.progress[kick] > 1.0:
+        s.progress[kick] = 1.0                 # the time floors pass 1 when the foot is late
+    return s.progress[kick]
+
+
+@njit
+def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, time_s: float) -> None:
+    """Where the smooth swing profile wants the foot, reached at a bounded foot speed; touch-down at
+    the end of the swing when the foot is on its target."""
+    f = _swing_fraction(progress)
+    want_x = s.lift_x[kick] + (s.target_x[kick] - s.lift_x[kick]) * f
+    want_y = s.lift_y[kick] + (s.target_y[kick] - s.lift_y[kick]) * f
+    want_yaw = s.lift_yaw[kick] + _wrap(s.target_yaw[kick] - s.lift_yaw[kick]) * f
+    dx, dy = want_x - s.foot_x[kick], want_y - s.foot_y[kick]
+    dist = math.hypot(dx, dy)
+    if dist > p.max_foot_step_m:
+        scale = p.max_foot_step_m / dist
+        dx, dy = dx * scale, dy * scale
+    s.foot_x[kick] += dx
+    s.foot_y[kick] += dy
+    dyaw = _wrap(want_yaw - s.foot_yaw[kick])
+    s.foot_yaw[kick] += min(max(dyaw, -p.max_foot_turn_rad), p.max_foot_turn_rad)
+    if progress >= 1.0 - 1e-12:
+        if (math.hypot(s.target_x[kick] - s.foot_x[kick], s.target_y[kick] - s.foot_y[kick]) <= 1e-12
+                and abs(_wrap(s.target_yaw[kick] - s.foot_yaw[kick])) <= 1e-12):
+            s.foot_x[kick], s.foot_y[kick], s.foot_yaw[kick] = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
+            s.foot_z[kick] = 0.0
+            s.phase = DOUBLE_SUPPORT_PHASE
+            add_event(s, ev, time_s, EV_TOUCH_DOWN, kick, s.foot_x[kick], s.foot_y[kick], s.foot_yaw[kick],
+                      s.reflex[kick], -1)
+            s.reflex[kick] = False
+            return
+        s.foot_z[kick] = p.hover_m             # late: skim the floor until on target
+        return
+    z = s.rho * _lift_height(progress, c_z_magnitude, p.max_lift_height_m, p.dbar)
+    if (dist > p.max_foot_step_m or s.reflex[kick]) and z < p.hover_m:
+        z = p.hover_m
+    s.foot_z[kick] = z
+
+
+@njit
+def foot_control(s, p, ev, work, time_s: float, delta_u: float, v_w: float, zmp_x: float, zmp_y: float) -> None:
+    """One control step of the foot state machine, with the ZMP as applied in the current support
+    region ``(zmp_x, zmp_y)`` [m] (ΣW), the controller's ``Δu`` and ``v_w`` relative to the path."""
+    heading = s.frame_heading
+    zmp_u, zmp_w = _world_to_moving(zmp_x, zmp_y, s.com_x, s.com_y, heading)
+    re, im = _zmp_phase_coordinates(zmp_w, s.delta_w, v_w, p.zeta, p.q_w)
+    s.zmp_phase = math.nan
+    stepping = s.mode != STANDING
+    reflex = p.stepping_reflex and stepping
+    xi_x = s.com_x + s.com_vx / p.zeta
+    xi_y = s.com_y + s.com_vy / p.zeta
+    if s.phase == DOUBLE_SUPPORT_PHASE:
+        if not stepping:
+            return
+        if not double_support(s, p, ev, work, time_s, re, im, zmp_u, zmp_x, zmp_y, reflex, xi_x, xi_y):
+            return
+    support = LEFT if s.phase == LEFT_SUPPORT else RIGHT
+    kick = RIGHT if support == LEFT else LEFT
+    phi = phase_in(s, p, support, re, im, zmp_u)
+    if phi == phi:
+        s.zmp_phase = phi
+    if not (s.reflex[kick] and s.progress[kick] >= 1.0):   # a reflex step keeps its target once its time is up
+        retarget(s, p, kick, support, delta_u, v_w)
+        if reflex:
+            reflex_retarget(s, p, work, kick, support, time_s, xi_x, xi_y)
+    progress = swing_progress(s, p, kick, phi, time_s)
+    move_swing_foot(s, p, ev, kick, progress, math.hypot(re, im), time_s)

@@ -1,0 +1,483 @@
+"""The control step, written once, compiled: one robot's step over its flat state, and the run loops.
+
+:func:`step` reads like the block diagram of the paper (Fig. 9)::
+
+    commands → reference update → estimate (state in ΣM) → COM controller (desired ZMP)
+             → foot control → support region (ZMP clamp) → external force → log → dynamics (LIPM)
+             → fall check
+
+each block a function of the robot's :data:`~morphwalk.engine.layout.STATE` record ``s`` and its
+:data:`~morphwalk.engine.layout.PARAMS` record ``p``. :func:`run_serial` and :func:`run_parallel`
+step robots ``0 … N−1`` (``prange`` over robots in the parallel one) up to a step index, each
+stopping early at its fall or when its event or log buffer is full; Python drains the buffers and
+calls again. The given inputs are tables the kernel reads: :class:`Tables` (paths as constant-curvature
+segments, command schedules, pushes), shared between robots by id.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import prange
+
+from morphwalk.control.morphing import desired_zmp
+from morphwalk.dynamics import LipmStep, lipm_advance
+from morphwalk.engine.feet import add_event, foot_control, in_contact, sole_into
+from morphwalk.engine.jit import njit, twin
+from morphwalk.engine.layout import (
+    DOUBLE_SUPPORT_PHASE,
+    EV_PUSH,
+    EV_STAND,
+    EV_STOP,
+    EV_WALK,
+    FALL_CAPTURE_POINT,
+    FALL_COM_OUT,
+    FALL_FRAME_SINGULAR,
+    FALL_RADIUS_RATIO,
+    LEFT,
+    RIGHT,
+    STANDING,
+    STOPPING,
+    WALKING,
+)
+from morphwalk.geometry.frames import moving_frame_coordinates, moving_to_world, singular_radius_ratio
+from morphwalk.paths.arcs import advance_on_arc
+from morphwalk.paths.given import pose_on_segments
+from morphwalk.support import convex_hull_xy, nearest_point_xy, polygons_overlap_xy
+
+#: A given path is finished this close to its end [m]; the speed is capped to arrive there at rest.
+END_MARGIN_M = 0.005
+
+#: A push overlapping a control period by less than this [s] is a rounding sliver.
+PUSH_SLIVER_S = 1e-12
+
+#: Most events one step can add besides its pushes (a mode change, a lift-off, a touch-down).
+EVENTS_PER_STEP = 4
+
+_desired_zmp = twin(desired_zmp)
+_lipm_advance = twin(lipm_advance)
+_moving_frame = twin(moving_frame_coordinates)
+_singular = twin(singular_radius_ratio)
+_moving_to_world = twin(moving_to_world)
+_advance_on_arc = twin(advance_on_arc)
+_pose_on_segments = twin(pose_on_segments)
+
+
+class Tables(NamedTuple):
+    """What the kernel reads besides the robots' records (rows shared by id: ``p.path_id`` …).
+
+    Attributes:
+        path_x, path_y, path_heading: ``(G, S+1)`` start poses of the segments of each given path.
+        path_kappa: ``(G, S)`` segment curvatures [1/m].
+        schedule_time: ``(Q, M)`` entry times [s] of each command schedule (padded with +inf).
+        schedule_command: ``(Q, M, 4)`` speed, curvature, yaw rate, lateral speed of each entry.
+        schedule_wants: ``(Q, M)`` whether each entry asks for stepping.
+        push_start, push_end: ``(R, P)`` push windows [s] (padded with +inf).
+        push_fx, push_fy: ``(R, P)`` push forces in ΣW [N].
+    """
+
+    path_x: np.ndarray
+    path_y: np.ndarray
+    path_heading: np.ndarray
+    path_kappa: np.ndarray
+    schedule_time: np.ndarray
+    schedule_command: np.ndarray
+    schedule_wants: np.ndarray
+    push_start: np.ndarray
+    push_end: np.ndarray
+    push_fx: np.ndarray
+    push_fy: np.ndarray
+
+
+# -- commands ----------------------------------------------------------------------------------------
+@njit
+def _approach(current: float, target: float, max_step: float) -> float:
+    if target > current + max_step:
+        return current + max_step
+    if target < current - max_step:
+        return current - max_step
+    return target
+
+
+@njit
+def _clip(value: float, bound: float) -> float:
+    return bound if value > bound else (-bound if value < -bound else value)
+
+
+@njit
+def read_schedule(s, p, tables: Tables, time_s: float) -> None:
+    """The schedule entry in force at ``time_s`` becomes the raw command."""
+    q = p.schedule_id
+    times = tables.schedule_time[q]
+    while s.sched_ptr + 1 < times.shape[0] and times[s.sched_ptr + 1] <= time_s:
+        s.sched_ptr += 1
+    cmd = tables.schedule_command[q, s.sched_ptr]
+    s.raw_speed, s.raw_curvature, s.raw_yaw_rate, s.raw_lateral = cmd[0], cmd[1], cmd[2], cmd[3]
+    s.raw_wants = tables.schedule_wants[q, s.sched_ptr]
+
+
+@njit
+def start_walking(s, p, ev, time_s: float) -> None:
+    s.mode = WALKING
+    s.rho = 1.0
+    s.lifted_since_start = False
+    s.kick_left_s = p.start_zmp_shift_duration_s
+    if p.path_id < 0:                          # the commanded path restarts where the robot stands
+        s.ref_x, s.ref_y, s.ref_heading = s.stand_x, s.stand_y, s.stand_heading
+    add_event(s, ev, time_s, EV_WALK, -1, 0.0, 0.0, 0.0, False, -1)
+
+
+@njit
+def start_standing(s, ev, time_s: float) -> None:
+    s.mode = STANDING
+    s.rho = 0.0
+    s.stand_x = 0.5 * (s.foot_x[LEFT] + s.foot_x[RIGHT])
+    s.stand_y = 0.5 * (s.foot_y[LEFT] + s.foot_y[RIGHT])
+    s.stand_heading = math.atan2(math.sin(s.foot_yaw[LEFT]) + math.sin(s.foot_yaw[RIGHT]),
+                                 math.cos(s.foot_yaw[LEFT]) + math.cos(s.foot_yaw[RIGHT]))
+    s.filter_speed = s.filter_curvature = s.filter_yaw_rate = s.filter_lateral = 0.0
+    add_event(s, ev, time_s, EV_STAND, -1, s.stand_x, s.stand_y, 0.0, False, -1)
+
+
+@njit
+def update_mode(s, p, ev, time_s: float) -> None:
+    """Standing / walking / stopping from the raw command; ρ → 0 only in double support (spec-notes §6)."""
+    wants = s.raw_wants and not (p.path_id >= 0 and s.path_s >= p.path_length_m - 2 * END_MARGIN_M)
+    if s.mode == STANDING:
+        if wants:
+            start_walking(s, p, ev, time_s)
+    elif s.mode == WALKING:
+        if not wants:
+            s.mode = STOPPING
+            add_event(s, ev, time_s, EV_STOP, -1, 0.0, 0.0, 0.0, False, -1)
+    elif wants:                                # stopping
+        s.mode = WALKING
+    elif s.applied_speed == 0.0 and s.applied_yaw_rate == 0.0 and s.applied_lateral == 0.0 \
+            and s.phase == DOUBLE_SUPPORT_PHASE and abs(s.v_u) < p.stop_speed_threshold_m_s:
+        start_standing(s, ev, time_s)
+
+
+@njit
+def limit_command(s, p, speed: float, curvature: float, yaw_rate: float, lateral: float) -> None:
+    """Move the filtered command one step toward the targets (``CommandFilter.update``, spec-notes §6–§7):
+    speed bound and acceleration; curvature rate, turn rate ``|κ v| <= ω_max`` and the geometric bound
+    ``|κ| max(|Δw|, l) <= 1 − margin``; yaw rate and lateral speed bounds and accelerations."""
+    s.filter_speed = _approach(s.filter_speed, _clip(speed, p.max_speed_m_s), p.dv)
+    kappa = _approach(s.filter_curvature, curvature, p.dk)
+    v_abs = abs(s.filter_speed)
+    if v_abs * abs(kappa) > p.max_turn_rate_rad_s:
+        kappa = math.copysign(p.max_turn_rate_rad_s / v_abs, kappa)
+    reach = max(abs(s.delta_w), p.foot_distance_m)
+    kgeo = (1.0 - p.curvature_margin) / reach
+    if abs(kappa) > kgeo:
+        kappa = math.copysign(kgeo, kappa)
+    s.filter_curvature = kappa
+    s.filter_yaw_rate = _approach(s.filter_yaw_rate, _clip(yaw_rate, p.max_yaw_rate_rad_s), p.dyaw)
+    s.filter_lateral = _approach(s.filter_lateral, _clip(lateral, p.max_lateral_speed_m_s), p.dlat)
+
+
+@njit
+def commands(s, p, ev, time_s: float) -> None:
+    """Raw command → mode → rate limits: the applied ``(v_d, κ, yaw rate, lateral speed)``."""
+    update_mode(s, p, ev, time_s)
+    walking = s.mode == WALKING and s.lifted_since_start
+    if p.path_id >= 0:
+        speed = s.raw_speed if walking else 0.0
+        # arrive at the ends of the path at rest: v <= sqrt(2 a d) with d the distance left
+        ahead = p.path_length_m - s.path_s if speed >= 0.0 else s.path_s
+        vcap = math.sqrt(2.0 * p.max_acceleration_m_s2 * max(ahead - END_MARGIN_M, 0.0))
+        speed = min(max(speed, -vcap), vcap)
+        if s.ref_kappa != 0.0:
+            vmax = p.max_turn_rate_rad_s / abs(s.ref_kappa)
+            speed = min(max(speed, -vmax), vmax)
+        limit_command(s, p, speed, 0.0, 0.0, 0.0)
+        kappa_cmd = s.ref_kappa
+    elif walking:
+        limit_command(s, p, s.raw_speed, s.raw_curvature, s.raw_yaw_rate, s.raw_lateral)
+        kappa_cmd = s.filter_curvature
+    else:
+        limit_command(s, p, 0.0, s.raw_curvature, 0.0, 0.0)
+        kappa_cmd = s.filter_curvature
+    s.applied_speed, s.applied_curvature = s.filter_speed, kappa_cmd
+    s.applied_yaw_rate, s.applied_lateral = s.filter_yaw_rate, s.filter_lateral
+
+
+# -- reference and estimate --------------------------------------------------------------------------
+@njit
+def given_path_pose(s, p, tables: Tables) -> None:
+    """The referential point at ``s.path_s`` on the given path."""
+    g = p.path_id
+    s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa = _pose_on_segments(
+        tables.path_x[g], tables.path_y[g], tables.path_heading[g], tables.path_kappa[g], p.path_segment_m,
+        p.path_length_m, p.path_segments, s.path_s)
+
+
+@njit
+def geometry_fall(s, code: int, a: float, b: float, time_s: float) -> bool:
+    s.fell = True
+    s.fall_code, s.fall_a, s.fall_b, s.fall_time_s = code, a, b, time_s
+    return False
+
+
+@njit
+def reference_and_estimate(s, p, tables: Tables, time_s: float) -> tuple[bool, float]:
+    """Reference update (spec-notes §5) and the state in ΣM. Returns ``(ok, Δu)`` with Δu as the
+    controller sees it (0 on a commanded path: the referential point stays abreast of the COM);
+    ``ok`` is False on a geometry fall (the COM at the centre of the path's arc)."""
+    cx, cy, cvx, cvy = s.com_x, s.com_y, s.com_vx, s.com_vy
+    if s.mode == STANDING:
+        st = _moving_frame(cx, cy, cvx, cvy, s.stand_x, s.stand_y, s.stand_heading, 0.0)
+        if _singular(st[5]):
+            return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], 0.0, time_s), 0.0
+        kappa = 0.0
+        delta_u = st[0]
+    else:
+        given = p.path_id >= 0
+        if not given:
+            dt = p.dt
+            s.ref_kappa = s.applied_curvature
+            if s.applied_yaw_rate:
+                s.ref_heading += s.applied_yaw_rate * dt
+            if s.applied_lateral:
+                d_lat = s.applied_lateral * dt
+                s.ref_x -= d_lat * math.sin(s.ref_heading)
+                s.ref_y += d_lat * math.cos(s.ref_heading)
+        st = _moving_frame(cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa)
+        if _singular(st[5]):
+            return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], s.ref_kappa, time_s), 0.0
+        if given:
+            s.path_s = min(max(s.path_s - st[0], 0.0), p.path_length_m)
+            given_path_pose(s, p, tables)
+            st = _moving_frame(cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa)
+            if _singular(st[5]):
+                return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], s.ref_kappa, time_s), 0.0
+            delta_u = st[0]
+        else:
+            s.ref_x, s.ref_y, s.ref_heading = _advance_on_arc(s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa, -st[0])
+            delta_u = 0.0
+        kappa = s.ref_kappa
+    s.delta_u, s.delta_w, s.v_u, s.v_w, s.frame_heading = st[0], st[1], st[2], st[3], st[4]
+    s.kappa = kappa
+    return True, delta_u
+
+
+# -- COM controller ----------------------------------------------------------------------------------
+@njit
+def com_controller(s, p, delta_u: float, v_w: float, time_s: float) -> bool:
+    """Desired ZMP, eqs. (28)(29), placed in ΣW relative to the COM at mid-period (the ZMP is held over
+    the control period: this removes the zero-order-hold bias). False on a geometry fall (1 + κΔw <= 0)."""
+    ratio = 1.0 + s.kappa * s.delta_w
+    if not ratio > 0.0:
+        return geometry_fall(s, FALL_RADIUS_RATIO, s.kappa, s.delta_w, time_s)
+    u_z, w_z = _desired_zmp(delta_u, s.delta_w, s.v_u, v_w, s.applied_speed, s.kappa, p.zeta, p.q_u, p.q_w, p.k,
+                            p.dbar, s.rho)
+    if s.kick_left_s > 0.0:                    # the start: shift the ZMP to kick off the first step
+        w_z += p.start_zmp_shift_m
+        s.kick_left_s -= p.dt
+    half_dt = 0.5 * p.dt
+    s.zmp_desired_x, s.zmp_desired_y = _moving_to_world(u_z, w_z, s.com_x + half_dt * s.com_vx,
+                                                        s.com_y + half_dt * s.com_vy, s.frame_heading)
+    return True
+
+
+# -- support region ----------------------------------------------------------------------------------
+@njit
+def update_support(s, p, work) -> None:
+    """The support region S (3): the convex hull of the soles in contact (rebuilt when they change)."""
+    lc, rc = in_contact(s, p, LEFT), in_contact(s, p, RIGHT)
+    key = s.poly_key
+    same = key[0] == (1.0 if lc else 0.0) and key[1] == (1.0 if rc else 0.0)
+    for foot in (LEFT, RIGHT):
+        down = lc if foot == LEFT else rc
+        o = 2 + 3 * foot
+        same = same and key[o] == (s.foot_x[foot] if down else 0.0) \
+            and key[o + 1] == (s.foot_y[foot] if down else 0.0) and key[o + 2] == (s.foot_yaw[foot] if down else 0.0)
+    if same:
+        return
+    n = 0
+    if lc:
+        sole_into(s, p, LEFT, work[0], work[1], 0)
+        n = 4
+    if rc:
+        sole_into(s, p, RIGHT, work[0], work[1], n)
+        n += 4
+    m = convex_hull_xy(work[0], work[1], n, work[2], work[3])
+    for j in range(m):
+        s.poly_x[j], s.poly_y[j] = work[2, j], work[3, j]
+    s.poly_n = m
+    key[0], key[1] = (1.0 if lc else 0.0), (1.0 if rc else 0.0)
+    for foot in (LEFT, RIGHT):
+        down = lc if foot == LEFT else rc
+        o = 2 + 3 * foot
+        key[o] = s.foot_x[foot] if down else 0.0
+        key[o + 1] = s.foot_y[foot] if down else 0.0
+        key[o + 2] = s.foot_yaw[foot] if down else 0.0
+
+
+@njit
+def clamp_zmp(s, p, x: float, y: float) -> tuple[float, float]:
+    """The ZMP as applied: the nearest point of S (when ``simulation.constrain_zmp``)."""
+    if not p.constrain_zmp or s.poly_n == 0:
+        return x, y
+    cx, cy, _ = nearest_point_xy(s.poly_x, s.poly_y, s.poly_n, x, y)
+    return cx, cy
+
+
+@njit
+def support_region(s, p, work) -> None:
+    """S after foot control, and the ZMP applied to the dynamics."""
+    update_support(s, p, work)
+    s.zmp_x, s.zmp_y = clamp_zmp(s, p, s.zmp_desired_x, s.zmp_desired_y)
+
+
+@njit
+def monitor(s, p, work) -> None:
+    """Online invariant checks: applied ZMP vs S, soles apart, a foot on the floor."""
+    s.mon_checks += 1
+    if p.constrain_zmp:
+        d = nearest_point_xy(s.poly_x, s.poly_y, s.poly_n, s.zmp_x, s.zmp_y)[2]
+        s.mon_zmp_out = max(s.mon_zmp_out, d)
+    sole_into(s, p, LEFT, work[0], work[1], 0)
+    sole_into(s, p, RIGHT, work[2], work[3], 0)
+    if polygons_overlap_xy(work[0], work[1], 4, work[2], work[3], 4, 0.0):
+        s.mon_overlap += 1
+    if not in_contact(s, p, LEFT) and not in_contact(s, p, RIGHT):
+        s.mon_airborne += 1
+
+
+# -- external force, log, dynamics, fall ---------------------------------------------------------------
+@njit
+def external_force(s, p, ev, tables: Tables, time_s: float) -> None:
+    """Pushes over ``[t, t + dt]`` averaged over the period (an input, logged with this sample)."""
+    r = p.push_id
+    dt = p.dt
+    fx = fy = 0.0
+    for j in range(tables.push_start.shape[1]):
+        start, end = tables.push_start[r, j], tables.push_end[r, j]
+        overlap = min(time_s + dt, end) - max(time_s, start)
+        if overlap > PUSH_SLIVER_S:            # ignore rounding slivers
+            fx += tables.push_fx[r, j] * overlap / dt
+            fy += tables.push_fy[r, j] * overlap / dt
+            if start >= time_s and start < time_s + dt:
+                add_event(s, ev, start, EV_PUSH, -1, s.com_x, s.com_y, 0.0, False, j)
+    s.push_fx, s.push_fy = fx, fy
+
+
+@njit
+def log_sample(s, p, log, time_s: float) -> None:
+    """The sample at time ``t`` (before the dynamics): state, decisions, ZMP."""
+    r = log[s.n_logged]
+    r.time_s = time_s
+    r.com_position_in_world[0], r.com_position_in_world[1] = s.com_x, s.com_y
+    r.com_velocity_in_world[0], r.com_velocity_in_world[1] = s.com_vx, s.com_vy
+    r.zmp_desired_in_world[0], r.zmp_desired_in_world[1] = s.zmp_desired_x, s.zmp_desired_y
+    r.zmp_in_world[0], r.zmp_in_world[1] = s.zmp_x, s.zmp_y
+    left, right = r.left_foot_pose_in_world, r.right_foot_pose_in_world
+    left[0], left[1], left[2] = s.foot_x[LEFT], s.foot_y[LEFT], s.foot_yaw[LEFT]
+    right[0], right[1], right[2] = s.foot_x[RIGHT], s.foot_y[RIGHT], s.foot_yaw[RIGHT]
+    r.left_foot_height_m, r.right_foot_height_m = s.foot_z[LEFT], s.foot_z[RIGHT]
+    r.left_contact, r.right_contact = in_contact(s, p, LEFT), in_contact(s, p, RIGHT)
+    r.support_phase = s.phase
+    r.zmp_phase = s.zmp_phase
+    ref = r.reference_pose_in_world
+    if s.mode == STANDING:
+        ref[0], ref[1], ref[2] = s.stand_x, s.stand_y, s.stand_heading
+    else:
+        ref[0], ref[1], ref[2] = s.ref_x, s.ref_y, s.ref_heading
+    r.reference_curvature_1_m = s.kappa
+    raw, applied, st = r.command_raw, r.command_applied, r.state_in_moving_frame
+    raw[0], raw[1], raw[2], raw[3] = s.raw_speed, s.raw_curvature, s.raw_yaw_rate, s.raw_lateral
+    applied[0], applied[1] = s.applied_speed, s.applied_curvature
+    applied[2], applied[3] = s.applied_yaw_rate, s.applied_lateral
+    st[0], st[1], st[2], st[3] = s.delta_u, s.delta_w, s.v_u, s.v_w
+    r.rho = s.rho
+    r.push_force_in_world[0], r.push_force_in_world[1] = s.push_fx, s.push_fy
+    s.n_logged += 1
+
+
+@njit
+def dynamics(s, p) -> None:
+    """Closed-form LIPM over dt with the ZMP and the external force held, eqs. (1)(2)."""
+    lipm = LipmStep(p.lipm_cosh, p.lipm_sinh_over_zeta, p.lipm_zeta_sinh, p.lipm_zeta2)
+    m = p.mass_kg
+    s.com_x, s.com_vx = _lipm_advance(s.com_x, s.com_vx, s.zmp_x, s.push_fx / m, lipm)
+    s.com_y, s.com_vy = _lipm_advance(s.com_y, s.com_vy, s.zmp_y, s.push_fy / m, lipm)
+    s.step_index += 1
+
+
+@njit
+def fall_check(s, p) -> None:
+    """A fall: the COM beyond S, or the capture point outside S for a while (spec-notes §7)."""
+    time_s = s.step_index * p.dt
+    xi_x, xi_y = s.com_x + s.com_vx / p.zeta, s.com_y + s.com_vy / p.zeta
+    d_cp = nearest_point_xy(s.poly_x, s.poly_y, s.poly_n, xi_x, xi_y)[2]
+    d_com = nearest_point_xy(s.poly_x, s.poly_y, s.poly_n, s.com_x, s.com_y)[2]
+    if d_com > p.fall_com_distance_m:
+        s.fell = True
+        s.fall_code, s.fall_a, s.fall_time_s = FALL_COM_OUT, d_com, time_s
+        return
+    if d_cp > p.fall_capture_margin_m:
+        s.fall_timer_s += p.dt
+        if s.fall_timer_s >= p.fall_time_s:
+            s.fell = True
+            s.fall_code, s.fall_time_s = FALL_CAPTURE_POINT, time_s
+    else:
+        s.fall_timer_s = 0.0
+
+
+# -- one control step ----------------------------------------------------------------------------------
+@njit
+def step(s, p, ev, log, work, tables: Tables, use_schedule: bool, log_every: int, monitor_every: int) -> None:
+    """One control period of one robot (the block diagram)."""
+    t = s.step_index * p.dt
+    if use_schedule:
+        read_schedule(s, p, tables, t)
+    commands(s, p, ev, t)
+    ok, delta_u = reference_and_estimate(s, p, tables, t)
+    v_w = s.v_w - s.applied_lateral                # relative to the path's own lateral motion
+    if not ok or not com_controller(s, p, delta_u, v_w, t):
+        return
+    update_support(s, p, work)
+    zx, zy = clamp_zmp(s, p, s.zmp_desired_x, s.zmp_desired_y)
+    foot_control(s, p, ev, work, t, delta_u, v_w, zx, zy)
+    support_region(s, p, work)
+    if monitor_every > 0 and s.step_index % monitor_every == 0:
+        monitor(s, p, work)
+    external_force(s, p, ev, tables, t)
+    if log_every > 0 and (s.step_index - s.log_origin) % log_every == 0:
+        log_sample(s, p, log, t)
+    dynamics(s, p)
+    if p.constrain_zmp:
+        fall_check(s, p)
+
+
+# -- run loops ------------------------------------------------------------------------------------------
+@njit
+def run_robot(states, params, events, logs, tables: Tables, i: int, end_step: int, use_schedule: bool,
+              log_every: int, monitor_every: int) -> None:
+    """Step robot ``i`` up to ``end_step``, its fall, or a full event or log buffer."""
+    s, p = states[i], params[i]
+    ev, log = events[i], logs[i]
+    event_limit = ev.shape[0] - EVENTS_PER_STEP - tables.push_start.shape[1]
+    log_room = log.shape[0] if log_every > 0 else 1 << 62
+    work = np.empty((4, 17))
+    while s.step_index < end_step and not s.fell and s.n_events <= event_limit and s.n_logged < log_room:
+        step(s, p, ev, log, work, tables, use_schedule, log_every, monitor_every)
+
+
+@njit
+def run_serial(states, params, events, logs, tables: Tables, end_step: int, use_schedule: bool, log_every: int,
+               monitor_every: int) -> None:
+    """:func:`run_robot` for every robot, in this thread."""
+    for i in range(states.shape[0]):
+        run_robot(states, params, events, logs, tables, i, end_step, use_schedule, log_every, monitor_every)
+
+
+@njit(parallel=True)
+def run_parallel(states, params, events, logs, tables: Tables, end_step: int, use_schedule: bool, log_every: int,
+                 monitor_every: int) -> None:
+    """:func:`run_robot` for every robot, robots spread over numba's threads."""
+    for i in prange(states.shape[0]):
+        run_robot(states, params, events, logs, tables, i, end_step, use_schedule, log_every, monitor_every)
