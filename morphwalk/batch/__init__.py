@@ -1,4 +1,4 @@
-"""Evaluation at scale: many independent robots simulated at once (numpy arrays over robots).
+"""Evaluation at scale: many independent robots simulated at once (the compiled engine over robots).
 
 - :class:`BatchSimulator` / :func:`run_batch`: N robots, each with its own commands, pushes, path
   and parameters, on all cores; results equal the single-robot :class:`morphwalk.Simulator`'s.
@@ -7,14 +7,14 @@
 - :func:`push_map`: push survival over direction × Δv × gait phase, with the LIPM capturability bound.
 """
 
-from morphwalk.batch.engine import BatchEngine, RobotRecord
 from morphwalk.batch.pushmap import PushMapResult, one_step_capture_bound, push_map
 from morphwalk.batch.result import BatchResult
 from morphwalk.batch.robustness import InvariantReport, check_invariants
 from morphwalk.batch.simulator import BatchSimulator, available_cores, run_batch
 from morphwalk.batch.spec import RobotSpec
 from morphwalk.batch.sweep import SweepError, SweepResult, SweepSpec, load_sweep, run_sweep
+from morphwalk.engine.robots import RobotRecord
 
-__all__ = ["BatchEngine", "BatchResult", "BatchSimulator", "InvariantReport", "PushMapResult", "RobotRecord",
+__all__ = ["BatchResult", "BatchSimulator", "InvariantReport", "PushMapResult", "RobotRecord",
            "RobotSpec", "SweepError", "SweepResult", "SweepSpec", "available_cores", "check_invariants",
            "load_sweep", "one_step_capture_bound", "push_map", "run_batch", "run_sweep"]

@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
+from morphwalk.engine.robots import RobotRecord
 from morphwalk.results import CHANNELS, SimulationResult
 
-from .engine import RobotRecord
 from .spec import RobotSpec
 
 

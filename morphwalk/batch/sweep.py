@@ -54,10 +54,9 @@ from morphwalk.errors import MorphwalkError, ParameterError, ScenarioError
 from morphwalk.parameters import Parameters
 from morphwalk.pushes import Push
 
-from .engine import BatchEngine
-from .result import BatchResult, _Part
+from .result import BatchResult
 from .robustness import sequence
-from .simulator import available_cores
+from .simulator import available_cores, run_chunk
 from .spec import RobotSpec
 
 SECTIONS = ("controller", "robot", "limits", "simulation")
@@ -282,11 +281,11 @@ def build_spec(spec: SweepSpec, point: Mapping[str, Any], repeat: int) -> RobotS
 def run_tasks(spec: SweepSpec, tasks: Sequence[tuple[int, int, dict[str, Any]]]) -> list[dict[str, Any]]:
     """Run some of a sweep's runs in this process (one vectorised engine); their table rows."""
     specs = [build_spec(spec, point, r) for _, r, point in tasks]
-    engine = BatchEngine(specs, log_every=1 if spec.full_metrics else None, monitor_every=spec.monitor_every)
-    wall = engine.run(spec.duration_s)
-    result = BatchResult(specs, [_Part(engine.records, engine.logs, engine.n_logged, wall)],
-                         log_every=engine.log_every, dt_s=engine.dt_s, duration_s=spec.duration_s, wall_time_s=wall,
-                         n_steps=round(spec.duration_s / engine.dt_s))
+    log_every = 1 if spec.full_metrics else None
+    part = run_chunk(specs, spec.duration_s, log_every, spec.monitor_every)
+    dt_s = specs[0].parameters.simulation.dt_s
+    result = BatchResult(specs, [part], log_every=log_every, dt_s=dt_s, duration_s=spec.duration_s,
+                         wall_time_s=part.wall_time_s, n_steps=round(spec.duration_s / dt_s))
     rows = []
     for i, (run_id, r, point) in enumerate(tasks):
         metrics = result.metrics(i)
