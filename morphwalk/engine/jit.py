@@ -151,6 +151,16 @@ def _substitute(key: str, make: Callable[[], Any]) -> Any:
     return _MADE[key]
 
 
+def compiled_entry(func: Any) -> Callable[..., Any]:
+    """The compiled code of ``func`` for the types it was last called with, without numba's dispatch
+    (a few µs per call saved when Python calls it every control step); ``func`` itself before it was
+    compiled or with ``NUMBA_DISABLE_JIT=1``."""
+    signatures = getattr(func, "signatures", None)
+    if DISABLED or not signatures:
+        return func
+    return func.overloads[signatures[-1]].entry_point
+
+
 def recarray(array: Any) -> Any:
     """A structured array as the kernel wants it: as is when compiled, a record array in plain
     Python (``NUMBA_DISABLE_JIT=1``; attribute access to fields then works the same way)."""
@@ -159,4 +169,4 @@ def recarray(array: Any) -> Any:
     return array.view(np.recarray) if DISABLED else array
 
 
-__all__ = ["DISABLED", "njit", "recarray", "twin"]
+__all__ = ["DISABLED", "compiled_entry", "njit", "recarray", "twin"]

@@ -24,7 +24,7 @@ from numba import prange
 
 from morphwalk.control.morphing import desired_zmp
 from morphwalk.dynamics import LipmStep, lipm_advance
-from morphwalk.engine.feet import add_event, foot_control, in_contact, sole_into
+from morphwalk.feet.controller import add_event, foot_control, in_contact, sole_into
 from morphwalk.engine.jit import njit, twin
 from morphwalk.engine.layout import (
     DOUBLE_SUPPORT_PHASE,
@@ -66,29 +66,26 @@ _pose_on_segments = twin(pose_on_segments)
 
 
 class Tables(NamedTuple):
-    """What the kernel reads besides the robots' records (rows shared by id: ``p.path_id`` …).
+    """What the kernel reads besides the robots' records (rows shared by id: ``p.path_id`` …), three
+    float arrays whose last axis is named by the ``PATH_*``, ``SCHEDULE_*`` and ``PUSH_*`` constants.
 
     Attributes:
-        path_x, path_y, path_heading: ``(G, S+1)`` start poses of the segments of each given path.
-        path_kappa: ``(G, S)`` segment curvatures [1/m].
-        schedule_time: ``(Q, M)`` entry times [s] of each command schedule (padded with +inf).
-        schedule_command: ``(Q, M, 4)`` speed, curvature, yaw rate, lateral speed of each entry.
-        schedule_wants: ``(Q, M)`` whether each entry asks for stepping.
-        push_start, push_end: ``(R, P)`` push windows [s] (padded with +inf).
-        push_fx, push_fy: ``(R, P)`` push forces in ΣW [N].
+        paths: ``(G, 4, S+1)`` per given path: start pose of each segment (``PATH_X``, ``PATH_Y``,
+            ``PATH_HEADING``) and its curvature (``PATH_KAPPA``) [m, rad, 1/m].
+        schedules: ``(Q, M, 6)`` per command schedule and entry: time (``SCHEDULE_TIME``, padded with
+            +inf), speed, curvature, yaw rate, lateral speed, and 1.0 when it asks for stepping.
+        pushes: ``(R, P, 4)`` per push set: window (``PUSH_START``, ``PUSH_END``, padded with +inf)
+            and force in ΣW (``PUSH_FX``, ``PUSH_FY``) [s, N].
     """
 
-    path_x: np.ndarray
-    path_y: np.ndarray
-    path_heading: np.ndarray
-    path_kappa: np.ndarray
-    schedule_time: np.ndarray
-    schedule_command: np.ndarray
-    schedule_wants: np.ndarray
-    push_start: np.ndarray
-    push_end: np.ndarray
-    push_fx: np.ndarray
-    push_fy: np.ndarray
+    paths: np.ndarray
+    schedules: np.ndarray
+    pushes: np.ndarray
+
+
+PATH_X, PATH_Y, PATH_HEADING, PATH_KAPPA = 0, 1, 2, 3
+SCHEDULE_TIME, SCHEDULE_SPEED, SCHEDULE_CURVATURE, SCHEDULE_YAW_RATE, SCHEDULE_LATERAL, SCHEDULE_WANTS = range(6)
+PUSH_START, PUSH_END, PUSH_FX, PUSH_FY = 0, 1, 2, 3
 
 
 # -- commands ----------------------------------------------------------------------------------------
@@ -107,15 +104,15 @@ def _clip(value: float, bound: float) -> float:
 
 
 @njit
-def read_schedule(s, p, tables: Tables, time_s: float) -> None:
+def read_schedule(s, p, schedules: np.ndarray, time_s: float) -> None:
     """The schedule entry in force at ``time_s`` becomes the raw command."""
-    q = p.schedule_id
-    times = tables.schedule_time[q]
-    while s.sched_ptr + 1 < times.shape[0] and times[s.sched_ptr + 1] <= time_s:
+    entries = schedules[p.schedule_id]
+    while s.sched_ptr + 1 < entries.shape[0] and entries[s.sched_ptr + 1, SCHEDULE_TIME] <= time_s:
         s.sched_ptr += 1
-    cmd = tables.schedule_command[q, s.sched_ptr]
-    s.raw_speed, s.raw_curvature, s.raw_yaw_rate, s.raw_lateral = cmd[0], cmd[1], cmd[2], cmd[3]
-    s.raw_wants = tables.schedule_wants[q, s.sched_ptr]
+    cmd = entries[s.sched_ptr]
+    s.raw_speed, s.raw_curvature = cmd[SCHEDULE_SPEED], cmd[SCHEDULE_CURVATURE]
+    s.raw_yaw_rate, s.raw_lateral = cmd[SCHEDULE_YAW_RATE], cmd[SCHEDULE_LATERAL]
+    s.raw_wants = cmd[SCHEDULE_WANTS] != 0.0
 
 
 @njit
@@ -206,12 +203,12 @@ def commands(s, p, ev, time_s: float) -> None:
 
 # -- reference and estimate --------------------------------------------------------------------------
 @njit
-def given_path_pose(s, p, tables: Tables) -> None:
+def given_path_pose(s, p, paths: np.ndarray) -> None:
     """The referential point at ``s.path_s`` on the given path."""
-    g = p.path_id
+    path = paths[p.path_id]
     s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa = _pose_on_segments(
-        tables.path_x[g], tables.path_y[g], tables.path_heading[g], tables.path_kappa[g], p.path_segment_m,
-        p.path_length_m, p.path_segments, s.path_s)
+        path[PATH_X], path[PATH_Y], path[PATH_HEADING], path[PATH_KAPPA], p.path_segment_m, p.path_length_m,
+        p.path_segments, s.path_s)
 
 
 @njit
@@ -222,7 +219,7 @@ def geometry_fall(s, code: int, a: float, b: float, time_s: float) -> bool:
 
 
 @njit
-def reference_and_estimate(s, p, tables: Tables, time_s: float) -> tuple[bool, float]:
+def reference_and_estimate(s, p, paths: np.ndarray, time_s: float) -> tuple[bool, float]:
     """Reference update (spec-notes §5) and the state in ΣM. Returns ``(ok, Δu)`` with Δu as the
     controller sees it (0 on a commanded path: the referential point stays abreast of the COM);
     ``ok`` is False on a geometry fall (the COM at the centre of the path's arc)."""
@@ -249,7 +246,7 @@ def reference_and_estimate(s, p, tables: Tables, time_s: float) -> tuple[bool, f
             return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], s.ref_kappa, time_s), 0.0
         if given:
             s.path_s = min(max(s.path_s - st[0], 0.0), p.path_length_m)
-            given_path_pose(s, p, tables)
+            given_path_pose(s, p, paths)
             st = _moving_frame(cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa)
             if _singular(st[5]):
                 return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], s.ref_kappa, time_s), 0.0
@@ -349,17 +346,17 @@ def monitor(s, p, work) -> None:
 
 # -- external force, log, dynamics, fall ---------------------------------------------------------------
 @njit
-def external_force(s, p, ev, tables: Tables, time_s: float) -> None:
+def external_force(s, p, ev, pushes: np.ndarray, time_s: float) -> None:
     """Pushes over ``[t, t + dt]`` averaged over the period (an input, logged with this sample)."""
-    r = p.push_id
+    own = pushes[p.push_id]
     dt = p.dt
     fx = fy = 0.0
-    for j in range(tables.push_start.shape[1]):
-        start, end = tables.push_start[r, j], tables.push_end[r, j]
+    for j in range(own.shape[0]):
+        start, end = own[j, PUSH_START], own[j, PUSH_END]
         overlap = min(time_s + dt, end) - max(time_s, start)
         if overlap > PUSH_SLIVER_S:            # ignore rounding slivers
-            fx += tables.push_fx[r, j] * overlap / dt
-            fy += tables.push_fy[r, j] * overlap / dt
+            fx += own[j, PUSH_FX] * overlap / dt
+            fy += own[j, PUSH_FY] * overlap / dt
             if start >= time_s and start < time_s + dt:
                 add_event(s, ev, start, EV_PUSH, -1, s.com_x, s.com_y, 0.0, False, j)
     s.push_fx, s.push_fy = fx, fy
@@ -429,13 +426,14 @@ def fall_check(s, p) -> None:
 
 # -- one control step ----------------------------------------------------------------------------------
 @njit
-def step(s, p, ev, log, work, tables: Tables, use_schedule: bool, log_every: int, monitor_every: int) -> None:
+def step(s, p, ev, log, work, paths, schedules, pushes, use_schedule: bool, log_every: int,
+         monitor_every: int) -> None:
     """One control period of one robot (the block diagram)."""
     t = s.step_index * p.dt
     if use_schedule:
-        read_schedule(s, p, tables, t)
+        read_schedule(s, p, schedules, t)
     commands(s, p, ev, t)
-    ok, delta_u = reference_and_estimate(s, p, tables, t)
+    ok, delta_u = reference_and_estimate(s, p, paths, t)
     v_w = s.v_w - s.applied_lateral                # relative to the path's own lateral motion
     if not ok or not com_controller(s, p, delta_u, v_w, t):
         return
@@ -445,7 +443,7 @@ def step(s, p, ev, log, work, tables: Tables, use_schedule: bool, log_every: int
     support_region(s, p, work)
     if monitor_every > 0 and s.step_index % monitor_every == 0:
         monitor(s, p, work)
-    external_force(s, p, ev, tables, t)
+    external_force(s, p, ev, pushes, t)
     if log_every > 0 and (s.step_index - s.log_origin) % log_every == 0:
         log_sample(s, p, log, t)
     dynamics(s, p)
@@ -455,29 +453,41 @@ def step(s, p, ev, log, work, tables: Tables, use_schedule: bool, log_every: int
 
 # -- run loops ------------------------------------------------------------------------------------------
 @njit
-def run_robot(states, params, events, logs, tables: Tables, i: int, end_step: int, use_schedule: bool,
+def run_robot(states, params, events, logs, paths, schedules, pushes, i: int, end_step: int, use_schedule: bool,
               log_every: int, monitor_every: int) -> None:
     """Step robot ``i`` up to ``end_step``, its fall, or a full event or log buffer."""
     s, p = states[i], params[i]
     ev, log = events[i], logs[i]
-    event_limit = ev.shape[0] - EVENTS_PER_STEP - tables.push_start.shape[1]
+    event_limit = ev.shape[0] - EVENTS_PER_STEP - pushes.shape[1]
     log_room = log.shape[0] if log_every > 0 else 1 << 62
     work = np.empty((4, 17))
     while s.step_index < end_step and not s.fell and s.n_events <= event_limit and s.n_logged < log_room:
-        step(s, p, ev, log, work, tables, use_schedule, log_every, monitor_every)
+        step(s, p, ev, log, work, paths, schedules, pushes, use_schedule, log_every, monitor_every)
 
 
 @njit
-def run_serial(states, params, events, logs, tables: Tables, end_step: int, use_schedule: bool, log_every: int,
-               monitor_every: int) -> None:
-    """:func:`run_robot` for every robot, in this thread."""
+def run_serial(states, params, events, logs, paths, schedules, pushes, end_step: int, use_schedule: bool,
+               log_every: int, monitor_every: int) -> None:
+    """:func:`run_robot` for every robot, in this thread (the arrays of :class:`Tables` unpacked)."""
     for i in range(states.shape[0]):
-        run_robot(states, params, events, logs, tables, i, end_step, use_schedule, log_every, monitor_every)
+        run_robot(states, params, events, logs, paths, schedules, pushes, i, end_step, use_schedule, log_every,
+                  monitor_every)
 
 
 @njit(parallel=True)
-def run_parallel(states, params, events, logs, tables: Tables, end_step: int, use_schedule: bool, log_every: int,
-                 monitor_every: int) -> None:
+def run_parallel(states, params, events, logs, paths, schedules, pushes, end_step: int, use_schedule: bool,
+                 log_every: int, monitor_every: int) -> None:
     """:func:`run_robot` for every robot, robots spread over numba's threads."""
     for i in prange(states.shape[0]):
-        run_robot(states, params, events, logs, tables, i, end_step, use_schedule, log_every, monitor_every)
+        run_robot(states, params, events, logs, paths, schedules, pushes, i, end_step, use_schedule, log_every,
+                  monitor_every)
+
+
+@njit
+def step_once(states, params, events, logs, paths, schedules, pushes, use_schedule: bool) -> int:
+    """One step of robot 0 (``Simulator.step``): returns its buffered event count, −1 once it fell."""
+    s = states[0]
+    if not s.fell:
+        work = np.empty((4, 17))
+        step(s, params[0], events[0], logs[0], work, paths, schedules, pushes, use_schedule, 0, 0)
+    return -1 if s.fell else s.n_events

@@ -136,7 +136,7 @@ class Robots:
                 x, y, h, k = r.path.pose_at(0.0)
                 st = self.states[i: i + 1]
                 st["ref_x"], st["ref_y"], st["ref_heading"], st["ref_kappa"] = x, y, h, k
-        self.events = np.zeros((n, EVENT_CAPACITY + kernel.EVENTS_PER_STEP + self.tables.push_start.shape[1]),
+        self.events = np.zeros((n, EVENT_CAPACITY + kernel.EVENTS_PER_STEP + self.tables.pushes.shape[1]),
                                dtype=EVENT)
         self.logs = np.zeros((n, 0), dtype=LOG)
         self.records = [RobotRecord() for _ in range(n)]
@@ -145,6 +145,8 @@ class Robots:
             rec.footprints = [Footprint(0.0, side, float(s["foot_x"][j]), float(s["foot_y"][j]),
                                         float(s["foot_yaw"][j])) for j, side in enumerate(SIDES)]
         self._reported = np.zeros(n, dtype=bool)
+        self._views_key: tuple[int, int] | None = None
+        self._views: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] = ()  # type: ignore[assignment]
 
     # -- tables ---------------------------------------------------------------------------------
     def _build_tables(self) -> kernel.Tables:
@@ -172,43 +174,38 @@ class Robots:
                 self._push_sets.append(r.pushes)
             p["push_id"] = push_ids[r.pushes]
         n_seg = max((len(p.kappas) for p in self._paths), default=1)
-        g = max(len(self._paths), 1)
-        px, py, ph = np.zeros((g, n_seg + 1)), np.zeros((g, n_seg + 1)), np.zeros((g, n_seg + 1))
-        pk = np.zeros((g, n_seg))
+        paths = np.zeros((max(len(self._paths), 1), 4, n_seg + 1))
         for j, path in enumerate(self._paths):
             m = len(path.kappas)
-            px[j, : m + 1], py[j, : m + 1], ph[j, : m + 1] = path.xs, path.ys, path.hs
-            pk[j, :m] = path.kappas
+            paths[j, kernel.PATH_X, : m + 1] = path.xs
+            paths[j, kernel.PATH_Y, : m + 1] = path.ys
+            paths[j, kernel.PATH_HEADING, : m + 1] = path.hs
+            paths[j, kernel.PATH_KAPPA, :m] = path.kappas
         m = max(len(s) for s in self._schedules)
-        st = np.full((len(self._schedules), m), np.inf)
-        sc = np.zeros((len(self._schedules), m, 4))
-        sw = np.zeros((len(self._schedules), m), dtype=np.bool_)
+        schedules = np.zeros((len(self._schedules), m, 6))
+        schedules[:, :, kernel.SCHEDULE_TIME] = np.inf
         for j, sched in enumerate(self._schedules):
             for k, (t, c) in enumerate(zip(sched.times_s, sched.commands, strict=True)):
-                st[j, k] = t
-                sc[j, k] = (c.speed, c.curvature, c.yaw_rate, c.lateral_speed)
-                sw[j, k] = c.wants_to_walk
-        return kernel.Tables(px, py, ph, pk, st, sc, sw, *self._push_table())
+                schedules[j, k] = (t, c.speed, c.curvature, c.yaw_rate, c.lateral_speed, float(c.wants_to_walk))
+        return kernel.Tables(paths, schedules, self._push_table())
 
-    def _push_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _push_table(self) -> np.ndarray:
         m = max(1, max(len(p) for p in self._push_sets))
-        r = len(self._push_sets)
-        start, end = np.full((r, m), np.inf), np.full((r, m), np.inf)
-        fx, fy = np.zeros((r, m)), np.zeros((r, m))
+        table = np.zeros((len(self._push_sets), m, 4))
+        table[:, :, kernel.PUSH_START] = table[:, :, kernel.PUSH_END] = np.inf
         for j, pushes in enumerate(self._push_sets):
             for k, push in enumerate(pushes):
-                start[j, k], end[j, k] = push.start_s, push.end_s
-                fx[j, k], fy[j, k] = push.force_in_world()
-        return start, end, fx, fy
+                fx, fy = push.force_in_world()
+                table[j, k] = (push.start_s, push.end_s, fx, fy)
+        return table
 
     def set_pushes(self, i: int, pushes: tuple[Push, ...]) -> None:
         """Give robot ``i`` these pushes from now on (a live push)."""
         self.inputs[i].pushes = pushes
         self._push_sets.append(pushes)
         self.params[i: i + 1]["push_id"] = len(self._push_sets) - 1
-        start, end, fx, fy = self._push_table()
-        self.tables = self.tables._replace(push_start=start, push_end=end, push_fx=fx, push_fy=fy)
-        width = EVENT_CAPACITY + kernel.EVENTS_PER_STEP + start.shape[1]
+        self.tables = self.tables._replace(pushes=self._push_table())
+        width = EVENT_CAPACITY + kernel.EVENTS_PER_STEP + self.tables.pushes.shape[1]
         if width > self.events.shape[1]:
             grown = np.zeros((self.events.shape[0], width), dtype=EVENT)
             grown[:, : self.events.shape[1]] = self.events
@@ -224,6 +221,14 @@ class Robots:
         if self.logs.shape[1] != samples:
             self.logs = np.zeros((len(self.inputs), samples), dtype=LOG)
 
+    def views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """States, parameters, events and logs as the kernel takes them (see :func:`recarray`)."""
+        key = (id(self.events), id(self.logs))
+        if self._views_key != key:
+            self._views = (recarray(self.states), recarray(self.params), recarray(self.events), recarray(self.logs))
+            self._views_key = key
+        return self._views
+
     def advance(self, end_step: int, *, use_schedule: bool = True, log_every: int = 0, monitor_every: int = 0,
                 parallel: bool = False, sink: LogSink | None = None) -> list[list[Event]]:
         """Run every robot up to step ``end_step`` (or its fall), draining the buffers as they fill.
@@ -233,12 +238,9 @@ class Robots:
         """
         new: list[list[Event]] = [[] for _ in self.inputs]
         run = kernel.run_parallel if parallel else kernel.run_serial
-        states = recarray(self.states)
-        params = recarray(self.params)
-        events = recarray(self.events)
         while True:
-            logs = recarray(self.logs)
-            run(states, params, events, logs, self.tables, end_step, use_schedule, log_every, monitor_every)
+            states, params, events, logs = self.views()
+            run(states, params, events, logs, *self.tables, end_step, use_schedule, log_every, monitor_every)
             self.drain(new, sink)
             s = self.states
             if not np.any((s["step_index"] < end_step) & ~s["fell"]):
@@ -249,7 +251,10 @@ class Robots:
         s = self.states
         if sink is not None and self.logs.shape[1]:
             counts = s["n_logged"]
-            if counts.any():
+            if len(s) == 1:
+                if counts[0]:
+                    sink(LogChunk(np.zeros(int(counts[0]), dtype=np.int64), self.logs[0, : counts[0]]))
+            elif counts.any():
                 rows = np.repeat(np.arange(len(s)), counts)
                 cols = np.arange(rows.shape[0]) - np.repeat(np.cumsum(counts) - counts, counts)
                 sink(LogChunk(rows, self.logs[rows, cols]))

@@ -1,4 +1,4 @@
-"""The foot state machine: support/kick from the ZMP phase, swing, landing (docs/spec-notes.md §4).
+"""Foot control (the engine's foot block): support/kick from the ZMP phase, swing, landing (docs/spec-notes.md §4).
 
 Phases: double support; left support (the right foot kicks); right support (the left foot kicks).
 In double support, when the ZMP (as applied, inside S) enters a sole on its way out (φ < ½), the
@@ -29,276 +29,314 @@ standing):
   turned into a reflex swing keeps its φ progress too. A reflex swing keeps off the floor (at least
   the hover height) until down, and its touch-down event carries ``{"reflex": True}``. The foot speed
   and yaw rate bounds hold as for any swing.
+
+Every function here takes the robot's :data:`~morphwalk.engine.layout.STATE` record ``s``, its
+:data:`~morphwalk.engine.layout.PARAMS` record ``p``, and where needed its event buffer ``ev`` and a
+scratch array ``work`` (4 × 17 floats) for polygons.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 from morphwalk.control.regulator import regulator_zmp
-from morphwalk.feet.landing import landing_target
-from morphwalk.feet.phase import inner_edge_offset, zmp_phase, zmp_phase_point
-from morphwalk.feet.reach import limit_to_reach, wrap_angle
+from morphwalk.engine.jit import njit, twin
+from morphwalk.engine.layout import (
+    DOUBLE_SUPPORT_PHASE,
+    EV_LIFT_OFF,
+    EV_TOUCH_DOWN,
+    LEFT,
+    LEFT_SUPPORT,
+    RIGHT,
+    RIGHT_SUPPORT,
+    STANDING,
+)
+from morphwalk.feet.landing import landing_target_on_side
+from morphwalk.feet.phase import inner_edge_offset, zmp_phase_coordinates, zmp_phase_of
+from morphwalk.feet.reach import limit_to_reach_of
 from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
 from morphwalk.feet.swing import lift_height, swing_fraction
 from morphwalk.geometry.arc import arc_angle_and_offset
 from morphwalk.geometry.frames import moving_to_world, world_to_moving
-from morphwalk.parameters import Parameters
-from morphwalk.results import DOUBLE_SUPPORT, LEFT_SUPPORT, RIGHT_SUPPORT, Event
-from morphwalk.support import contains, convex_hull, nearest_point, sole_corners
+from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_corner
 
 #: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
 INSIDE_TOLERANCE_M = 1e-9
 
-
-@dataclass
-class Foot:
-    """One foot: pose in ΣW, height, and its swing when it kicks."""
-
-    side: str
-    x: float
-    y: float
-    yaw: float
-    z: float = 0.0
-    lift_x: float = 0.0
-    lift_y: float = 0.0
-    lift_yaw: float = 0.0
-    target_x: float = 0.0
-    target_y: float = 0.0
-    target_yaw: float = 0.0
-    progress: float = 0.0
-    lift_time: float = 0.0
-    reflex: bool = False
-    reflex_lift: bool = False
+_regulator_zmp = twin(regulator_zmp)
+_landing_target = twin(landing_target_on_side)
+_inner_edge_offset = twin(inner_edge_offset)
+_zmp_phase_coordinates = twin(zmp_phase_coordinates)
+_zmp_phase_of = twin(zmp_phase_of)
+_predicted_capture_point = twin(predicted_capture_point)
+_reflex_horizon_s = twin(reflex_horizon_s)
+_lift_height = twin(lift_height)
+_swing_fraction = twin(swing_fraction)
+_arc_angle_and_offset = twin(arc_angle_and_offset)
+_moving_to_world = twin(moving_to_world)
+_world_to_moving = twin(world_to_moving)
 
 
-class FootController:
-    """Decides lift-off and touch-down from the ZMP phase and moves the kicking foot."""
+@njit
+def _wrap(angle: float) -> float:
+    return math.atan2(math.sin(angle), math.cos(angle))
 
-    def __init__(self, parameters: Parameters, left: Foot, right: Foot) -> None:
-        self.parameters = parameters
-        self.left = left
-        self.right = right
-        self.phase = DOUBLE_SUPPORT
-        self.zmp_phase = math.nan
-        ctrl, robot = parameters.controller, parameters.robot
-        self._zeta, self._q_u, self._q_w = ctrl.zeta, ctrl.q_u, ctrl.q_w
-        self._dbar = ctrl.dbar_m
-        self._tol = robot.contact_tolerance_m
-        dt = parameters.simulation.dt_s
-        self._max_foot_step = robot.max_foot_speed_m_s * dt
-        self._max_foot_turn = robot.max_foot_yaw_rate_rad_s * dt
-        self._hover = 2.0 * robot.contact_tolerance_m + 1e-4   # a lagging foot is off the ground
-        sim = parameters.simulation
-        self._max_swing = robot.max_swing_s
-        self._reflex = sim.stepping_reflex
-        self._reflex_margin = sim.reflex_margin_m
-        self._reflex_swing = sim.reflex_swing_s
 
-    # -- queries -------------------------------------------------------------------------------
-    def in_contact(self, foot: Foot) -> bool:
-        return foot.z <= self._tol
+@njit
+def side_sign(foot: int) -> float:
+    """``+1`` for the left foot, ``−1`` for the right."""
+    return 1.0 if foot == LEFT else -1.0
 
-    def sole(self, foot: Foot) -> list[tuple[float, float]]:
-        r = self.parameters.robot
-        return sole_corners(foot.x, foot.y, foot.yaw, r.sole_length_m, r.sole_width_m)
 
-    @property
-    def kicking(self) -> Foot | None:
-        if self.phase == LEFT_SUPPORT:
-            return self.right
-        if self.phase == RIGHT_SUPPORT:
-            return self.left
-        return None
+@njit
+def in_contact(s, p, foot: int) -> bool:
+    """Whether ``foot`` touches the floor."""
+    return s.foot_z[foot] <= p.contact_tolerance_m
 
-    def _phase_in(self, support: Foot, c_z: complex, zmp_u: float, delta_w: float, heading: float,
-                  com_x: float, com_y: float) -> float:
-        su, sw = world_to_moving(support.x, support.y, com_x, com_y, heading)
-        a = inner_edge_offset(support.side, su, sw, support.yaw - heading,
-                              self.parameters.robot.sole_width_m, zmp_u, delta_w)
-        return zmp_phase(c_z, a, support.side)
 
-    # -- the step ------------------------------------------------------------------------------
-    def update(self, time_s: float, com_x: float, com_y: float, heading: float, delta_u: float,
-               delta_w: float, v_u: float, v_w: float, kappa: float, zmp_x: float, zmp_y: float,
-               stepping: bool, lift_scale: float, com_vx: float = 0.0, com_vy: float = 0.0) -> list[Event]:
-        """One control step of the foot state machine.
+@njit
+def sole_into(s, p, foot: int, xs, ys, offset: int) -> None:
+    """The four corners of ``foot``'s sole into ``xs[offset:offset+4], ys[…]``."""
+    for k in range(4):
+        xs[offset + k], ys[offset + k] = sole_corner(s.foot_x[foot], s.foot_y[foot], s.foot_yaw[foot],
+                                                     p.sole_length_m, p.sole_width_m, k)
 
-        Args:
-            time_s: Time [s].
-            com_x, com_y: COM in ΣW [m].
-            heading: Heading of the u axis of ΣM [rad].
-            delta_u, delta_w, v_u, v_w: State in ΣM (``v_w`` relative to the path) [m, m/s].
-            kappa: Path curvature [1/m].
-            zmp_x, zmp_y: Applied ZMP in ΣW (inside the current support region) [m].
-            stepping: Whether walking (ρ > 0): lifting is allowed.
-            lift_scale: Scale of the lifting height (ρ while switching).
-            com_vx, com_vy: COM velocity in ΣW [m/s] (for the capture point of the stepping reflex).
 
-        Returns:
-            The events of this step (lift-off, touch-down).
-        """
-        events: list[Event] = []
-        zmp_u, zmp_w = world_to_moving(zmp_x, zmp_y, com_x, com_y, heading)
-        c_z = zmp_phase_point(zmp_w, delta_w, v_w, zeta=self._zeta, q_w=self._q_w)
-        self.zmp_phase = math.nan
-        reflex = self._reflex and stepping
-        xi_x = com_x + com_vx / self._zeta
-        xi_y = com_y + com_vy / self._zeta
-        if self.phase == DOUBLE_SUPPORT:
-            if not stepping:
-                return events
-            lifted = False
-            if reflex:
-                hull = convex_hull(self.sole(self.left) + self.sole(self.right))
-                px, py, _ = nearest_point(hull, xi_x, xi_y)
-                ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=self._zeta, horizon_s=self._reflex_swing)
-                if math.hypot(ex - px, ey - py) > self._reflex_margin:
-                    kick = self._reflex_foot(xi_x, xi_y)
-                    self.phase = RIGHT_SUPPORT if kick is self.left else LEFT_SUPPORT
-                    self._lift(kick, time_s, True, events)
-                    lifted = True
-            if not lifted:
-                for support, kick, phase in ((self.left, self.right, LEFT_SUPPORT),
-                                             (self.right, self.left, RIGHT_SUPPORT)):
-                    if not contains(self.sole(support), zmp_x, zmp_y, INSIDE_TOLERANCE_M):
-                        continue
-                    phi = self._phase_in(support, c_z, zmp_u, delta_w, heading, com_x, com_y)
-                    if phi == phi and phi < 0.5:
-                        self.phase = phase
-                        self._lift(kick, time_s, False, events)
-                        break
-                else:
-                    return events
-        support = self.left if self.phase == LEFT_SUPPORT else self.right
-        kick = self.right if self.phase == LEFT_SUPPORT else self.left
-        phi = self._phase_in(support, c_z, zmp_u, delta_w, heading, com_x, com_y)
-        if phi == phi:
-            self.zmp_phase = phi
-        if not (kick.reflex and kick.progress >= 1.0):  # a reflex step keeps its target once its time is up
-            self._retarget(kick, support, com_x, com_y, heading, delta_u, delta_w, v_u, v_w, kappa)
-            if reflex:
-                support_sole = self.sole(support)
-                px, py, _ = nearest_point(support_sole, xi_x, xi_y)   # p*: the ZMP's best hold on ξ
-                if not kick.reflex:
-                    r = self.parameters.robot
-                    planned = sole_corners(kick.target_x, kick.target_y, kick.target_yaw, r.sole_length_m,
-                                           r.sole_width_m)
-                    horizon = reflex_horizon_s(time_s - kick.lift_time,
-                                               math.hypot(kick.target_x - kick.x, kick.target_y - kick.y),
-                                               swing_floor_s=self._reflex_swing,
-                                               max_foot_speed_m_s=r.max_foot_speed_m_s)
-                    ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=self._zeta, horizon_s=horizon)
-                    hull = convex_hull(support_sole + planned)
-                    kick.reflex = nearest_point(hull, ex, ey)[2] > self._reflex_margin
-                if kick.reflex:                         # step to ξ at touch-down if that lands nearer it
-                    rx, ry, ryaw, ex, ey = self._reflex_landing(kick, support, px, py, xi_x, xi_y, kick.target_yaw,
-                                                                time_s - kick.lift_time)
-                    if math.hypot(rx - ex, ry - ey) < math.hypot(kick.target_x - ex, kick.target_y - ey):
-                        kick.target_x, kick.target_y, kick.target_yaw = rx, ry, ryaw
-        if phi == phi and phi > kick.progress and not kick.reflex_lift:
-            kick.progress = phi                         # a swing lifted by the reflex is timed, not phased
-        elapsed = time_s - kick.lift_time
-        floor = elapsed / self._max_swing
-        if floor > kick.progress:
-            kick.progress = floor
-        if kick.reflex:
-            floor = elapsed / self._reflex_swing
-            if floor > kick.progress:
-                kick.progress = floor
-        if kick.progress > 1.0:
-            kick.progress = 1.0                         # the time floors pass 1 when the foot is late
-        progress = kick.progress
-        # where the smooth swing profile wants the foot, reached at a bounded foot speed
-        f = swing_fraction(progress)
-        want_x = kick.lift_x + (kick.target_x - kick.lift_x) * f
-        want_y = kick.lift_y + (kick.target_y - kick.lift_y) * f
-        want_yaw = kick.lift_yaw + wrap_angle(kick.target_yaw - kick.lift_yaw) * f
-        dx, dy = want_x - kick.x, want_y - kick.y
-        dist = math.hypot(dx, dy)
-        if dist > self._max_foot_step:
-            scale = self._max_foot_step / dist
-            dx, dy = dx * scale, dy * scale
-        kick.x += dx
-        kick.y += dy
-        dyaw = wrap_angle(want_yaw - kick.yaw)
-        kick.yaw += min(max(dyaw, -self._max_foot_turn), self._max_foot_turn)
-        if progress >= 1.0 - 1e-12:
-            if (math.hypot(kick.target_x - kick.x, kick.target_y - kick.y) <= 1e-12
-                    and abs(wrap_angle(kick.target_yaw - kick.yaw)) <= 1e-12):
-                kick.x, kick.y, kick.yaw, kick.z = kick.target_x, kick.target_y, kick.target_yaw, 0.0
-                self.phase = DOUBLE_SUPPORT
-                data: dict[str, object] = {"x": kick.x, "y": kick.y, "yaw": kick.yaw}
-                if kick.reflex:
-                    data["reflex"] = True
-                kick.reflex = False
-                events.append(Event(time_s, "touch-down", kick.side, data))
-                return events
-            kick.z = self._hover                           # late: skim the floor until on target
-            return events
-        kick.z = lift_scale * lift_height(progress, abs(c_z), max_height=self.parameters.robot.max_lift_height_m,
-                                          dbar=self._dbar)
-        if (dist > self._max_foot_step or kick.reflex) and kick.z < self._hover:
-            kick.z = self._hover
-        return events
+@njit
+def pose_sole_into(x: float, y: float, yaw: float, p, xs, ys, offset: int) -> None:
+    """The four corners of a sole at ``(x, y, yaw)`` into ``xs[offset:offset+4], ys[…]``."""
+    for k in range(4):
+        xs[offset + k], ys[offset + k] = sole_corner(x, y, yaw, p.sole_length_m, p.sole_width_m, k)
 
-    def _reflex_landing(self, kick: Foot, support: Foot, px: float, py: float, xi_x: float, xi_y: float,
-                        yaw: float, elapsed_s: float) -> tuple[float, float, float, float, float]:
-        """Landing of a reflex step of ``kick`` from ``support``: the capture point predicted at
-        touch-down with the ZMP held at ``(px, py)``, the point of the support sole nearest ξ, clipped by
-        :func:`limit_to_reach`. Returns ``(x, y, yaw)`` of the landing and the predicted ξ."""
-        robot = self.parameters.robot
-        lx, ly, _ = limit_to_reach(kick.side, xi_x, xi_y, yaw, support.x, support.y, support.yaw, robot)
-        horizon = reflex_horizon_s(elapsed_s, math.hypot(lx - kick.x, ly - kick.y), swing_floor_s=self._reflex_swing,
-                                   max_foot_speed_m_s=robot.max_foot_speed_m_s)
-        ex, ey = predicted_capture_point(xi_x, xi_y, px, py, omega=self._zeta, horizon_s=horizon)
-        lx, ly, lyaw = limit_to_reach(kick.side, ex, ey, yaw, support.x, support.y, support.yaw, robot)
-        return lx, ly, lyaw, ex, ey
 
-    def _reflex_foot(self, xi_x: float, xi_y: float) -> Foot:
-        """The foot a double-support reflex lifts: the one whose reflex step leaves the predicted
-        capture point nearer the new support region (support sole and landing sole); on a tie (within
-        1 µm, e.g. both contain it), the foot farther from ξ."""
-        r = self.parameters.robot
-        miss = []
-        for kick, support in ((self.left, self.right), (self.right, self.left)):
-            support_sole = self.sole(support)
-            px, py, _ = nearest_point(support_sole, xi_x, xi_y)
-            lx, ly, lyaw, ex, ey = self._reflex_landing(kick, support, px, py, xi_x, xi_y, kick.yaw, 0.0)
-            hull = convex_hull(support_sole + sole_corners(lx, ly, lyaw, r.sole_length_m, r.sole_width_m))
-            miss.append(nearest_point(hull, ex, ey)[2])
-        miss_left, miss_right = miss
-        left, right = self.left, self.right
-        if miss_left < miss_right - 1e-6:
-            return left
-        if miss_right < miss_left - 1e-6:
-            return right
-        d_left = math.hypot(left.x - xi_x, left.y - xi_y)
-        d_right = math.hypot(right.x - xi_x, right.y - xi_y)
-        return left if d_left > d_right else right
+@njit
+def hull_distance(work, n: int, x: float, y: float) -> tuple[float, float, float]:
+    """Nearest point and distance from ``(x, y)`` to the hull of the ``n`` points in ``work[0], work[1]``."""
+    m = convex_hull_xy(work[0], work[1], n, work[2], work[3])
+    return nearest_point_xy(work[2], work[3], m, x, y)
 
-    def _lift(self, kick: Foot, time_s: float, reflex: bool, events: list[Event]) -> None:
-        """Lift ``kick`` off the floor now (the phase is already set)."""
-        kick.lift_x, kick.lift_y, kick.lift_yaw = kick.x, kick.y, kick.yaw
-        kick.progress = 0.0
-        kick.lift_time = time_s
-        kick.reflex = reflex
-        kick.reflex_lift = reflex
-        data: dict[str, object] = {"x": kick.x, "y": kick.y}
+
+@njit
+def add_event(s, ev, time_s: float, kind: int, foot: int, x: float, y: float, yaw: float, reflex: bool,
+              index: int) -> None:
+    """Append an event to the robot's buffer (room is kept by the run loop)."""
+    e = ev[s.n_events]
+    e.time_s, e.kind, e.foot = time_s, kind, foot
+    e.x, e.y, e.yaw, e.reflex, e.index = x, y, yaw, reflex, index
+    s.n_events += 1
+
+
+@njit
+def phase_in(s, p, support: int, re: float, im: float, zmp_u: float) -> float:
+    """The ZMP phase φ across the sole of ``support`` (NaN when undefined)."""
+    heading = s.frame_heading
+    su, sw = _world_to_moving(s.foot_x[support], s.foot_y[support], s.com_x, s.com_y, heading)
+    yaw = s.foot_yaw[support] - heading
+    if support == LEFT:
+        a = _inner_edge_offset("left", su, sw, yaw, p.sole_width_m, zmp_u, s.delta_w)
+    else:
+        a = _inner_edge_offset("right", su, sw, yaw, p.sole_width_m, zmp_u, s.delta_w)
+    return _zmp_phase_of(re, im, a, side_sign(support))
+
+
+@njit
+def lift(s, ev, kick: int, time_s: float, reflex: bool) -> None:
+    """Lift ``kick`` off the floor now (the phase is already set)."""
+    s.lift_x[kick], s.lift_y[kick], s.lift_yaw[kick] = s.foot_x[kick], s.foot_y[kick], s.foot_yaw[kick]
+    s.progress[kick] = 0.0
+    s.lift_time[kick] = time_s
+    s.reflex[kick] = reflex
+    s.reflex_lift[kick] = reflex
+    s.lifted_since_start = True
+    add_event(s, ev, time_s, EV_LIFT_OFF, kick, s.foot_x[kick], s.foot_y[kick], 0.0, reflex, -1)
+
+
+@njit
+def reflex_landing(s, p, kick: int, support: int, px: float, py: float, xi_x: float, xi_y: float, yaw: float,
+                   elapsed_s: float) -> tuple[float, float, float, float, float]:
+    """Landing of a reflex step of ``kick`` from ``support``: the capture point predicted at touch-down
+    with the ZMP held at ``(px, py)``, the point of the support sole nearest ξ, clipped by the reach.
+    Returns ``(x, y, yaw)`` of the landing and the predicted ξ."""
+    sign = side_sign(kick)
+    sx, sy, syaw = s.foot_x[support], s.foot_y[support], s.foot_yaw[support]
+    lx, ly, _ = limit_to_reach_of(sign, xi_x, xi_y, yaw, sx, sy, syaw, p.max_step_backward_m, p.max_step_forward_m,
+                                  p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad, p.sole_length_m,
+                                  p.sole_width_m)
+    horizon = _reflex_horizon_s(elapsed_s, math.hypot(lx - s.foot_x[kick], ly - s.foot_y[kick]),
+                                p.reflex_swing_s, p.max_foot_speed_m_s)
+    ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
+    lx, ly, lyaw = limit_to_reach_of(sign, ex, ey, yaw, sx, sy, syaw, p.max_step_backward_m, p.max_step_forward_m,
+                                     p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad, p.sole_length_m,
+                                     p.sole_width_m)
+    return lx, ly, lyaw, ex, ey
+
+
+@njit
+def reflex_foot(s, p, work, xi_x: float, xi_y: float) -> int:
+    """The foot a double-support reflex lifts: the one whose reflex step leaves the predicted capture
+    point nearer the new support region (support sole and landing sole); on a tie (within 1 µm, e.g.
+    both contain it), the foot farther from ξ."""
+    miss_left = miss_right = 0.0
+    for kick in (LEFT, RIGHT):
+        support = RIGHT if kick == LEFT else LEFT
+        sole_into(s, p, support, work[0], work[1], 0)
+        px, py, _ = nearest_point_xy(work[0], work[1], 4, xi_x, xi_y)
+        lx, ly, lyaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, s.foot_yaw[kick], 0.0)
+        pose_sole_into(lx, ly, lyaw, p, work[0], work[1], 4)
+        miss = hull_distance(work, 8, ex, ey)[2]
+        if kick == LEFT:
+            miss_left = miss
+        else:
+            miss_right = miss
+    if miss_left < miss_right - 1e-6:
+        return LEFT
+    if miss_right < miss_left - 1e-6:
+        return RIGHT
+    d_left = math.hypot(s.foot_x[LEFT] - xi_x, s.foot_y[LEFT] - xi_y)
+    d_right = math.hypot(s.foot_x[RIGHT] - xi_x, s.foot_y[RIGHT] - xi_y)
+    return LEFT if d_left > d_right else RIGHT
+
+
+@njit
+def retarget(s, p, kick: int, support: int, delta_u: float, v_w: float) -> None:
+    """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42)."""
+    u_sp, w_sp = _regulator_zmp(delta_u, s.delta_w, s.v_u, v_w, s.kappa, p.zeta, p.q_u, p.q_w)
+    u_kf, w_kf = _landing_target(side_sign(kick), u_sp, w_sp, s.delta_w, s.kappa, p.foot_distance_m)
+    phi_kf, _ = _arc_angle_and_offset(u_kf, w_kf, s.delta_w, s.kappa)
+    heading = s.frame_heading
+    tx, ty = _moving_to_world(u_kf, w_kf, s.com_x, s.com_y, heading)
+    s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = limit_to_reach_of(
+        side_sign(kick), tx, ty, heading + phi_kf, s.foot_x[support], s.foot_y[support], s.foot_yaw[support],
+        p.max_step_backward_m, p.max_step_forward_m, p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad,
+        p.sole_length_m, p.sole_width_m)
+
+
+@njit
+def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: float, zmp_x: float, zmp_y: float,
+                   reflex: bool, xi_x: float, xi_y: float) -> bool:
+    """In double support: lift a foot (reflex, or the ZMP entering a sole on its way out)? Returns
+    whether one lifted (the phase is then single support)."""
+    if reflex:
+        sole_into(s, p, LEFT, work[0], work[1], 0)
+        sole_into(s, p, RIGHT, work[0], work[1], 4)
+        px, py, _ = hull_distance(work, 8, xi_x, xi_y)
+        ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, p.reflex_swing_s)
+        if math.hypot(ex - px, ey - py) > p.reflex_margin_m:
+            kick = reflex_foot(s, p, work, xi_x, xi_y)
+            s.phase = RIGHT_SUPPORT if kick == LEFT else LEFT_SUPPORT
+            lift(s, ev, kick, time_s, True)
+            return True
+    for support in (LEFT, RIGHT):
+        sole_into(s, p, support, work[0], work[1], 0)
+        if not contains_xy(work[0], work[1], 4, zmp_x, zmp_y, INSIDE_TOLERANCE_M):
+            continue
+        phi = phase_in(s, p, support, re, im, zmp_u)
+        if phi == phi and phi < 0.5:
+            s.phase = LEFT_SUPPORT if support == LEFT else RIGHT_SUPPORT
+            lift(s, ev, RIGHT if support == LEFT else LEFT, time_s, False)
+            return True
+    return False
+
+
+@njit
+def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: float, xi_y: float) -> None:
+    """Stepping reflex in single support: turn the swing into a reflex swing when the predicted ξ
+    misses the planned support region, and then aim it at ξ at touch-down if that lands nearer it."""
+    sole_into(s, p, support, work[0], work[1], 0)
+    px, py, _ = nearest_point_xy(work[0], work[1], 4, xi_x, xi_y)   # p*: the ZMP's best hold on ξ
+    elapsed = time_s - s.lift_time[kick]
+    tx, ty, tyaw = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
+    if not s.reflex[kick]:
+        horizon = _reflex_horizon_s(elapsed, math.hypot(tx - s.foot_x[kick], ty - s.foot_y[kick]),
+                                    p.reflex_swing_s, p.max_foot_speed_m_s)
+        ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
+        pose_sole_into(tx, ty, tyaw, p, work[0], work[1], 4)
+        s.reflex[kick] = hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m
+    if s.reflex[kick]:
+        rx, ry, ryaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, elapsed)
+        if math.hypot(rx - ex, ry - ey) < math.hypot(tx - ex, ty - ey):
+            s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = rx, ry, ryaw
+
+
+@njit
+def swing_progress(s, p, kick: int, phi: float, time_s: float) -> float:
+    """The swing's progress: the largest φ (not for a swing the reflex lifted, which is timed), then
+    the time floors (``robot.max_swing_s``; ``simulation.reflex_swing_s`` for a reflex swing); at most 1."""
+    if phi == phi and phi > s.progress[kick] and not s.reflex_lift[kick]:
+        s.progress[kick] = phi
+    elapsed = time_s - s.lift_time[kick]
+    floor = elapsed / p.max_swing_s
+    if floor > s.progress[kick]:
+        s.progress[kick] = floor
+    if s.reflex[kick]:
+        floor = elapsed / p.reflex_swing_s
+        if floor > s.progress[kick]:
+            s.progress[kick] = floor
+    if s.progress[kick] > 1.0:
+        s.progress[kick] = 1.0                 # the time floors pass 1 when the foot is late
+    return s.progress[kick]
+
+
+@njit
+def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, time_s: float) -> None:
+    """Where the smooth swing profile wants the foot, reached at a bounded foot speed; touch-down at
+    the end of the swing when the foot is on its target."""
+    f = _swing_fraction(progress)
+    want_x = s.lift_x[kick] + (s.target_x[kick] - s.lift_x[kick]) * f
+    want_y = s.lift_y[kick] + (s.target_y[kick] - s.lift_y[kick]) * f
+    want_yaw = s.lift_yaw[kick] + _wrap(s.target_yaw[kick] - s.lift_yaw[kick]) * f
+    dx, dy = want_x - s.foot_x[kick], want_y - s.foot_y[kick]
+    dist = math.hypot(dx, dy)
+    if dist > p.max_foot_step_m:
+        scale = p.max_foot_step_m / dist
+        dx, dy = dx * scale, dy * scale
+    s.foot_x[kick] += dx
+    s.foot_y[kick] += dy
+    dyaw = _wrap(want_yaw - s.foot_yaw[kick])
+    s.foot_yaw[kick] += min(max(dyaw, -p.max_foot_turn_rad), p.max_foot_turn_rad)
+    if progress >= 1.0 - 1e-12:
+        if (math.hypot(s.target_x[kick] - s.foot_x[kick], s.target_y[kick] - s.foot_y[kick]) <= 1e-12
+                and abs(_wrap(s.target_yaw[kick] - s.foot_yaw[kick])) <= 1e-12):
+            s.foot_x[kick], s.foot_y[kick], s.foot_yaw[kick] = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
+            s.foot_z[kick] = 0.0
+            s.phase = DOUBLE_SUPPORT_PHASE
+            add_event(s, ev, time_s, EV_TOUCH_DOWN, kick, s.foot_x[kick], s.foot_y[kick], s.foot_yaw[kick],
+                      s.reflex[kick], -1)
+            s.reflex[kick] = False
+            return
+        s.foot_z[kick] = p.hover_m             # late: skim the floor until on target
+        return
+    z = s.rho * _lift_height(progress, c_z_magnitude, p.max_lift_height_m, p.dbar)
+    if (dist > p.max_foot_step_m or s.reflex[kick]) and z < p.hover_m:
+        z = p.hover_m
+    s.foot_z[kick] = z
+
+
+@njit
+def foot_control(s, p, ev, work, time_s: float, delta_u: float, v_w: float, zmp_x: float, zmp_y: float) -> None:
+    """One control step of the foot state machine, with the ZMP as applied in the current support
+    region ``(zmp_x, zmp_y)`` [m] (ΣW), the controller's ``Δu`` and ``v_w`` relative to the path."""
+    heading = s.frame_heading
+    zmp_u, zmp_w = _world_to_moving(zmp_x, zmp_y, s.com_x, s.com_y, heading)
+    re, im = _zmp_phase_coordinates(zmp_w, s.delta_w, v_w, p.zeta, p.q_w)
+    s.zmp_phase = math.nan
+    stepping = s.mode != STANDING
+    reflex = p.stepping_reflex and stepping
+    xi_x = s.com_x + s.com_vx / p.zeta
+    xi_y = s.com_y + s.com_vy / p.zeta
+    if s.phase == DOUBLE_SUPPORT_PHASE:
+        if not stepping:
+            return
+        if not double_support(s, p, ev, work, time_s, re, im, zmp_u, zmp_x, zmp_y, reflex, xi_x, xi_y):
+            return
+    support = LEFT if s.phase == LEFT_SUPPORT else RIGHT
+    kick = RIGHT if support == LEFT else LEFT
+    phi = phase_in(s, p, support, re, im, zmp_u)
+    if phi == phi:
+        s.zmp_phase = phi
+    if not (s.reflex[kick] and s.progress[kick] >= 1.0):   # a reflex step keeps its target once its time is up
+        retarget(s, p, kick, support, delta_u, v_w)
         if reflex:
-            data["reflex"] = True
-        events.append(Event(time_s, "lift-off", kick.side, data))
-
-    def _retarget(self, kick: Foot, support: Foot, com_x: float, com_y: float, heading: float,
-                  delta_u: float, delta_w: float, v_u: float, v_w: float, kappa: float) -> None:
-        """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42)."""
-        u_sp, w_sp = regulator_zmp(delta_u, delta_w, v_u, v_w, kappa=kappa, zeta=self._zeta,
-                                   q_u=self._q_u, q_w=self._q_w)
-        robot = self.parameters.robot
-        u_kf, w_kf = landing_target(kick.side, u_sp, w_sp, delta_w, kappa=kappa,
-                                    foot_distance=robot.foot_distance_m)
-        phi_kf, _ = arc_angle_and_offset(u_kf, w_kf, delta_w, kappa)
-        tx, ty = moving_to_world(u_kf, w_kf, com_x, com_y, heading)
-        kick.target_x, kick.target_y, kick.target_yaw = limit_to_reach(
-            kick.side, tx, ty, heading + phi_kf, support.x, support.y, support.yaw, robot)
+            reflex_retarget(s, p, work, kick, support, time_s, xi_x, xi_y)
+    progress = swing_progress(s, p, kick, phi, time_s)
+    move_swing_foot(s, p, ev, kick, progress, math.hypot(re, im), time_s)
