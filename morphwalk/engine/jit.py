@@ -13,34 +13,18 @@ its compiled twin cannot drift apart.
 results; slow, for debugging).
 
 The compiled code is cached on disk (``cache=True``): next to the sources when that folder is
-writable, else in numba's user-wide cache (``NUMBA_CACHE_DIR`` if set; this module sets it to
-``~/.cache/morphwalk/numba`` when the package folder is read-only and nothing else was chosen).
+writable, else in ``NUMBA_CACHE_DIR`` (:mod:`morphwalk.engine` sets it to ``~/.cache/morphwalk/numba``
+when the package folder is read-only and nothing else was chosen).
 """
 
 from __future__ import annotations
 
 import math
-import os
 import types
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
-
-def _default_cache_dir() -> None:
-    """Point numba's cache at the user's cache folder when the package folder is not writable."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return
-    package = Path(__file__).resolve().parent.parent
-    if os.access(package, os.W_OK):
-        return
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    os.environ["NUMBA_CACHE_DIR"] = str(base / "morphwalk" / "numba")
-
-
-_default_cache_dir()
-
-import numba  # noqa: E402  (after the cache folder is chosen)
+import numba
 
 #: True when ``NUMBA_DISABLE_JIT=1``: everything runs as plain Python.
 DISABLED: bool = bool(numba.config.DISABLE_JIT)

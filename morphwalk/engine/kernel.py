@@ -24,7 +24,6 @@ from numba import prange
 
 from morphwalk.control.morphing import desired_zmp
 from morphwalk.dynamics import LipmStep, lipm_advance
-from morphwalk.feet.controller import add_event, foot_control, in_contact, sole_into
 from morphwalk.engine.jit import njit, twin
 from morphwalk.engine.layout import (
     DOUBLE_SUPPORT_PHASE,
@@ -42,6 +41,7 @@ from morphwalk.engine.layout import (
     STOPPING,
     WALKING,
 )
+from morphwalk.feet.controller import add_event, foot_control, in_contact, sole_into
 from morphwalk.geometry.frames import moving_frame_coordinates, moving_to_world, singular_radius_ratio
 from morphwalk.paths.arcs import advance_on_arc
 from morphwalk.paths.given import pose_on_segments
