@@ -106,9 +106,9 @@ def twin(func: Callable[..., Any]) -> Any:
     if func in _TWINS:
         return _TWINS[func]
     assert isinstance(func, types.FunctionType), func
-    if DISABLED:                       # plain Python: the function itself
-        _TWINS[func] = func
-        return func
+    if DISABLED:                       # plain Python: the same code, parameters made positional
+        _TWINS[func] = _positional(func, func.__globals__)
+        return _TWINS[func]
     from morphwalk import _xp
     from morphwalk.control import _checks
 
