@@ -84,10 +84,9 @@ def check_run_inputs(parameters: Parameters, path: GivenPath | None, pushes: Seq
 
 
 @njit
-def _refresh_support(states, params, i: int) -> None:
+def _refresh_support(states, params, scratch, i: int) -> None:
     """The support polygon of robot ``i`` for its feet as they are now (after a foothold was set)."""
-    work = np.empty((4, 17))
-    kernel.update_support(states[i], params[i], work)
+    kernel.update_support(states[i], params[i], scratch[0])
 
 
 class FootView:
@@ -340,7 +339,7 @@ class Simulator:
 
     # -- support region --------------------------------------------------------------------------
     def _refresh_support(self) -> None:
-        _refresh_support(recarray(self._robots.states), recarray(self._robots.params), 0)
+        _refresh_support(recarray(self._robots.states), recarray(self._robots.params), self._robots.scratch, 0)
 
     def support_polygon(self) -> list[tuple[float, float]]:
         """Convex hull of the soles in contact (ΣW), counter-clockwise."""
@@ -392,7 +391,8 @@ class Simulator:
         views, tables = robots.views(), robots.tables
         if self._bound[0] is not views or self._bound[1] is not tables:   # bind the compiled step's arguments
             self._bound = (views, tables)
-            self._step_call = (compiled_entry(kernel.step_once), (*views, *tables, self._schedule is not None))
+            self._step_call = (compiled_entry(kernel.step_once), (*views, *tables, robots.scratch,
+                                                                 self._schedule is not None))
         call, args = self._step_call
         count = call(*args)
         if call is kernel.step_once:               # it compiled just now: bind the compiled code next time

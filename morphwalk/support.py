@@ -19,28 +19,34 @@ Polygon = list[Point]
 
 
 @njit
-def sole_corner(x: float, y: float, yaw: float, length: float, width: float, k: int) -> tuple[float, float]:
-    """Corner ``k`` (0 front right, 1 front left, 2 rear left, 3 rear right) of a sole [m]."""
-    c, s = math.cos(yaw), math.sin(yaw)
+def _corner(x: float, y: float, c: float, s: float, length: float, width: float, k: int) -> tuple[float, float]:
     hl = 0.5 * length if k < 2 else -0.5 * length
     hw = -0.5 * width if (k == 0 or k == 3) else 0.5 * width
     return x + c * hl - s * hw, y + s * hl + c * hw
 
 
 @njit
+def sole_corner(x: float, y: float, yaw: float, length: float, width: float, k: int) -> tuple[float, float]:
+    """Corner ``k`` (0 front right, 1 front left, 2 rear left, 3 rear right) of a sole [m]."""
+    return _corner(x, y, math.cos(yaw), math.sin(yaw), length, width, k)
+
+
+@njit
 def sole_xy(x: float, y: float, yaw: float, length: float,
             width: float) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
     """The four corners of a sole as ``(xs, ys)`` tuples (see :func:`sole_corner`)."""
-    x0, y0 = sole_corner(x, y, yaw, length, width, 0)
-    x1, y1 = sole_corner(x, y, yaw, length, width, 1)
-    x2, y2 = sole_corner(x, y, yaw, length, width, 2)
-    x3, y3 = sole_corner(x, y, yaw, length, width, 3)
+    c, s = math.cos(yaw), math.sin(yaw)
+    x0, y0 = _corner(x, y, c, s, length, width, 0)
+    x1, y1 = _corner(x, y, c, s, length, width, 1)
+    x2, y2 = _corner(x, y, c, s, length, width, 2)
+    x3, y3 = _corner(x, y, c, s, length, width, 3)
     return (x0, x1, x2, x3), (y0, y1, y2, y3)
 
 
 def sole_corners(x: float, y: float, yaw: float, length: float, width: float) -> Polygon:
     """Corners of a sole centred at ``(x, y)`` [m] with heading ``yaw`` [rad], counter-clockwise."""
-    return [sole_corner(x, y, yaw, length, width, k) for k in range(4)]
+    xs, ys = sole_xy(x, y, yaw, length, width)
+    return [(float(xs[k]), float(ys[k])) for k in range(4)]
 
 
 @njit
@@ -100,14 +106,40 @@ def convex_hull(points: list[Point]) -> Polygon:
 
 
 @njit
+def edge_lengths_xy(px: np.ndarray, py: np.ndarray, n: int, out: np.ndarray) -> None:
+    """Length of each edge ``i → i+1`` of a polygon of ``n`` vertices into ``out`` [m]."""
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        out[i] = math.hypot(px[j] - px[i], py[j] - py[i])
+
+
+@njit
+def _outside_edge(px: np.ndarray, py: np.ndarray, n: int, i: int, x: float, y: float, tolerance: float,
+                  length: float) -> bool:
+    """Whether ``(x, y)`` is right of edge ``i`` (of ``length``) by more than ``tolerance``."""
+    j = i + 1 if i + 1 < n else 0
+    ax, ay = px[i], py[i]
+    ex, ey = px[j] - ax, py[j] - ay
+    return ex * (y - ay) - ey * (x - ax) < -tolerance * length
+
+
+@njit
 def contains_xy(px: np.ndarray, py: np.ndarray, n: int, x: float, y: float, tolerance: float) -> bool:
     """True if ``(x, y)`` lies in the convex CCW polygon of ``n`` vertices (on an edge is inside,
     within ``tolerance`` [m])."""
     for i in range(n):
         j = i + 1 if i + 1 < n else 0
-        ax, ay = px[i], py[i]
-        ex, ey = px[j] - ax, py[j] - ay
-        if ex * (y - ay) - ey * (x - ax) < -tolerance * math.hypot(ex, ey):
+        if _outside_edge(px, py, n, i, x, y, tolerance, math.hypot(px[j] - px[i], py[j] - py[i])):
+            return False
+    return True
+
+
+@njit
+def contains_known_xy(px: np.ndarray, py: np.ndarray, lengths: np.ndarray, n: int, x: float, y: float,
+                      tolerance: float) -> bool:
+    """:func:`contains_xy` with the edge lengths known (:func:`edge_lengths_xy`)."""
+    for i in range(n):  # noqa: SIM110  (a loop: the compiled code takes no generators)
+        if _outside_edge(px, py, n, i, x, y, tolerance, lengths[i]):
             return False
     return True
 
@@ -118,6 +150,20 @@ def nearest_point_xy(px: np.ndarray, py: np.ndarray, n: int, x: float, y: float)
     (0 inside; an empty polygon leaves the point where it is)."""
     if contains_xy(px, py, n, x, y, 1e-12):
         return x, y, 0.0
+    return _nearest_on_edges(px, py, n, x, y)
+
+
+@njit
+def nearest_point_known_xy(px: np.ndarray, py: np.ndarray, lengths: np.ndarray, n: int, x: float,
+                           y: float) -> tuple[float, float, float]:
+    """:func:`nearest_point_xy` with the edge lengths known (:func:`edge_lengths_xy`)."""
+    if contains_known_xy(px, py, lengths, n, x, y, 1e-12):
+        return x, y, 0.0
+    return _nearest_on_edges(px, py, n, x, y)
+
+
+@njit
+def _nearest_on_edges(px: np.ndarray, py: np.ndarray, n: int, x: float, y: float) -> tuple[float, float, float]:
     best_x, best_y, best_d2 = x, y, math.inf
     for i in range(n):
         j = i + 1 if i + 1 < n else 0

@@ -31,8 +31,11 @@ DISABLED: bool = bool(numba.config.DISABLE_JIT)
 
 
 def njit(func: Callable[..., Any] | None = None, **options: Any) -> Any:
-    """``numba.njit`` with the engine's defaults (``cache=True``, no fastmath: results equal Python's)."""
+    """``numba.njit`` with the engine's defaults: ``cache=True``; no fastmath (results equal Python's);
+    no reference counting of arrays (the engine allocates nothing inside compiled code: scratch arrays
+    are passed in), which spares the atomic increments at every call with an array argument."""
     options.setdefault("cache", True)
+    options.setdefault("_nrt", False)
     if func is None:
         return lambda f: numba.njit(f, **options)
     return numba.njit(func, **options)

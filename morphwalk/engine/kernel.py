@@ -20,7 +20,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import prange
+from numba import get_thread_id, prange
 
 from morphwalk.control.morphing import desired_zmp
 from morphwalk.dynamics import LipmStep, lipm_advance
@@ -45,7 +45,7 @@ from morphwalk.feet.controller import add_event, foot_control, in_contact, sole_
 from morphwalk.geometry.frames import moving_frame_coordinates, moving_to_world, singular_radius_ratio
 from morphwalk.paths.arcs import advance_on_arc
 from morphwalk.paths.given import pose_on_segments
-from morphwalk.support import convex_hull_xy, nearest_point_xy, polygons_overlap_xy
+from morphwalk.support import convex_hull_xy, edge_lengths_xy, nearest_point_known_xy, polygons_overlap_xy
 
 #: A given path is finished this close to its end [m]; the speed is capped to arrive there at rest.
 END_MARGIN_M = 0.005
@@ -304,6 +304,7 @@ def update_support(s, p, work) -> None:
     for j in range(m):
         s.poly_x[j], s.poly_y[j] = work[2, j], work[3, j]
     s.poly_n = m
+    edge_lengths_xy(s.poly_x, s.poly_y, m, s.poly_edge_length)
     key[0], key[1] = (1.0 if lc else 0.0), (1.0 if rc else 0.0)
     for foot in (LEFT, RIGHT):
         down = lc if foot == LEFT else rc
@@ -318,7 +319,7 @@ def clamp_zmp(s, p, x: float, y: float) -> tuple[float, float]:
     """The ZMP as applied: the nearest point of S (when ``simulation.constrain_zmp``)."""
     if not p.constrain_zmp or s.poly_n == 0:
         return x, y
-    cx, cy, _ = nearest_point_xy(s.poly_x, s.poly_y, s.poly_n, x, y)
+    cx, cy, _ = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, x, y)
     return cx, cy
 
 
@@ -334,7 +335,7 @@ def monitor(s, p, work) -> None:
     """Online invariant checks: applied ZMP vs S, soles apart, a foot on the floor."""
     s.mon_checks += 1
     if p.constrain_zmp:
-        d = nearest_point_xy(s.poly_x, s.poly_y, s.poly_n, s.zmp_x, s.zmp_y)[2]
+        d = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, s.zmp_x, s.zmp_y)[2]
         s.mon_zmp_out = max(s.mon_zmp_out, d)
     sole_into(s, p, LEFT, work[0], work[1], 0)
     sole_into(s, p, RIGHT, work[2], work[3], 0)
@@ -409,8 +410,8 @@ def fall_check(s, p) -> None:
     """A fall: the COM beyond S, or the capture point outside S for a while (spec-notes §7)."""
     time_s = s.step_index * p.dt
     xi_x, xi_y = s.com_x + s.com_vx / p.zeta, s.com_y + s.com_vy / p.zeta
-    d_cp = nearest_point_xy(s.poly_x, s.poly_y, s.poly_n, xi_x, xi_y)[2]
-    d_com = nearest_point_xy(s.poly_x, s.poly_y, s.poly_n, s.com_x, s.com_y)[2]
+    d_cp = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, xi_x, xi_y)[2]
+    d_com = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, s.com_x, s.com_y)[2]
     if d_com > p.fall_com_distance_m:
         s.fell = True
         s.fall_code, s.fall_a, s.fall_time_s = FALL_COM_OUT, d_com, time_s
@@ -453,41 +454,41 @@ def step(s, p, ev, log, work, paths, schedules, pushes, use_schedule: bool, log_
 
 # -- run loops ------------------------------------------------------------------------------------------
 @njit
-def run_robot(states, params, events, logs, paths, schedules, pushes, i: int, end_step: int, use_schedule: bool,
-              log_every: int, monitor_every: int) -> None:
-    """Step robot ``i`` up to ``end_step``, its fall, or a full event or log buffer."""
+def run_robot(states, params, events, logs, paths, schedules, pushes, work, i: int, end_step: int,
+              use_schedule: bool, log_every: int, monitor_every: int) -> None:
+    """Step robot ``i`` up to ``end_step``, its fall, or a full event or log buffer (``work``: 4 × 17
+    floats of scratch for polygons)."""
     s, p = states[i], params[i]
     ev, log = events[i], logs[i]
     event_limit = ev.shape[0] - EVENTS_PER_STEP - pushes.shape[1]
     log_room = log.shape[0] if log_every > 0 else 1 << 62
-    work = np.empty((4, 17))
     while s.step_index < end_step and not s.fell and s.n_events <= event_limit and s.n_logged < log_room:
         step(s, p, ev, log, work, paths, schedules, pushes, use_schedule, log_every, monitor_every)
 
 
 @njit
-def run_serial(states, params, events, logs, paths, schedules, pushes, end_step: int, use_schedule: bool,
+def run_serial(states, params, events, logs, paths, schedules, pushes, scratch, end_step: int, use_schedule: bool,
                log_every: int, monitor_every: int) -> None:
-    """:func:`run_robot` for every robot, in this thread (the arrays of :class:`Tables` unpacked)."""
+    """:func:`run_robot` for every robot, in this thread (the arrays of :class:`Tables` unpacked;
+    ``scratch``: one 4 × 17 work array per thread)."""
     for i in range(states.shape[0]):
-        run_robot(states, params, events, logs, paths, schedules, pushes, i, end_step, use_schedule, log_every,
-                  monitor_every)
+        run_robot(states, params, events, logs, paths, schedules, pushes, scratch[0], i, end_step, use_schedule,
+                  log_every, monitor_every)
 
 
 @njit(parallel=True)
-def run_parallel(states, params, events, logs, paths, schedules, pushes, end_step: int, use_schedule: bool,
-                 log_every: int, monitor_every: int) -> None:
+def run_parallel(states, params, events, logs, paths, schedules, pushes, scratch, end_step: int,
+                 use_schedule: bool, log_every: int, monitor_every: int) -> None:
     """:func:`run_robot` for every robot, robots spread over numba's threads."""
     for i in prange(states.shape[0]):
-        run_robot(states, params, events, logs, paths, schedules, pushes, i, end_step, use_schedule, log_every,
-                  monitor_every)
+        run_robot(states, params, events, logs, paths, schedules, pushes, scratch[get_thread_id()], i, end_step,
+                  use_schedule, log_every, monitor_every)
 
 
 @njit
-def step_once(states, params, events, logs, paths, schedules, pushes, use_schedule: bool) -> int:
+def step_once(states, params, events, logs, paths, schedules, pushes, scratch, use_schedule: bool) -> int:
     """One step of robot 0 (``Simulator.step``): returns its buffered event count, −1 once it fell."""
     s = states[0]
     if not s.fell:
-        work = np.empty((4, 17))
-        step(s, params[0], events[0], logs[0], work, paths, schedules, pushes, use_schedule, 0, 0)
+        step(s, params[0], events[0], logs[0], scratch[0], paths, schedules, pushes, use_schedule, 0, 0)
     return -1 if s.fell else s.n_events

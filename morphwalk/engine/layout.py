@@ -72,7 +72,8 @@ STATE = np.dtype([
     ("target_x", _F, _FOOT), ("target_y", _F, _FOOT), ("target_yaw", _F, _FOOT),
     ("progress", _F, _FOOT), ("lift_time", _F, _FOOT), ("reflex", np.int8, _FOOT), ("reflex_lift", np.int8, _FOOT),
     # the support polygon and what it was built from (contacts and sole poses)
-    ("poly_x", _F, (MAX_VERTICES,)), ("poly_y", _F, (MAX_VERTICES,)), ("poly_n", _I), ("poly_key", _F, (8,)),
+    ("poly_x", _F, (MAX_VERTICES,)), ("poly_y", _F, (MAX_VERTICES,)), ("poly_n", _I),
+    ("poly_edge_length", _F, (MAX_VERTICES,)), ("poly_key", _F, (8,)),
     # online monitors
     ("mon_checks", _I), ("mon_zmp_out", _F), ("mon_overlap", _I), ("mon_airborne", _I),
     # buffers

@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from morphwalk.commands import CommandSchedule
@@ -145,6 +146,7 @@ class Robots:
             rec.footprints = [Footprint(0.0, side, float(s["foot_x"][j]), float(s["foot_y"][j]),
                                         float(s["foot_yaw"][j])) for j, side in enumerate(SIDES)]
         self._reported = np.zeros(n, dtype=bool)
+        self.scratch = np.zeros((numba.config.NUMBA_NUM_THREADS, 4, 17))     # polygons, per thread
         self._views_key: tuple[int, int] | None = None
         self._views: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] = ()  # type: ignore[assignment]
 
@@ -240,7 +242,8 @@ class Robots:
         run = kernel.run_parallel if parallel else kernel.run_serial
         while True:
             states, params, events, logs = self.views()
-            run(states, params, events, logs, *self.tables, end_step, use_schedule, log_every, monitor_every)
+            run(states, params, events, logs, *self.tables, self.scratch, end_step, use_schedule, log_every,
+                monitor_every)
             self.drain(new, sink)
             s = self.states
             if not np.any((s["step_index"] < end_step) & ~s["fell"]):

@@ -58,7 +58,7 @@ from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
 from morphwalk.feet.swing import lift_height, swing_fraction
 from morphwalk.geometry.arc import arc_angle_and_offset
 from morphwalk.geometry.frames import moving_to_world, world_to_moving
-from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_corner
+from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_xy
 
 #: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
 INSIDE_TOLERANCE_M = 1e-9
@@ -97,16 +97,17 @@ def in_contact(s, p, foot: int) -> bool:
 @njit
 def sole_into(s, p, foot: int, xs, ys, offset: int) -> None:
     """The four corners of ``foot``'s sole into ``xs[offset:offset+4], ys[…]``."""
+    cx, cy = sole_xy(s.foot_x[foot], s.foot_y[foot], s.foot_yaw[foot], p.sole_length_m, p.sole_width_m)
     for k in range(4):
-        xs[offset + k], ys[offset + k] = sole_corner(s.foot_x[foot], s.foot_y[foot], s.foot_yaw[foot],
-                                                     p.sole_length_m, p.sole_width_m, k)
+        xs[offset + k], ys[offset + k] = cx[k], cy[k]
 
 
 @njit
 def pose_sole_into(x: float, y: float, yaw: float, p, xs, ys, offset: int) -> None:
     """The four corners of a sole at ``(x, y, yaw)`` into ``xs[offset:offset+4], ys[…]``."""
+    cx, cy = sole_xy(x, y, yaw, p.sole_length_m, p.sole_width_m)
     for k in range(4):
-        xs[offset + k], ys[offset + k] = sole_corner(x, y, yaw, p.sole_length_m, p.sole_width_m, k)
+        xs[offset + k], ys[offset + k] = cx[k], cy[k]
 
 
 @njit
