@@ -94,8 +94,8 @@ PARAMS = np.dtype([(name, _F) for name in (
     ("constrain_zmp", _B), ("stepping_reflex", _B), ("path_id", _I), ("path_segments", _I),
     ("schedule_id", _I), ("push_id", _I)])
 
-EVENT = np.dtype([("time_s", _F), ("kind", _I), ("foot", _I), ("x", _F), ("y", _F), ("yaw", _F),
-                  ("reflex", _B), ("index", _I)])
+EVENT = np.dtype([("time_s", _F), ("x", _F), ("y", _F), ("yaw", _F), ("index", np.int32), ("kind", np.int8),
+                  ("foot", np.int8), ("reflex", _B)])
 
 _LOG_DTYPES = {"left_contact": _B, "right_contact": _B, "support_phase": np.int8}
 #: One logged sample: the channels of :data:`morphwalk.results.CHANNELS`, by name.
@@ -142,12 +142,12 @@ def parameter_record(parameters: Parameters, out: np.void | None = None) -> np.n
     return rec
 
 
-def initial_state(pose: tuple[float, float, float], foot_distance_m: float) -> np.ndarray:
-    """A :data:`STATE` record (array of one) of a robot at rest at ``pose``, standing, both feet down."""
-    x0, y0, h0 = pose
-    half = 0.5 * foot_distance_m
-    s, c = math.sin(h0), math.cos(h0)
-    rec = np.zeros(1, STATE)
+def initial_states(x0: np.ndarray, y0: np.ndarray, h0: np.ndarray, foot_distance_m: np.ndarray) -> np.ndarray:
+    """:data:`STATE` records of robots at rest at poses ``(x0, y0, h0)`` [m, m, rad], standing, both
+    feet down ``foot_distance_m`` apart (arrays over robots)."""
+    half = 0.5 * np.asarray(foot_distance_m, dtype=float)
+    s, c = np.sin(h0), np.cos(h0)
+    rec = np.zeros(len(x0), STATE)
     rec["com_x"], rec["com_y"] = x0, y0
     rec["mode"] = STANDING
     rec["stand_x"], rec["stand_y"], rec["stand_heading"] = x0, y0, h0
@@ -156,8 +156,8 @@ def initial_state(pose: tuple[float, float, float], foot_distance_m: float) -> n
     rec["zmp_desired_x"], rec["zmp_x"] = x0, x0
     rec["zmp_desired_y"], rec["zmp_y"] = y0, y0
     rec["zmp_phase"] = math.nan
-    rec["foot_x"] = (x0 - s * half, x0 + s * half)
-    rec["foot_y"] = (y0 + c * half, y0 - c * half)
-    rec["foot_yaw"] = (h0, h0)
+    rec["foot_x"] = np.stack([x0 - s * half, x0 + s * half], axis=1)
+    rec["foot_y"] = np.stack([y0 + c * half, y0 - c * half], axis=1)
+    rec["foot_yaw"] = np.stack([h0, h0], axis=1)
     rec["poly_key"] = math.nan                # not built yet
     return rec

@@ -34,8 +34,7 @@ from morphwalk.engine.layout import (
     FALL_RADIUS_RATIO,
     LOG,
     SIDES,
-    STATE,
-    initial_state,
+    initial_states,
     parameter_record,
 )
 from morphwalk.geometry.frames import singular_frame_message
@@ -44,8 +43,14 @@ from morphwalk.paths.given import GivenPath
 from morphwalk.pushes import Push
 from morphwalk.results import Event, Footprint
 
-#: Events a robot's buffer holds between drains (besides room for one step's worth).
+#: Events a robot's buffer holds between drains (besides room for one step's worth): at most this
+#: many, and fewer for large batches (:func:`event_capacity`).
 EVENT_CAPACITY = 256
+
+
+def event_capacity(n_robots: int) -> int:
+    """Events per robot between drains: 256 for one robot, down to 8 for a million (~4 MB each way)."""
+    return int(min(EVENT_CAPACITY, max(8, (1 << 22) // (EVENT.itemsize * max(n_robots, 1)) * 8)))
 
 #: A log sink: called with each drained chunk (robot index per sample, samples as LOG records).
 LogSink = Callable[["LogChunk"], None]
@@ -119,32 +124,35 @@ class Robots:
         n = len(self.inputs)
         self.keep_events = keep_events
         self.dt_s = self.inputs[0].parameters.simulation.dt_s
-        self.params = np.zeros(n, dtype=parameter_record(self.inputs[0].parameters).dtype)
-        self.states = np.zeros(n, dtype=STATE)
-        cache: dict[int, np.ndarray] = {}
+        index: dict[Parameters, int] = {}          # equal parameters share one record
+        unique: list[np.ndarray] = []
+        which = np.empty(n, dtype=np.int64)
         for i, r in enumerate(self.inputs):
-            key = id(r.parameters)
-            if key not in cache:
-                cache[key] = parameter_record(r.parameters)
-            self.params[i] = cache[key][0]
-            self.states[i] = initial_state(r.initial_pose, r.parameters.robot.foot_distance_m)[0]
+            j = index.get(r.parameters)
+            if j is None:
+                j = index[r.parameters] = len(unique)
+                unique.append(parameter_record(r.parameters))
+            which[i] = j
+        self.params = np.concatenate(unique)[which]
+        pose = np.array([r.initial_pose for r in self.inputs], dtype=float).reshape(n, 3)
+        self.states = initial_states(pose[:, 0], pose[:, 1], pose[:, 2], self.params["foot_distance_m"])
         self._paths: list[GivenPath] = []
         self._schedules: list[CommandSchedule] = []
         self._push_sets: list[tuple[Push, ...]] = []
         self.tables = self._build_tables()
-        for i, r in enumerate(self.inputs):
-            if r.path is not None:
-                x, y, h, k = r.path.pose_at(0.0)
-                st = self.states[i: i + 1]
-                st["ref_x"], st["ref_y"], st["ref_heading"], st["ref_kappa"] = x, y, h, k
-        self.events = np.zeros((n, EVENT_CAPACITY + kernel.EVENTS_PER_STEP + self.tables.pushes.shape[1]),
+        for i in np.nonzero(self.params["path_id"] >= 0)[0]:
+            x, y, h, k = self.inputs[i].path.pose_at(0.0)     # type: ignore[union-attr]
+            st = self.states[i: i + 1]
+            st["ref_x"], st["ref_y"], st["ref_heading"], st["ref_kappa"] = x, y, h, k
+        self.event_capacity = event_capacity(n)
+        self.events = np.zeros((n, self.event_capacity + kernel.EVENTS_PER_STEP + self.tables.pushes.shape[1]),
                                dtype=EVENT)
         self.logs = np.zeros((n, 0), dtype=LOG)
-        self.records = [RobotRecord() for _ in range(n)]
-        for i, rec in enumerate(self.records):
-            s = self.states[i]
-            rec.footprints = [Footprint(0.0, side, float(s["foot_x"][j]), float(s["foot_y"][j]),
-                                        float(s["foot_yaw"][j])) for j, side in enumerate(SIDES)]
+        feet = zip(self.states["foot_x"].tolist(), self.states["foot_y"].tolist(), self.states["foot_yaw"].tolist(),
+                   strict=True)
+        self.records = [RobotRecord(footprints=[Footprint(0.0, "left", fx[0], fy[0], fyaw[0]),
+                                                Footprint(0.0, "right", fx[1], fy[1], fyaw[1])])
+                        for fx, fy, fyaw in feet]
         self._reported = np.zeros(n, dtype=bool)
         self.scratch = np.zeros((numba.config.NUMBA_NUM_THREADS, 4, 17))     # polygons, per thread
         self._views_key: tuple[int, int] | None = None
@@ -156,25 +164,36 @@ class Robots:
         sched_ids: dict[int, int] = {}
         push_ids: dict[tuple[Push, ...], int] = {(): 0}
         self._push_sets = [()]
+        n = len(self.inputs)
+        path_id = np.full(n, -1, dtype=np.int64)
+        sched_id = np.zeros(n, dtype=np.int64)
+        push_id = np.zeros(n, dtype=np.int64)
+        default = CommandSchedule([])
         for i, r in enumerate(self.inputs):
-            p = self.params[i: i + 1]
             if r.path is not None:
-                if id(r.path) not in path_ids:
-                    path_ids[id(r.path)] = len(self._paths)
+                j = path_ids.get(id(r.path))
+                if j is None:
+                    j = path_ids[id(r.path)] = len(self._paths)
                     self._paths.append(r.path)
-                p["path_id"] = path_ids[id(r.path)]
-                p["path_segment_m"] = r.path.segment_length_m
-                p["path_length_m"] = r.path.length_m
-                p["path_segments"] = len(r.path.kappas)
-            sched = r.schedule if r.schedule is not None else CommandSchedule([])
-            if id(sched) not in sched_ids:
-                sched_ids[id(sched)] = len(self._schedules)
+                path_id[i] = j
+            sched = r.schedule if r.schedule is not None else default
+            j = sched_ids.get(id(sched))
+            if j is None:
+                j = sched_ids[id(sched)] = len(self._schedules)
                 self._schedules.append(sched)
-            p["schedule_id"] = sched_ids[id(sched)]
-            if r.pushes not in push_ids:
-                push_ids[r.pushes] = len(self._push_sets)
+            sched_id[i] = j
+            j = push_ids.get(r.pushes)
+            if j is None:
+                j = push_ids[r.pushes] = len(self._push_sets)
                 self._push_sets.append(r.pushes)
-            p["push_id"] = push_ids[r.pushes]
+            push_id[i] = j
+        p = self.params
+        p["path_id"], p["schedule_id"], p["push_id"] = path_id, sched_id, push_id
+        given = path_id >= 0
+        if given.any():
+            p["path_segment_m"][given] = np.array([path.segment_length_m for path in self._paths])[path_id[given]]
+            p["path_length_m"][given] = np.array([path.length_m for path in self._paths])[path_id[given]]
+            p["path_segments"][given] = np.array([len(path.kappas) for path in self._paths])[path_id[given]]
         n_seg = max((len(p.kappas) for p in self._paths), default=1)
         paths = np.zeros((max(len(self._paths), 1), 4, n_seg + 1))
         for j, path in enumerate(self._paths):
@@ -207,7 +226,7 @@ class Robots:
         self._push_sets.append(pushes)
         self.params[i: i + 1]["push_id"] = len(self._push_sets) - 1
         self.tables = self.tables._replace(pushes=self._push_table())
-        width = EVENT_CAPACITY + kernel.EVENTS_PER_STEP + self.tables.pushes.shape[1]
+        width = self.event_capacity + kernel.EVENTS_PER_STEP + self.tables.pushes.shape[1]
         if width > self.events.shape[1]:
             grown = np.zeros((self.events.shape[0], width), dtype=EVENT)
             grown[:, : self.events.shape[1]] = self.events
@@ -283,7 +302,7 @@ class Robots:
         rec = self.records[i]
         out = []
         for e in buf.tolist():
-            time_s, kind, foot, x, y, yaw, reflex, index = e
+            time_s, x, y, yaw, index, kind, foot, reflex = e
             if kind == EV_LIFT_OFF:
                 data: dict[str, object] = {"x": x, "y": y}
                 if reflex:
