@@ -1,56 +1,52 @@
-"""Batch speed: robot-steps per second against the number of robots N, simulated time and backend.
+"""Engine speed: robot-steps per second against N, one core and both cores, against the C loop.
 
 Run: nice -n 10 python benchmarks/bench_batch.py [--quick] [--out docs/performance.md]
 
-Measures (dt = 1 ms, random Simulation-A commands with a stop, no logs):
+Measures, in one run on one machine (dt = 1 ms, random Simulation-A commands with a stop, no logs):
 
-1. robot-steps/s for N = 1, 10, 100, 1k, 10k, 100k (shorter simulated time for large N), serial
-   (one process) and on all cores (spawned processes);
-2. linearity in simulated time (N = 1000, 0.5 / 1 / 2 s);
-3. backends at N = 2000: serial, threads, processes;
-4. the single-robot simulator (``benchmarks/bench_single.py``) for comparison.
+1. the reference C loop (``benchmarks/limit.c``: the controller and the LIPM step without foot logic),
+   built with ``cc -O2 -march=native`` and run as ``./limit N T``;
+2. the compiled engine, full foot logic, for N = 1 … 1,000,000 robots on one thread and on every
+   core (numba threads), the memory per robot, and the ratio to the C loop;
+3. one robot: ``Simulator.run`` and ``Simulator.step()`` called from Python, as multiples of real time;
+4. the cold start: ``python -m morphwalk run straight --no-video`` with an empty compilation cache
+   (the one-off compile) and again with the cache.
 
-Writes the tables and the machine description to ``docs/performance.md``; never asserts on time.
+Writes the tables and the machine description (with its load: the machine is shared) to
+``docs/performance.md``; never asserts on time.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
 import platform
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
-import morphwalk as mw
-from morphwalk.batch import BatchSimulator, RobotSpec, available_cores
+import numba
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
 
+import morphwalk as mw  # noqa: E402
+from morphwalk.batch.simulator import _inputs, available_cores  # noqa: E402
+from morphwalk.batch.spec import RobotSpec  # noqa: E402
+from morphwalk.engine.layout import EVENT, PARAMS, STATE  # noqa: E402
+from morphwalk.engine.robots import Robots  # noqa: E402
 
-def specs(n: int, seed0: int = 0) -> list[RobotSpec]:
-    """``n`` robots with random Simulation-A commands (v in [-0.1, 0.3] m/s, |κ| <= 2 1/m), stop at 8 s."""
-    return [RobotSpec(commands=mw.CommandSchedule.random(seed0 + i, duration_s=10.0, stop_at_s=8.0))
-            for i in range(n)]
-
-
-def measure(n: int, seconds: float, backend: str, workers: int | None = None, repeat: int = 1) -> dict[str, float]:
-    """Best wall time of ``repeat`` runs; robot-steps/s and µs per robot-step."""
-    robots = specs(n)
-    best = float("inf")
-    steps = 0
-    for _ in range(repeat):
-        sim = BatchSimulator(robots, backend=backend, workers=workers)
-        t0 = time.perf_counter()
-        result = sim.run(seconds)
-        best = min(best, time.perf_counter() - t0)
-        steps = result.robot_steps
-    return {"n": n, "seconds": seconds, "wall_s": best, "robot_steps": steps, "rate": steps / best,
-            "us_per_robot_step": 1e6 * best / steps}
+#: Distinct random command schedules, shared round-robin by the robots (memory stays per robot).
+SCHEDULES = 1000
 
 
 def machine() -> list[str]:
-    """Platform, cores, CPU model and load (the machine is shared: numbers are noisy)."""
+    """Platform, cores, CPU model and load."""
     model = "unknown"
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -59,98 +55,161 @@ def machine() -> list[str]:
                 break
     except OSError:
         pass
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    import numpy as np
-
-    return [f"- platform: `{platform.platform()}`", f"- Python {platform.python_version()}, numpy {np.__version__}",
-            f"- nproc: {os.cpu_count()} (usable by this process: {available_cores()})", f"- CPU: {model}",
-            f"- load average at the start: {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f} "
-            f"(the machine is shared with other developers; figures are indicative)"]
-
-
-def single_figures(seconds: float) -> dict[str, dict[str, float]]:
-    """The single-robot figures, from ``benchmarks/bench_single.py``."""
-    spec = importlib.util.spec_from_file_location("bench_single", ROOT / "benchmarks" / "bench_single.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    with_log = module.measure(seconds, 1, True)
-    without = module.measure(seconds, 1, False)
-    return {name: {"log": with_log[name] * 1000, "nolog": without[name] * 1000} for name in with_log}
+    load = os.getloadavg()
+    return [f"- platform: `{platform.platform()}`",
+            f"- Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__} "
+            f"(threading layer: {numba.threading_layer()})",
+            f"- cores: {os.cpu_count()} (usable: {available_cores()}); CPU: {model}",
+            f"- load average at the start: {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f} on {os.cpu_count()} cores: "
+            f"the machine is shared with other work, so every figure here is indicative (a loaded core runs "
+            f"both the C loop and the engine slower; the ratios hold better than the absolute rates)"]
 
 
-def table(rows: list[dict[str, float]], label: str) -> list[str]:
-    out = [f"| N | simulated s | {label} wall s | robot-steps/s | µs per robot-step |", "|---:|---:|---:|---:|---:|"]
-    for r in rows:
-        out.append(f"| {r['n']:,} | {r['seconds']:g} | {r['wall_s']:.2f} | {r['rate']:,.0f} | "
-                   f"{r['us_per_robot_step']:.2f} |")
+def c_limit(n: int, steps: int) -> float:
+    """ns per robot-step of the reference C loop (built here from ``benchmarks/limit.c``)."""
+    folder = Path(tempfile.mkdtemp(prefix="morphwalk-limit-"))
+    try:
+        exe = folder / "limit"
+        subprocess.run(["cc", "-O2", "-march=native", "-o", str(exe), str(ROOT / "benchmarks" / "limit.c"), "-lm"],
+                       check=True)
+        out = subprocess.run([str(exe), str(n), str(steps)], check=True, capture_output=True, text=True).stdout
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    match = re.search(r"limit: ([0-9.]+) ns per robot-step", out)
+    assert match, out
+    return float(match.group(1))
+
+
+def robots(n: int) -> Robots:
+    schedules = [mw.CommandSchedule.random(i, duration_s=10.0, stop_at_s=8.0) for i in range(min(n, SCHEDULES))]
+    return Robots([_inputs(RobotSpec(commands=schedules[i % len(schedules)])) for i in range(n)], keep_events=False)
+
+
+def engine_rate(n: int, steps: int, warm: int, threads: int) -> dict[str, float]:
+    """Robot-steps/s of the engine for ``n`` robots over ``steps`` steps after ``warm`` steps of walking."""
+    numba.set_num_threads(threads)
+    r = robots(n)
+    r.advance(warm, parallel=threads > 1)
+    t0 = time.perf_counter()
+    r.advance(warm + steps, parallel=threads > 1)
+    wall = time.perf_counter() - t0
+    done = int(r.states["step_index"].sum()) - warm * n
+    return {"n": n, "steps": steps, "wall_s": wall, "rate": done / wall, "ns": 1e9 * wall / done}
+
+
+def single_robot(seconds: float) -> dict[str, float]:
+    """Real-time factors of one robot: ``run`` with and without logs, ``step()`` from Python."""
+    out = {}
+    for log in (True, False):
+        sim = mw.Simulator(commands=mw.Command(speed=0.2))
+        t0 = time.perf_counter()
+        sim.run(seconds, log=log)
+        out[f"run (logs {'on' if log else 'off'})"] = seconds / (time.perf_counter() - t0)
+    sim = mw.Simulator(commands=mw.Command(speed=0.2))
+    n = round(seconds / sim.parameters.simulation.dt_s)
+    sim.step()
+    t0 = time.perf_counter()
+    for _ in range(n):
+        sim.step()
+    out["step() from Python"] = seconds / (time.perf_counter() - t0)
+    command = mw.Command(speed=0.2)
+    sim = mw.Simulator(commands=lambda t, s: command)
+    t0 = time.perf_counter()
+    sim.run(seconds / 4)
+    out["run with a Python command callback"] = seconds / 4 / (time.perf_counter() - t0)
     return out
+
+
+def cold_start() -> tuple[float, float]:
+    """Wall time of ``python -m morphwalk run straight --no-video`` with an empty cache, then with it."""
+    times = []
+    cache = Path(tempfile.mkdtemp(prefix="morphwalk-numba-cache-"))
+    out = Path(tempfile.mkdtemp(prefix="morphwalk-run-"))
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(ROOT)}
+    try:
+        for _ in range(2):
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "morphwalk", "run", "straight", "--no-video", "--quiet", "--out",
+                            str(out / f"r{len(times)}")], check=True, env=env, capture_output=True)
+            times.append(time.perf_counter() - t0)
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+        shutil.rmtree(out, ignore_errors=True)
+    return times[0], times[1]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="smaller N and times (about a minute)")
+    ap.add_argument("--quick", action="store_true", help="smaller N and times")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "performance.md")
     args = ap.parse_args()
-    plan = {1: 0.5, 10: 0.5, 100: 0.5, 1_000: 0.5, 10_000: 0.5, 100_000: 0.2}
-    if args.quick:
-        plan = {1: 0.2, 10: 0.2, 100: 0.2, 1_000: 0.2, 10_000: 0.05}
+    cores = available_cores()
+    budget = 2e6 if args.quick else 1e7                       # robot-steps per measurement
+    sizes = [1, 10, 100, 1_000, 10_000, 100_000] + ([] if args.quick else [1_000_000])
+    engine_rate(10, 10, 0, 1)                                  # compile (or load) both kernels first
+    engine_rate(10, 10, 0, cores)
     lines = ["# Performance", "", "Written by `benchmarks/bench_batch.py` "
              f"({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}). Reproduce with "
              "`nice -n 10 python benchmarks/bench_batch.py`.", "", "## Machine", "", *machine(), ""]
 
-    print("# 1. N sweep")
-    serial = []
-    pooled = []
-    for n, seconds in plan.items():
-        serial.append(measure(n, seconds, "serial"))
-        print(f"serial    N={n:>7}: {serial[-1]['rate']:>12,.0f} robot-steps/s")
-        if n >= 1_000:
-            pooled.append(measure(n, seconds, "processes"))
-            print(f"processes N={n:>7}: {pooled[-1]['rate']:>12,.0f} robot-steps/s")
+    print("# C loop")
+    c_ns = c_limit(10_000, 1000 if args.quick else 3000)
+    print(f"C loop N=10000: {c_ns:.1f} ns per robot-step")
+
+    print("# engine")
+    rows = []
+    for n in sizes:
+        steps = int(max(50, min(20_000, budget / n)))
+        warm = 300 if n <= 10_000 else 0
+        one = engine_rate(n, steps, warm, 1)
+        both = engine_rate(n, steps, warm, cores)
+        rows.append((one, both))
+        print(f"N={n:>9,}: one core {one['rate']:>12,.0f}/s ({one['ns']:.0f} ns), {cores} cores "
+              f"{both['rate']:>12,.0f}/s ({both['rate'] / one['rate']:.2f}x)")
+    per_robot = STATE.itemsize + PARAMS.itemsize + EVENT.itemsize * 12
     lines += ["## Robot-steps per second against N", "",
-              "Random Simulation-A commands (v ∈ [−0.1, 0.3] m/s, |κ| ≤ 2 1/m, changed every 1–3 s, stop "
-              "at 8 s), dt = 1 ms, no logs, from rest. N = 100k simulates 0.2 s instead of 0.5 s; the first "
-              "0.2 s (standing, the first lift-off at 0.19 s) cost a little less per step than walking, see the "
-              "next table for the walking rate. The processes figures include spawning the workers and "
-              "sending them the robots.", "",
-              "### One process (`backend=\"serial\"`)", "", *table(serial, "serial"), "",
-              f"### All cores (`backend=\"processes\"`, {available_cores()} spawned workers)", "",
-              *table(pooled, "processes"), ""]
+              "Random Simulation-A commands (v ∈ [−0.1, 0.3] m/s, |κ| ≤ 2 1/m, changed every 1–3 s, stop at "
+              f"8 s; {SCHEDULES} distinct schedules shared round-robin), dt = 1 ms, full foot logic, no logs, "
+              "events drained but not kept. Up to N = 10,000 the robots first walk 0.3 s (timed from there on); "
+              "the larger batches are timed from rest (their first 0.19 s is standing, a little cheaper). The "
+              "set-up of the robots is not timed. Memory per robot: state record "
+              f"{STATE.itemsize} B + parameter record {PARAMS.itemsize} B + event buffer (8–256 events of "
+              f"{EVENT.itemsize} B, 8–16 for large N): about {per_robot / 1024:.1f} KB for large N "
+              "(parameters equal between robots could share one record; they are per robot so that any "
+              "parameter may vary).", "",
+              f"| N | steps | one core: robot-steps/s | ns per robot-step | {cores} cores: robot-steps/s | "
+              f"speed-up | one core / C loop |", "|---:|---:|---:|---:|---:|---:|---:|"]
+    c_rate = 1e9 / c_ns
+    for one, both in rows:
+        lines.append(f"| {one['n']:,} | {one['steps']:,} | {one['rate']:,.0f} | {one['ns']:.0f} | "
+                     f"{both['rate']:,.0f} | {both['rate'] / one['rate']:.2f}× | 1/{c_rate / one['rate']:.1f} |")
+    at10k = next(one for one, _ in rows if one["n"] == 10_000)
+    lines += ["", f"The reference C loop (`benchmarks/limit.c`, the moving-frame state, the desired ZMP of "
+              "(26)–(29), a box clamp of the ZMP and the closed-form LIPM step, no foot logic; "
+              f"`cc -O2 -march=native`, `./limit 10000 T`) runs at {c_ns:.0f} ns per robot-step "
+              f"({c_rate:,.0f} robot-steps/s) in the same run; the engine, with the foot state machine, the "
+              f"support hull, the clamp, the landing rule with its reach limits and the fall check, runs at "
+              f"{at10k['ns']:.0f} ns per robot-step at N = 10,000 on one core: 1/{c_rate / at10k['rate']:.1f} "
+              "of the C loop.", ""]
 
-    print("# 2. simulated time")
-    n_time = 200 if args.quick else 1_000
-    times = [measure(n_time, s, "serial") for s in ((0.5, 1.0, 2.0) if args.quick else (1.0, 2.0, 4.0))]
-    lines += [f"## Linear in simulated time (N = {n_time:,}, one process)", "",
-              "| simulated s | wall s | wall s per simulated s | robot-steps/s |", "|---:|---:|---:|---:|"]
-    for r in times:
-        lines.append(f"| {r['seconds']:g} | {r['wall_s']:.2f} | {r['wall_s'] / r['seconds']:.2f} | {r['rate']:,.0f} |")
-    lines.append("")
+    print("# one robot")
+    single = single_robot(5.0 if args.quick else 20.0)
+    lines += ["## One robot", "", "Straight walking at 0.2 m/s, dt = 1 ms (multiples of real time: simulated "
+              "seconds per wall second).", "", "| | × real time |", "|---|---:|"]
+    for name, factor in single.items():
+        lines.append(f"| `Simulator.{name}` | {factor:,.0f}× |")
+    lines += ["", "`Simulator.run` calls the compiled kernel in chunks of up to 4,096 steps; `step()` calls "
+              "it once per control step (its arguments bound once); with a Python command callback (the live "
+              "view, physics mode) the callback writes the command before each compiled step.", ""]
 
-    print("# 3. backends")
-    n_back, s_back = (500, 0.5) if args.quick else (2_000, 3.0)
-    backs = {b: measure(n_back, s_back, b, workers=None if b == "serial" else available_cores())
-             for b in ("serial", "threads", "processes")}
-    lines += [f"## Threads or processes (N = {n_back:,}, {s_back:g} s simulated, {available_cores()} workers)", "",
-              "| backend | wall s | robot-steps/s | speed-up over serial |", "|---|---:|---:|---:|"]
-    for b, r in backs.items():
-        lines.append(f"| {b} | {r['wall_s']:.2f} | {r['rate']:,.0f} | {r['rate'] / backs['serial']['rate']:.2f}× |")
-    lines += ["", "The engine makes many small numpy calls per control step; numpy releases the GIL only "
-              "inside each call, so threads mostly wait on each other. Spawned processes scale with the cores "
-              "once the work pays for their start-up (spawning, importing numpy, sending the robots: about "
-              "1.5 s); `backend=\"auto\"` uses them from 64 robots and 2 M robot-steps on.", ""]
-
-    print("# 4. single robot")
-    single = single_figures(2.0 if args.quick else 10.0)
-    lines += ["## The single-robot simulator (`benchmarks/bench_single.py`)", "",
-              "| case | steps/s (logged) | steps/s (no log) |", "|---|---:|---:|"]
-    for name, r in single.items():
-        lines.append(f"| {name} | {r['log']:,.0f} | {r['nolog']:,.0f} |")
-    best_batch = max(r["rate"] for r in pooled) if pooled else max(r["rate"] for r in serial)
-    ref = single["straight 0.2 m/s"]["nolog"]
-    lines += ["", f"Best batch throughput: {best_batch:,.0f} robot-steps/s, {best_batch / ref:.1f}× the single "
-              f"simulator without logs ({ref:,.0f} steps/s). For one robot the single simulator is the faster "
-              "choice: the batch pays a fixed cost of about a millisecond of numpy calls per control step.", ""]
+    print("# cold start")
+    cold, warm = cold_start()
+    lines += ["## Cold start", "", "`python -m morphwalk run straight --no-video` (36 s simulated, the figures "
+              "drawn, the run directory written):", "",
+              f"- with an empty compilation cache (the one-off compile of the kernel): {cold:.1f} s;",
+              f"- again, with the cache: {warm:.1f} s.", "",
+              "The compiled code is cached on disk next to the sources (`__pycache__`), or in "
+              "`NUMBA_CACHE_DIR` (`~/.cache/morphwalk/numba` when the installed package folder is read-only).", ""]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"wrote {args.out}")
