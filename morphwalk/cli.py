@@ -483,8 +483,9 @@ def _cmd_live(args: argparse.Namespace) -> int:
     from morphwalk.web import serve
 
     serve(args.scenario, host=args.host, port=args.port, record_dir=args.record, time_scale=args.time_scale,
-          figures=not args.no_figures, open_browser=args.open, quiet=args.quiet)
-    return EXIT_OK
+          figures=not args.no_figures, open_browser=args.open, quiet=args.quiet, token=args.token,
+          allowed_hosts=tuple(args.allow_host))
+    return EXIT_OK      # a recording that could not be written raises RecordingLostError: exit 2
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -567,7 +568,13 @@ def build_parser() -> argparse.ArgumentParser:
                                       "and button commands over a WebSocket.")
     live.add_argument("scenario", metavar="SCENARIO", nargs="?", default=None,
                       help="built-in name, TOML file or run directory for parameters, path and pushes")
-    live.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
+    live.add_argument("--host", default="127.0.0.1",
+                      help="address to bind (default 127.0.0.1: this machine only; any other address lets anyone "
+                      "on the network who has the URL token steer the robot)")
+    live.add_argument("--token", default=None,
+                      help="secret the page URL must carry as ?token= (default: none on 127.0.0.1, random otherwise)")
+    live.add_argument("--allow-host", metavar="NAME", action="append", default=[],
+                      help="another name clients use to reach this server (Host header), e.g. robot.lan; repeatable")
     live.add_argument("--port", type=int, default=8765)
     live.add_argument("--record", metavar="DIR", help="write the session as a run directory when it ends")
     live.add_argument("--time-scale", type=_positive_float, default=1.0, metavar="X",

@@ -75,6 +75,8 @@ class Limits:
         max_yaw_rate_rad_s: ``|yaw_rate|`` bound [rad/s].
         max_lateral_speed_m_s: ``|lateral_speed|`` bound [m/s].
         max_push_delta_v_m_s: Largest velocity change of one push [m/s].
+        min_push_delta_v_m_s: Smallest velocity change of one push [m/s] (smaller ones are raised to it:
+            a push too weak to see must not cost a slot of the bounded number of active pushes).
         push_duration_range_s: ``(shortest, longest)`` push [s].
         default_push_delta_v_m_s: Velocity change of a push that gives none [m/s].
         default_push_duration_s: Duration of a push that gives none [s].
@@ -85,6 +87,7 @@ class Limits:
     max_yaw_rate_rad_s: float
     max_lateral_speed_m_s: float
     max_push_delta_v_m_s: float = 0.5
+    min_push_delta_v_m_s: float = 0.02
     push_duration_range_s: tuple[float, float] = (0.02, 0.5)
     default_push_delta_v_m_s: float = 0.2
     default_push_duration_s: float = 0.1
@@ -99,7 +102,7 @@ class Limits:
     def to_dict(self) -> dict[str, Any]:
         return {"max_speed_m_s": self.max_speed_m_s, "max_curvature_1_m": self.max_curvature_1_m,
                 "max_yaw_rate_rad_s": self.max_yaw_rate_rad_s, "max_lateral_speed_m_s": self.max_lateral_speed_m_s,
-                "max_push_delta_v_m_s": self.max_push_delta_v_m_s,
+                "max_push_delta_v_m_s": self.max_push_delta_v_m_s, "min_push_delta_v_m_s": self.min_push_delta_v_m_s,
                 "default_push_delta_v_m_s": self.default_push_delta_v_m_s}
 
 
@@ -261,12 +264,12 @@ def _parse_push(data: dict[str, Any], limits: Limits) -> ClientMessage:
             raise ProtocolError("bad-value", f"direction must be one of {', '.join(PUSH_DIRECTIONS_RAD)}, "
                                 f"got {_short(name)}")
         direction = PUSH_DIRECTIONS_RAD[name]
-    dv = _clamp("delta_v_m_s", _number(data, "delta_v_m_s", limits.default_push_delta_v_m_s), 0.0,
-                limits.max_push_delta_v_m_s, clamped)
+    dv = _number(data, "delta_v_m_s", limits.default_push_delta_v_m_s)
+    if dv <= 0.0:
+        raise ProtocolError("bad-value", "delta_v_m_s must be > 0 m/s for a push")
+    dv = _clamp("delta_v_m_s", dv, limits.min_push_delta_v_m_s, limits.max_push_delta_v_m_s, clamped)
     lo, hi = limits.push_duration_range_s
     duration = _clamp("duration_s", _number(data, "duration_s", limits.default_push_duration_s), lo, hi, clamped)
-    if dv == 0.0:
-        raise ProtocolError("bad-value", "delta_v_m_s must be > 0 m/s for a push")
     return ClientMessage("push", push=PushRequest(direction, frame, dv, duration), clamped=clamped)
 
 

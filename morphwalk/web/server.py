@@ -12,8 +12,15 @@ Three layers, each testable on its own:
 * :class:`LiveServer` — the aiohttp application: the page (``morphwalk/web/static/``), the
   WebSocket ``/ws`` and ``/api/state``; one task advances the simulation and broadcasts the state
   at display rate, each client has its own sender so a slow viewer never holds up the others.
+  Every request passes the :class:`~morphwalk.web.access.AccessPolicy` (Host, Origin, token).
 * :func:`serve` — the blocking entry point for the command line (Ctrl-C or SIGTERM stops cleanly
-  and writes the recording); :func:`run_live` is its ``async`` core.
+  and writes the recording; a further signal during the write is refused with a warning);
+  :func:`run_live` is its ``async`` core.
+
+One client cannot slow the session down or make it lose data: messages are rate limited (the
+latest command held back by the limit is applied when it allows), at most
+:data:`MAX_ACTIVE_PUSHES` pushes act at once, resets are rate limited and at most
+:data:`MAX_PENDING_SEGMENTS` recorded segments wait to be written.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ import collections
 import concurrent.futures
 import contextlib
 import itertools
+import logging
 import math
 import signal
 import sys
@@ -40,6 +48,7 @@ from morphwalk.pushes import Push
 from morphwalk.rundir import check_target
 from morphwalk.simulator import Simulator
 from morphwalk.web import protocol
+from morphwalk.web.access import AccessPolicy, is_loopback, is_wildcard, new_token
 from morphwalk.web.protocol import ClientMessage, Limits, ProtocolError
 from morphwalk.web.recorder import SegmentRecorder, segment_dir, write_segment
 
@@ -59,11 +68,35 @@ WS_MAX_FRAME_BYTES = 64 * 1024
 #: Messages waiting for one client before it is considered stuck and disconnected.
 MAX_OUTBOX = 256
 
+#: Pushes acting at the same time; one more is refused (``too-many-pushes``) until one ends.
+MAX_ACTIVE_PUSHES = 3
+
+#: Resets a second, after a burst of :data:`RESET_BURST`; more are refused (``rate-limited``).
+RESETS_PER_S = 1.0
+RESET_BURST = 3
+
+#: Recorded segments (ended by a reset) waiting to be written; one more reset is refused (``busy``).
+MAX_PENDING_SEGMENTS = 2
+
+#: The achieved speed and curvature use one COM sample every this many control steps (the same
+#: samples however the simulation is chunked by the wall clock).
+ACHIEVED_SAMPLE_STEPS = 20
+
+#: Refusals (403) logged per 10 s; the rest are counted.
+MAX_REFUSAL_LOGS = 20
+
+#: Log of the live server (refused requests, failed ticks).
+logger = logging.getLogger("morphwalk.web")
+
 STATIC_DIR = resources.files("morphwalk.web") / "static"
 
 
 class LiveError(MorphwalkError):
     """The live session cannot start (e.g. the record directory exists and is not empty)."""
+
+
+class RecordingLostError(LiveError):
+    """Part of a recording could not be written (the session ran; its record is incomplete)."""
 
 
 @dataclass
@@ -116,7 +149,9 @@ class AchievedMotion:
 
     Over a full sway period the designed side-to-side motion cancels: the chord of the COM path over
     the last period gives the speed, and the turn between the chords of the last two periods, over
-    the arc they span, gives the curvature.
+    the arc they span, gives the curvature. Both are signed like the command: the speed is negative
+    when the chord points behind the robot's heading (walking backward), and the arc length is
+    signed the same way, so κ keeps the sign of the commanded curvature either way.
 
     Args:
         period_s: Lateral period 2π/(ζ√q_w) [s].
@@ -125,18 +160,20 @@ class AchievedMotion:
     def __init__(self, period_s: float) -> None:
         self.period_s = period_s
         self.samples: collections.deque[tuple[float, float, float]] = collections.deque()
+        self.heading_rad = 0.0
 
     def clear(self) -> None:
         self.samples.clear()
 
-    def add(self, time_s: float, x: float, y: float) -> None:
-        """Add a COM sample (at most every few ms; older than two periods are dropped)."""
+    def add(self, time_s: float, x: float, y: float, heading_rad: float = 0.0) -> None:
+        """Add a COM sample [s, m, m] with the robot heading [rad] (older than two periods are dropped)."""
         if self.samples and time_s <= self.samples[-1][0]:
             if time_s < self.samples[-1][0]:
                 self.samples.clear()
             else:
                 return
         self.samples.append((time_s, x, y))
+        self.heading_rad = heading_rad
         while self.samples and time_s - self.samples[0][0] > 2.0 * self.period_s + 0.1:
             self.samples.popleft()
 
@@ -150,7 +187,7 @@ class AchievedMotion:
         return best
 
     def estimate(self) -> tuple[float | None, float | None]:
-        """``(speed [m/s], curvature [1/m])``, ``None`` until enough samples."""
+        """``(speed [m/s], curvature [1/m])``, signed (see the class); ``None`` until enough samples."""
         if not self.samples:
             return None, None
         t2, x2, y2 = self.samples[-1]
@@ -159,7 +196,9 @@ class AchievedMotion:
             return None, None
         t1, x1, y1 = mid
         chord = math.hypot(x2 - x1, y2 - y1)
-        speed = chord / (t2 - t1)
+        h = self.heading_rad
+        sign = -1.0 if (x2 - x1) * math.cos(h) + (y2 - y1) * math.sin(h) < 0.0 else 1.0
+        speed = sign * chord / (t2 - t1)
         first = self._at(t1 - self.period_s)
         if first is None or t1 - first[0] < 0.5 * self.period_s or chord < 0.01:
             return speed, None
@@ -168,7 +207,7 @@ class AchievedMotion:
         if chord0 < 0.01:
             return speed, None
         turn = math.remainder(math.atan2(y2 - y1, x2 - x1) - math.atan2(y1 - y0, x1 - x0), 2.0 * math.pi)
-        return speed, turn / (0.5 * (chord0 + chord))
+        return speed, turn / (sign * 0.5 * (chord0 + chord))
 
 
 class LiveSession:
@@ -184,7 +223,12 @@ class LiveSession:
         time_scale: Simulated seconds per wall second.
         figures: Draw the PNG figures in the recording.
         write_in_background: Write the segment ended by a reset in a worker thread (figures take a
-            second or two; the simulation goes on meanwhile). :meth:`close` waits for it.
+            second or two; the simulation goes on meanwhile). :meth:`close` waits for it. At most
+            :data:`MAX_PENDING_SEGMENTS` wait; a reset beyond that is refused (``busy``).
+
+    Attributes:
+        written: Run directories written, in order.
+        lost: What could not be written (``"DIR: reason"``); empty when the recording is complete.
     """
 
     def __init__(self, scenario: Any = None, *, record_dir: str | Path | None = None,
@@ -202,7 +246,9 @@ class LiveSession:
         self.figures = figures
         self.write_in_background = write_in_background
         self._writer: concurrent.futures.ThreadPoolExecutor | None = None
-        self._pending: list[concurrent.futures.Future[Path | None]] = []
+        self._pending: list[tuple[Path, concurrent.futures.Future[Path | None]]] = []
+        self.lost: list[str] = []
+        self._reset_bucket = _TokenBucket(RESETS_PER_S, RESET_BURST, clock)
         self._segments_ended = 0
         self.record_dir = Path(record_dir) if record_dir is not None else None
         if self.record_dir is not None:
@@ -266,8 +312,22 @@ class LiveSession:
         return command
 
     def push(self, request: protocol.PushRequest) -> Push:
-        """Apply a push now (direction relative to the robot heading for ``frame = "robot"``)."""
+        """Apply a push now (direction relative to the robot heading for ``frame = "robot"``).
+
+        Pushes that have ended leave the simulator (they act no more; the recording keeps them), and
+        at most :data:`MAX_ACTIVE_PUSHES` act at once.
+
+        Raises:
+            ProtocolError: ``too-many-pushes`` when as many pushes act already.
+        """
         sim = self.simulator
+        t = sim.time_s
+        # an ended push (end_s < t) has no overlap with any later step: removing it changes no force
+        sim.pushes = tuple(p for p in sim.pushes if p.end_s >= t)
+        active = sum(1 for p in sim.pushes if p.start_s <= t)
+        if active >= MAX_ACTIVE_PUSHES:
+            raise ProtocolError("too-many-pushes", f"push refused: {active} pushes act already, at most "
+                                f"{MAX_ACTIVE_PUSHES} at once; wait until one ends")
         direction = request.direction_rad
         if request.frame == "robot":
             direction = math.remainder(direction + protocol.robot_heading(sim), 2.0 * math.pi)
@@ -279,8 +339,27 @@ class LiveSession:
             self.recorder.note_push(push)
         return push
 
+    @property
+    def pending_segments(self) -> int:
+        """Recorded segments still being written in the background."""
+        return sum(1 for _, future in self._pending if not future.done())
+
     def reset(self) -> None:
-        """Back to the start; with recording, the segment so far is written (see ``write_in_background``)."""
+        """Back to the start; with recording, the segment so far is written (see ``write_in_background``).
+
+        Raises:
+            ProtocolError: ``busy`` while :data:`MAX_PENDING_SEGMENTS` segments wait to be written;
+                ``rate-limited`` beyond :data:`RESETS_PER_S` resets a second (after a burst of
+                :data:`RESET_BURST`).
+        """
+        self._reap()
+        recording_steps = self.recorder is not None and self.recorder.steps > 0
+        if recording_steps and self.write_in_background and self.pending_segments >= MAX_PENDING_SEGMENTS:
+            raise ProtocolError("busy", f"reset refused: still writing the recording of {self.pending_segments} "
+                                "earlier segments; try again in a moment")
+        if not self._reset_bucket.take():
+            raise ProtocolError("rate-limited", f"reset refused: at most {RESETS_PER_S:g} resets a second "
+                                f"(after {RESET_BURST} in a row)")
         self._finish_segment("reset", background=self.write_in_background)
         self.segment += 1
         self._new_segment()
@@ -293,19 +372,27 @@ class LiveSession:
         if n_steps <= 0 or sim.fell:
             return 0
         t0 = time.perf_counter()
-        if self.recorder is not None:
-            ran = self.recorder.advance(sim, n_steps)
-        else:
-            ran = 0
-            for _ in range(n_steps):
-                sim.step()
-                ran += 1
-                if sim.fell:
-                    break
+        ran = requested = 0
+        grid = ACHIEVED_SAMPLE_STEPS
+        while requested < n_steps and not sim.fell:
+            # up to the next sample point of the achieved motion, so its samples do not depend on
+            # how the wall clock chunks the simulation
+            k = min(n_steps - requested, grid - sim.step_index % grid)
+            requested += k
+            before = sim.step_index
+            if self.recorder is not None:
+                self.recorder.advance(sim, k)
+            else:
+                for _ in range(k):
+                    sim.step()
+                    if sim.fell:
+                        break
+            ran += sim.step_index - before
+            if sim.step_index != before and sim.step_index % grid == 0:
+                self.achieved.add(sim.time_s, sim.com_x, sim.com_y, protocol.robot_heading(sim))
         self.stats.compute_s += time.perf_counter() - t0
         self.stats.sim_s += ran * self.dt_s
         self._scan_events()
-        self.achieved.add(sim.time_s, sim.com_x, sim.com_y)
         return ran
 
     def advance_to_wall_clock(self) -> int:
@@ -412,7 +499,7 @@ class LiveSession:
         robot = self.parameters.robot
         msg: dict[str, Any] = {
             "type": "hello", "protocol": protocol.PROTOCOL_VERSION, "client_id": client_id,
-            "scenario": self.scenario.name, "limits": self.limits.to_dict(),
+            "scenario": self.scenario.name, "limits": {**self.limits.to_dict(), "max_active_pushes": MAX_ACTIVE_PUSHES},
             "robot": {"sole_length_m": robot.sole_length_m, "sole_width_m": robot.sole_width_m,
                       "foot_distance_m": robot.foot_distance_m, "max_lift_height_m": robot.max_lift_height_m},
             "dt_s": self.dt_s, "given_path": None, "controller": self.controller,
@@ -447,26 +534,44 @@ class LiveSession:
         if background:
             if self._writer is None:
                 self._writer = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="morphwalk-record")
-            self._pending.append(self._writer.submit(write))
+            self._pending.append((target, self._writer.submit(write)))
         else:
             self._collect()
-            self._add_written(write())
+            future: concurrent.futures.Future[Path | None] = concurrent.futures.Future()
+            try:
+                future.set_result(write())
+            except Exception as exc:  # noted in lost; the session goes on
+                future.set_exception(exc)
+            self._pending.append((target, future))
+            self._collect()
 
-    def _add_written(self, path: Path | None) -> None:
+    def _take(self, target: Path, future: concurrent.futures.Future[Path | None]) -> None:
+        try:
+            path = future.result()
+        except Exception as exc:  # keep going: the other segments are still worth writing
+            reason = f"{type(exc).__name__}: {exc}"
+            _warn(f"could not write the recorded segment {target}: {reason}")
+            self.lost.append(f"{target}: {reason}")
+            return
         if path is not None:
             self.written.append(path)
 
+    def _reap(self) -> None:
+        """Take the segments already written, in order (up to the first still being written)."""
+        while self._pending and self._pending[0][1].done():
+            self._take(*self._pending.pop(0))
+
     def _collect(self) -> None:
         """Wait for the segments being written in the background, in order."""
-        for future in self._pending:
-            try:
-                self._add_written(future.result())
-            except Exception as exc:  # keep going: the other segments are still worth writing
-                _warn(f"could not write a recorded segment: {type(exc).__name__}: {exc}")
-        self._pending = []
+        pending, self._pending = self._pending, []
+        for target, future in pending:
+            self._take(target, future)
 
     def close(self, reason: str = "shutdown") -> list[Path]:
-        """End the session: write the last segment (if recording); returns the run directories written."""
+        """End the session: write the last segment (if recording); returns the run directories written.
+
+        A segment that cannot be written is reported (a warning) and listed in :attr:`lost`.
+        """
         if not self.closed:
             self.closed = True
             try:
@@ -501,16 +606,21 @@ class _TokenBucket:
 
 
 class _Client:
-    """One WebSocket connection: an outbox of messages and the latest state frame to send."""
+    """One WebSocket connection: an outbox of messages and the latest state frame to send.
 
-    def __init__(self, client_id: int, ws: Any) -> None:
+    ``held`` is the latest command the rate limit held back; it is applied when the limit allows.
+    """
+
+    def __init__(self, client_id: int, ws: Any, clock: Callable[[], float]) -> None:
         self.id = client_id
         self.ws = ws
         self.outbox: collections.deque[str] = collections.deque()
         self.state_text: str | None = None
         self.wake = asyncio.Event()
-        self.bucket = _TokenBucket(MESSAGES_PER_S, 2 * MESSAGES_PER_S, time.monotonic)
+        self.bucket = _TokenBucket(MESSAGES_PER_S, 2 * MESSAGES_PER_S, clock)
         self.last_rate_error = -math.inf
+        self.held: ClientMessage | None = None
+        self.received = 0
         self.errors = 0
         self.frames_sent = 0
 
@@ -532,11 +642,17 @@ class LiveServer:
         host: Address to bind (default loopback only).
         port: TCP port (0: any free port; see :attr:`port` after :meth:`start`).
         frame_rate_hz: State frames per second sent to each client (the simulation advances at the same rate).
-        allowed_origins: Extra ``Origin`` values accepted on ``/ws`` besides the server's own address.
+        allowed_origins: Extra ``Origin`` values accepted besides the server's own address.
+        allowed_hosts: Extra names accepted in ``Host`` besides 127.0.0.1, localhost, [::1] and ``host``.
+        token: Secret the page, ``/ws`` and ``/api/state`` must carry as ``?token=``; ``None``: none on
+            loopback, a fresh random one on any other address (see :attr:`url`).
+
+    The rate limits use the session's clock (``session.clock``), like the simulation.
     """
 
     def __init__(self, session: LiveSession, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
-                 frame_rate_hz: float = 60.0, allowed_origins: tuple[str, ...] = ()) -> None:
+                 frame_rate_hz: float = 60.0, allowed_origins: tuple[str, ...] = (),
+                 allowed_hosts: tuple[str, ...] = (), token: str | None = None) -> None:
         self.web = require_extra("aiohttp.web", "web")
         require_extra("aiohttp", "web")
         if not 1.0 <= frame_rate_hz <= 240.0:
@@ -545,7 +661,15 @@ class LiveServer:
         self.host = host
         self.port = port
         self.frame_rate_hz = float(frame_rate_hz)
-        self.allowed_origins = allowed_origins
+        self.allowed_origins = tuple(allowed_origins)
+        self.allowed_hosts = tuple(allowed_hosts)
+        if token is not None and (not isinstance(token, str) or not token or len(token) > 200
+                                  or not all(c.isalnum() or c in "-_.~" for c in token)):
+            raise LiveError("token must be 1 to 200 characters among letters, digits and - _ . ~")
+        self.token = token if token is not None or is_loopback(host) else new_token()
+        self.policy = self._policy()
+        self.refused = 0
+        self._refusal_window = (-math.inf, 0)
         self.clients: dict[int, _Client] = {}
         self._ids = itertools.count(1)
         self._runner: Any = None
@@ -559,14 +683,38 @@ class LiveServer:
 
     @property
     def url(self) -> str:
-        """The page's address."""
-        host = f"[{self.host}]" if ":" in self.host else self.host
-        return f"http://{host}:{self.port}/"
+        """The page's address, with its token (on a wildcard address: as seen from this machine)."""
+        host = self.host.strip("[]")
+        if is_wildcard(host):
+            host = "::1" if ":" in host else "127.0.0.1"
+        host = f"[{host}]" if ":" in host else host
+        query = f"?token={self.token}" if self.token else ""
+        return f"http://{host}:{self.port}/{query}"
+
+    @property
+    def base_url(self) -> str:
+        """:attr:`url` without the token."""
+        return self.url.split("?", 1)[0]
+
+    def _policy(self) -> AccessPolicy:
+        return AccessPolicy(self.host, self.port, self.token, extra_hosts=self.allowed_hosts,
+                            extra_origins=self.allowed_origins)
 
     def app(self) -> Any:
         """The aiohttp :class:`~aiohttp.web.Application`."""
         web = self.web
-        app = web.Application(client_max_size=64 * 1024)
+
+        @web.middleware
+        async def guard(request: Any, handler: Any) -> Any:
+            needs_token = request.path in ("/", "/ws", "/api/state")
+            reason = self.policy.check(request.headers.get("Host"), request.headers.get("Origin"),
+                                       request.query.get("token"), needs_token=needs_token)
+            if reason is not None:
+                self._log_refusal(request, reason)
+                return web.Response(status=403, text=f"403 refused: {reason}\n")
+            return await handler(request)
+
+        app = web.Application(client_max_size=64 * 1024, middlewares=[guard])
         app.router.add_get("/", self._index)
         app.router.add_get("/ws", self._websocket)
         app.router.add_get("/api/state", self._api_state)
@@ -586,6 +734,7 @@ class LiveServer:
             sockets = getattr(server, "sockets", None) or []
             if sockets:
                 self.port = sockets[0].getsockname()[1]
+        self.policy = self._policy()
         self._ticker = asyncio.create_task(self._tick_loop(), name="morphwalk-live-ticker")
 
     async def stop(self) -> None:
@@ -622,8 +771,13 @@ class LiveServer:
             await asyncio.sleep(max(delay, 0.0))
 
     def tick(self) -> None:
-        """Advance the simulation to the wall clock and send the state to every client."""
+        """Apply held-back commands the rate limit now allows, advance the simulation to the wall clock
+        and send the state to every client."""
         session = self.session
+        for client in list(self.clients.values()):
+            if client.held is not None and client.bucket.take():
+                message, client.held = client.held, None
+                self._apply(client, message)
         session.advance_to_wall_clock()
         for notice in session.take_notices():
             self._broadcast(notice)
@@ -662,21 +816,27 @@ class LiveServer:
         return self.web.Response(text=protocol.dumps(frame), content_type="application/json",
                                  headers={"Cache-Control": "no-store"})
 
-    def _origin_ok(self, request: Any) -> bool:
-        """Refuse pages of other sites (a browser always sends Origin; other clients may omit it)."""
-        origin = request.headers.get("Origin")
-        if origin is None or origin in self.allowed_origins:
-            return True
-        host = request.headers.get("Host", "")
-        return origin in (f"http://{host}", f"https://{host}")
+    def _log_refusal(self, request: Any, reason: str) -> None:
+        """One log line per refused request (at most :data:`MAX_REFUSAL_LOGS` per 10 s; the rest counted)."""
+        self.refused += 1
+        now = time.monotonic()
+        start, count = self._refusal_window
+        if now - start >= 10.0:
+            if count > MAX_REFUSAL_LOGS:
+                logger.warning("morphwalk live: %d more requests refused (not logged)", count - MAX_REFUSAL_LOGS)
+            start, count = now, 0
+        count += 1
+        self._refusal_window = (start, count)
+        if count <= MAX_REFUSAL_LOGS:
+            path = request.path if len(request.path) <= 80 else request.path[:77] + "..."
+            logger.warning("morphwalk live: refused %s %s from %s: %s (403)", request.method, path,
+                           request.remote, reason)
 
     async def _websocket(self, request: Any) -> Any:
         web = self.web
-        if not self._origin_ok(request):
-            return web.Response(status=403, text="WebSocket from another origin refused\n")
         ws = web.WebSocketResponse(max_msg_size=WS_MAX_FRAME_BYTES, heartbeat=20.0, compress=False)
         await ws.prepare(request)
-        client = _Client(next(self._ids), ws)
+        client = _Client(next(self._ids), ws, self.session.clock)
         self.clients[client.id] = client
         session = self.session
         session.connect(client.id)
@@ -702,17 +862,34 @@ class LiveServer:
         return ws
 
     def _receive(self, client: _Client, data: str | bytes) -> None:
+        client.received += 1
+        session = self.session
         if not client.bucket.take():
-            now = time.monotonic()
+            now = session.clock()
             if now - client.last_rate_error > 1.0:
                 client.last_rate_error = now
                 client.post({"type": "error", "code": "rate-limited",
-                             "message": f"too many messages: at most {MESSAGES_PER_S:g} per second; some were dropped"})
+                             "message": f"too many messages: at most {MESSAGES_PER_S:g} per second; some were dropped "
+                             "(the latest command is applied as soon as the limit allows)"})
+            with contextlib.suppress(ProtocolError):
+                message = protocol.parse_message(data, session.limits)
+                if message.kind in ("command", "stop"):
+                    client.held = message          # a command is a target: only the latest one matters
             return
+        try:
+            message = protocol.parse_message(data, session.limits)
+        except ProtocolError as exc:
+            client.errors += 1
+            client.post(exc.to_message())
+            return
+        if message.kind in ("command", "stop"):
+            client.held = None                      # superseded
+        self._apply(client, message)
+
+    def _apply(self, client: _Client, message: ClientMessage) -> None:
         session = self.session
         before = session.controller
         try:
-            message = protocol.parse_message(data, session.limits)
             replies = session.handle(client.id, message)
         except ProtocolError as exc:
             client.errors += 1
@@ -754,10 +931,12 @@ class LiveServer:
 async def run_live(session: LiveSession, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
                    frame_rate_hz: float = 60.0, stop: asyncio.Event | None = None,
                    on_ready: Callable[[LiveServer], Awaitable[None] | None] | None = None,
-                   duration_s: float | None = None) -> LiveServer:
+                   duration_s: float | None = None, token: str | None = None,
+                   allowed_hosts: tuple[str, ...] = (), allowed_origins: tuple[str, ...] = (),
+                   close_session: bool = True) -> LiveServer:
     """Serve ``session`` until ``stop`` is set (or ``duration_s`` of wall time), then shut down cleanly.
 
-    The recording is written in every case (stop, cancellation, Ctrl-C), after the server has stopped.
+    The recording is written in every case (stop, cancellation), after the server has stopped.
 
     Args:
         session: The session.
@@ -767,11 +946,17 @@ async def run_live(session: LiveSession, *, host: str = DEFAULT_HOST, port: int 
         stop: Set it to stop; ``None``: run until cancelled (or ``duration_s``).
         on_ready: Called with the started server (e.g. to print its URL); may be a coroutine function.
         duration_s: Stop after this much wall time [s].
+        token: URL token (see :class:`LiveServer`).
+        allowed_hosts: Extra ``Host`` names (see :class:`LiveServer`).
+        allowed_origins: Extra ``Origin`` values (see :class:`LiveServer`).
+        close_session: Close the session (write the recording) before returning; ``False`` leaves it
+            to the caller (:func:`serve` writes it outside the event loop, guarded against signals).
 
     Returns:
         The stopped server (``server.session.written`` lists the run directories written).
     """
-    server = LiveServer(session, host=host, port=port, frame_rate_hz=frame_rate_hz)
+    server = LiveServer(session, host=host, port=port, frame_rate_hz=frame_rate_hz, token=token,
+                        allowed_hosts=allowed_hosts, allowed_origins=allowed_origins)
     stop = stop if stop is not None else asyncio.Event()
     try:
         await server.start()
@@ -788,21 +973,99 @@ async def run_live(session: LiveSession, *, host: str = DEFAULT_HOST, port: int 
         try:
             await asyncio.shield(server.stop())
         finally:
-            session.close()
+            if close_session:
+                session.close()
     return server
+
+
+def startup_lines(server: LiveServer, *, scenario: str, record_dir: str | Path | None) -> list[str]:
+    """What ``morphwalk live`` prints when it is ready (lines starting ``warning:`` go to stderr).
+
+    On a non-loopback address it warns that anyone on the network can steer the robot, gives the
+    URL with its token, and never suggests opening a wildcard address such as ``0.0.0.0``.
+    """
+    rec = f", recording to {record_dir}" if record_dir is not None else ""
+    lines = []
+    if not is_loopback(server.host):
+        lines.append(f"warning: listening on {server.host}:{server.port}, not only on this machine: anyone on the "
+                     "network who has the URL below (with its token) can steer the robot; keep the token secret")
+    lines.append(f"morphwalk live: open {server.url} (scenario {scenario}{rec}); Ctrl-C to stop")
+    if is_wildcard(server.host):
+        names = [n for n in server.policy.names if n not in ("127.0.0.1", "localhost", "::1")]
+        if names:
+            shown = sorted(names, key=lambda n: (n.count("."), n))[-1]
+            other = f"[{shown}]" if ":" in shown else shown
+            lines.append(f"  from another machine: http://{other}:{server.port}/?token={server.token} "
+                         "(or this machine's IP address)")
+    return lines
+
+
+class _StopSignals:
+    """SIGINT and SIGTERM for :func:`serve`: the first one stops the server; while the recording is being
+    written every further one is refused with a warning, so the recording is never cut short.
+
+    Installed for both signals even when the process started with SIGINT ignored (a background job
+    of a non-interactive shell), so ``kill -INT`` stops it like Ctrl-C. Main thread only.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.received = 0
+        self.writing_to: str | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._stop: asyncio.Event | None = None
+        self._previous: dict[int, Any] = {}
+
+    def install(self) -> bool:
+        if threading.current_thread() is not threading.main_thread():
+            return False
+        for sig in self.SIGNALS:
+            self._previous[sig] = signal.signal(sig, self._handle)
+        return True
+
+    def restore(self) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        self._previous.clear()
+
+    def attach(self, loop: asyncio.AbstractEventLoop, stop: asyncio.Event) -> None:
+        self._loop, self._stop = loop, stop
+        if self.received:
+            loop.call_soon_threadsafe(stop.set)
+
+    def detach(self) -> None:
+        self._loop = self._stop = None
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.received += 1
+        name = signal.Signals(signum).name
+        if self.writing_to is not None:
+            _warn(f"{name} ignored: still writing the recording to {self.writing_to}/ - wait until it is done "
+                  "(SIGKILL would lose it)")
+            return
+        if self.received > 1:
+            _warn(f"{name}: already stopping")
+        if self._loop is not None and self._stop is not None:
+            with contextlib.suppress(RuntimeError):        # the loop closed meanwhile
+                self._loop.call_soon_threadsafe(self._stop.set)
 
 
 def serve(scenario: Any = None, *, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
           record_dir: str | Path | None = None, frame_rate_hz: float = 60.0, time_scale: float = 1.0,
           figures: bool = True, open_browser: bool = False, duration_s: float | None = None,
-          quiet: bool = False) -> list[Path]:
+          quiet: bool = False, token: str | None = None, allowed_hosts: tuple[str, ...] = ()) -> list[Path]:
     """Run the live view until Ctrl-C (or SIGTERM): the blocking entry point of ``morphwalk live``.
+
+    The first SIGINT or SIGTERM stops the server; the recording is then written ("writing recording
+    to ..."), and further signals are refused with a warning until it is done.
 
     Args:
         scenario: A :class:`~morphwalk.scenarios.loader.Scenario`, a source (built-in name, TOML file,
             run directory) or ``None`` for the defaults. Its parameters, initial pose, given path and
             pushes are used; the commands come from the browser.
-        host: Address to bind (loopback by default; anything else exposes the robot to the network).
+        host: Address to bind (loopback by default; anything else exposes the robot to the network and
+            needs the URL token).
         port: TCP port (0: any free port).
         record_dir: Write the session as a run directory there (must not exist or be empty).
         frame_rate_hz: State frames per second sent to the page.
@@ -811,6 +1074,8 @@ def serve(scenario: Any = None, *, host: str = DEFAULT_HOST, port: int = DEFAULT
         open_browser: Open the page in the default browser.
         duration_s: Stop by itself after this much wall time [s] (``None``: until Ctrl-C).
         quiet: Print nothing but warnings.
+        token: URL token (default: none on loopback, a random one on any other address).
+        allowed_hosts: More names clients may use to reach the server (``Host`` header).
 
     Returns:
         The run directories written (empty without ``record_dir``).
@@ -818,17 +1083,20 @@ def serve(scenario: Any = None, *, host: str = DEFAULT_HOST, port: int = DEFAULT
     Raises:
         MissingExtraError: aiohttp is not installed (``pip install "morphwalk[web]"``).
         LiveError: Bad settings (record directory not empty, frame rate out of range, ...).
+        RecordingLostError: Part of the recording could not be written (after the session ran).
         OSError: The port cannot be bound.
     """
     require_extra("aiohttp", "web")
     session = LiveSession(scenario, record_dir=record_dir, time_scale=time_scale, figures=figures,
                           write_in_background=True)
+    signals = _StopSignals()
 
     def ready(server: LiveServer) -> None:
-        if not quiet:
-            rec = f", recording to {record_dir}" if record_dir is not None else ""
-            print(f"morphwalk live: open {server.url} (scenario {session.scenario.name}{rec}); Ctrl-C to stop",
-                  flush=True)
+        for line in startup_lines(server, scenario=session.scenario.name, record_dir=record_dir):
+            if line.startswith("warning:"):
+                print(line, file=sys.stderr, flush=True)
+            elif not quiet:
+                print(line, flush=True)
         if open_browser:
             import webbrowser
 
@@ -836,19 +1104,25 @@ def serve(scenario: Any = None, *, host: str = DEFAULT_HOST, port: int = DEFAULT
 
     async def main() -> None:
         stop = asyncio.Event()
-        loop = asyncio.get_running_loop()
-        if threading.current_thread() is threading.main_thread():
-            with contextlib.suppress(NotImplementedError, RuntimeError):
-                loop.add_signal_handler(signal.SIGTERM, stop.set)
-        await run_live(session, host=host, port=port, frame_rate_hz=frame_rate_hz, stop=stop, on_ready=ready,
-                       duration_s=duration_s)
+        signals.attach(asyncio.get_running_loop(), stop)
+        try:
+            await run_live(session, host=host, port=port, frame_rate_hz=frame_rate_hz, stop=stop, on_ready=ready,
+                           duration_s=duration_s, token=token, allowed_hosts=allowed_hosts, close_session=False)
+        finally:
+            signals.detach()
 
+    signals.install()
     try:
-        asyncio.run(main())
-    except KeyboardInterrupt:
-        pass
+        try:
+            asyncio.run(main())
+        finally:
+            if session.record_dir is not None and not session.closed:
+                signals.writing_to = str(record_dir)
+                if not quiet:
+                    print(f"morphwalk live: writing recording to {record_dir}/ ...", flush=True)
+            session.close()      # outside the event loop; signals are refused meanwhile
     finally:
-        session.close()      # a no-op when run_live already closed it
+        signals.restore()
     if not quiet:
         stats = session.stats
         ratio = stats.realtime_ratio
@@ -857,8 +1131,10 @@ def serve(scenario: Any = None, *, host: str = DEFAULT_HOST, port: int = DEFAULT
               flush=True)
         for path in session.written:
             print(f"  wrote {path}/", flush=True)
+    if session.lost:
+        raise RecordingLostError("recording lost: " + "; ".join(session.lost))
     return list(session.written)
 
 
-__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "LiveError", "LiveServer", "LiveSession", "SessionStats", "run_live",
-           "serve"]
+__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "MAX_ACTIVE_PUSHES", "MAX_PENDING_SEGMENTS", "LiveError", "LiveServer",
+           "LiveSession", "RecordingLostError", "SessionStats", "run_live", "serve", "startup_lines"]

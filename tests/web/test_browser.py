@@ -3,14 +3,15 @@
 Needs Debian's chromium (``apt-get install -y chromium``) and the playwright Python package
 (``pip install playwright``; no ``playwright install``: the system browser is used). Skipped with
 the reason when either is missing. The screenshot goes to ``$MORPHWALK_ARTIFACTS`` (default
-``runs/ci-artifacts/``); the frame rate reached in the browser and the sim/wall time ratio are printed.
+``runs/ci-artifacts/``); the frame rate reached in the browser and the sim/wall time ratio are printed
+and saved, never asserted (they measure the machine; benchmarks/bench_live.py measures them on
+purpose). The page runs against the wall clock, so the waits are long bounds, not speed requirements.
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
-import math
 import os
 import shutil
 import threading
@@ -42,11 +43,16 @@ def artifacts_dir() -> Path:
     return path
 
 
+#: Bound on waiting for the robot to have simulated a few seconds [s] (a loaded machine runs slower).
+WAIT_S = 60.0
+
+
 class ServerThread:
     """A live server on 127.0.0.1 (free port) in a background thread with its own event loop."""
 
-    def __init__(self, session: LiveSession) -> None:
+    def __init__(self, session: LiveSession, token: str | None = None) -> None:
         self.session = session
+        self.token = token
         self.server: LiveServer | None = None
         self._ready = threading.Event()
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -62,7 +68,7 @@ class ServerThread:
             def ready(server: LiveServer) -> None:
                 self.server = server
                 self._ready.set()
-            await run_live(self.session, host="127.0.0.1", port=0, stop=self._stop, on_ready=ready)
+            await run_live(self.session, host="127.0.0.1", port=0, stop=self._stop, on_ready=ready, token=self.token)
         try:
             asyncio.run(main())
         except BaseException as exc:  # reported by the test
@@ -88,7 +94,9 @@ class ServerThread:
 
     def state(self) -> dict[str, Any]:
         """The server's current state frame (GET /api/state)."""
-        with urllib.request.urlopen(f"{self.url}api/state", timeout=5) as resp:
+        assert self.server is not None
+        query = f"?token={self.token}" if self.token else ""
+        with urllib.request.urlopen(f"{self.server.base_url}api/state{query}", timeout=30) as resp:
             return json.loads(resp.read())
 
 
@@ -130,9 +138,9 @@ def test_keys_walk_turn_and_push_the_robot_in_a_real_browser(browser_page: Any, 
 
         for _ in range(4):                                   # 4 × 0.05 m/s
             page.keyboard.press("ArrowUp")
-        wait_for(lambda: live.state()["commanded"]["speed"] == pytest.approx(0.2), 5, "the speed command")
+        wait_for(lambda: live.state()["commanded"]["speed"] == pytest.approx(0.2), 30, "the speed command")
         t0 = live.state()["time_s"]
-        wait_for(lambda: live.state()["time_s"] > t0 + 3.5, 10, "3.5 s of walking")
+        wait_for(lambda: live.state()["time_s"] > t0 + 3.5, WAIT_S, "3.5 s of walking")
         straight = live.state()
         assert straight["mode"] == "walking"
         assert straight["com"][0] > 0.35                     # forward along +x
@@ -140,9 +148,9 @@ def test_keys_walk_turn_and_push_the_robot_in_a_real_browser(browser_page: Any, 
 
         for _ in range(2):                                   # 2 × 0.5 1/m to the left
             page.keyboard.press("ArrowLeft")
-        wait_for(lambda: live.state()["commanded"]["curvature"] == pytest.approx(1.0), 5, "the turn command")
+        wait_for(lambda: live.state()["commanded"]["curvature"] == pytest.approx(1.0), 30, "the turn command")
         t1 = live.state()["time_s"]
-        wait_for(lambda: live.state()["time_s"] > t1 + 3.0, 10, "3 s of turning")
+        wait_for(lambda: live.state()["time_s"] > t1 + 3.0, WAIT_S, "3 s of turning")
         turning = live.state()
         assert turning["heading_rad"] > straight["heading_rad"] + 0.4    # the heading rose: it turned left
         assert turning["com"][1] > straight["com"][1]
@@ -150,7 +158,7 @@ def test_keys_walk_turn_and_push_the_robot_in_a_real_browser(browser_page: Any, 
         pushes_before = len(session.simulator.pushes)
         page.keyboard.press("p")
         page.keyboard.press("ArrowLeft")
-        wait_for(lambda: len(session.simulator.pushes) > pushes_before, 5, "the push")
+        wait_for(lambda: len(session.simulator.pushes) > pushes_before, 30, "the push")
         push = session.simulator.pushes[-1]
         wait_for(lambda: live.state()["push_force"] != [0.0, 0.0] or live.state()["time_s"] > push.end_s, 5,
                  "the push to act")
@@ -158,7 +166,7 @@ def test_keys_walk_turn_and_push_the_robot_in_a_real_browser(browser_page: Any, 
         shot = artifacts_dir() / "live.png"
         page.screenshot(path=str(shot))
         t2 = live.state()["time_s"]
-        wait_for(lambda: live.state()["time_s"] > t2 + 3.0, 10, "3 s after the push")
+        wait_for(lambda: live.state()["time_s"] > t2 + 3.0, WAIT_S, "3 s after the push")
         after = live.state()
         assert not after["fell"], after["fall_reason"]
         assert after["mode"] == "walking"                    # recovered and walking again
@@ -179,8 +187,7 @@ def test_keys_walk_turn_and_push_the_robot_in_a_real_browser(browser_page: Any, 
               f"sim/wall time ratio {ratio:.3f} (dropped {session.stats.dropped_s:.3f} s), screenshot {shot}")
     assert shot.stat().st_size > 20_000
     assert not errors, errors
-    assert fps > 15
-    assert math.isfinite(ratio) and ratio == pytest.approx(1.0, abs=0.05)
+    assert states > 0 and frames1 > frames0                 # the page received frames and drew (no rate asserted)
 
 
 FAKE_GAMEPAD = """
@@ -203,14 +210,14 @@ def test_buttons_gamepad_and_handing_over_control(browser_page: Any) -> None:
         page.click("button[data-action=faster]")
         page.click("button[data-action=left]")
         wait_for(lambda: live.state()["commanded"] == {"speed": 0.1, "curvature": 0.5, "yaw_rate": 0.0,
-                                                       "lateral_speed": 0.0, "step": None}, 5, "the button commands")
+                                                       "lateral_speed": 0.0, "step": None}, 30, "the button commands")
 
         page.evaluate("window.__pad.axes[1] = -1.0; window.__pad.axes[2] = -0.5")     # full ahead, turn left
-        wait_for(lambda: live.state()["commanded"]["speed"] == pytest.approx(vmax), 5, "the stick speed")
+        wait_for(lambda: live.state()["commanded"]["speed"] == pytest.approx(vmax), 30, "the stick speed")
         kappa = (0.5 - 0.15) / (1 - 0.15) * 4.0                                    # dead zone, then ±4 1/m
         assert live.state()["commanded"]["curvature"] == pytest.approx(kappa, abs=1e-5)
         page.evaluate("window.__pad.axes[1] = 0.0; window.__pad.axes[2] = 0.0")       # sticks released
-        wait_for(lambda: live.state()["commanded"]["speed"] == 0.0, 5, "the released stick")
+        wait_for(lambda: live.state()["commanded"]["speed"] == 0.0, 30, "the released stick")
 
         viewer = page.context.new_page()
         viewer.goto(live.url)
@@ -224,5 +231,18 @@ def test_buttons_gamepad_and_handing_over_control(browser_page: Any) -> None:
         viewer.wait_for_function("document.getElementById('role').textContent === 'you control'", timeout=5000)
         page.wait_for_function("document.getElementById('role').textContent === 'viewer'", timeout=5000)
         viewer.keyboard.press("ArrowUp")
-        wait_for(lambda: live.state()["commanded"]["speed"] == pytest.approx(0.05), 5, "the new controller's command")
+        wait_for(lambda: live.state()["commanded"]["speed"] == pytest.approx(0.05), 30, "the new controller's command")
         viewer.close()
+
+
+def test_the_page_passes_its_token_to_the_websocket(browser_page: Any) -> None:
+    """With a token (as on a non-loopback address) the page opened from the printed URL connects and steers."""
+    page = browser_page
+    session = LiveSession(None)
+    with ServerThread(session, token="tok-123_abc") as live:
+        assert live.url.endswith("/?token=tok-123_abc")
+        page.goto(live.url)
+        page.wait_for_function("window.morphwalk && window.morphwalk.hello && window.morphwalk.state", timeout=15000)
+        page.keyboard.press("ArrowUp")
+        wait_for(lambda: live.state()["commanded"]["speed"] == pytest.approx(0.05), WAIT_S, "the command")
+        assert page.evaluate("window.morphwalk.youControl") is True

@@ -12,27 +12,14 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
+from live_helpers import replay_difference
 
 from morphwalk.results import SimulationResult
-from morphwalk.scenarios import load_scenario
 from morphwalk.web.protocol import parse_message
 from morphwalk.web.server import LiveSession
 
 RUN_FILES = {"scenario.toml", "trajectory.csv", "events.json", "footprints.csv", "summary.json"}
-
-
-def replay_difference(run_dir: Path) -> tuple[SimulationResult, SimulationResult, float]:
-    """Re-simulate ``run_dir/scenario.toml``, compare with ``run_dir/trajectory.csv``: (recorded, replayed, max |Δ|)."""
-    scenario = load_scenario(run_dir / "scenario.toml")
-    replayed = scenario.simulator().run(scenario.duration_s)
-    recorded = SimulationResult.load(run_dir)
-    assert recorded.n == replayed.n
-    a, b = recorded.table(), replayed.table()
-    assert np.array_equal(np.isnan(a), np.isnan(b))
-    diff = float(np.nanmax(np.abs(a - b))) if a.size else 0.0
-    return recorded, replayed, diff
 
 
 def drive(session: LiveSession, script: list[tuple[int, str]]) -> None:
@@ -150,34 +137,141 @@ def test_a_fall_ends_the_recording_at_the_fall(tmp_path: Path) -> None:
     assert summary["fell"] is True and summary["exit_code"] == 1
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
-def test_ctrl_c_shuts_down_cleanly_and_keeps_the_recording(tmp_path: Path, sig: int) -> None:
-    """serve() in its own process: Ctrl-C (or SIGTERM) stops it with exit 0 and the recording is complete."""
+#: ``morphwalk live`` in a subprocess; its segment writer can be held at a gate (``$GATE``) or made to fail.
+LIVE_CLI = """
+import os, pathlib, sys, time
+import morphwalk.web.server as server
+real_write = server.write_segment
+def gated_write(*args, **kwargs):
+    if os.environ.get("FAIL_WRITE"):
+        raise OSError(28, "No space left on device")
+    gate = os.environ.get("GATE")
+    if gate:
+        pathlib.Path(gate, "writing").touch()
+        while not pathlib.Path(gate, "go").exists():
+            time.sleep(0.01)
+    return real_write(*args, **kwargs)
+server.write_segment = gated_write
+from morphwalk.cli import main
+sys.exit(main(["live", "--port", "0", "--record", sys.argv[1], "--no-figures", "--time-scale", "2"]))
+"""
+
+
+def wait_until(predicate: Any, what: str, timeout_s: float = 60.0) -> Any:
+    """Poll ``predicate`` until it returns something true (a bound on hangs, not a speed requirement)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+class LiveProcess:
+    """``morphwalk live --record DIR`` in its own process, output to files."""
+
+    def __init__(self, tmp_path: Path, *, ignore_sigint: bool = False, **env: str) -> None:
+        self.out = tmp_path / "rec"
+        self.stdout_path, self.stderr_path = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
+        preexec = (lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if ignore_sigint else None
+        with self.stdout_path.open("w") as out, self.stderr_path.open("w") as err:
+            self.proc = subprocess.Popen([sys.executable, "-c", LIVE_CLI, str(self.out)], stdout=out, stderr=err,
+                                         env={**os.environ, "PYTHONUNBUFFERED": "1", **env}, preexec_fn=preexec)
+
+    @property
+    def stdout(self) -> str:
+        return self.stdout_path.read_text()
+
+    @property
+    def stderr(self) -> str:
+        return self.stderr_path.read_text()
+
+    def url(self) -> str:
+        def banner() -> str | None:
+            for line in self.stdout.splitlines():
+                if "open http://127.0.0.1:" in line:
+                    return line.split("open ", 1)[1].split()[0]
+            assert self.proc.poll() is None, self.stderr
+            return None
+        return wait_until(banner, "the start-up banner")
+
+    def wait_for_simulated(self, time_s: float) -> None:
+        import urllib.request
+
+        url = self.url()
+
+        def reached() -> bool:
+            with urllib.request.urlopen(f"{url}api/state", timeout=30) as resp:
+                return json.loads(resp.read())["time_s"] >= time_s
+        wait_until(reached, f"{time_s} s simulated")
+
+    def finish(self, timeout_s: float = 60.0) -> int:
+        try:
+            return self.proc.wait(timeout_s)
+        finally:
+            if self.proc.poll() is None:
+                self.proc.kill()
+                self.proc.wait()
+
+
+@pytest.mark.parametrize(("sig", "ignore_sigint"), [(signal.SIGINT, False), (signal.SIGTERM, False),
+                                                    (signal.SIGINT, True)],
+                         ids=["ctrl-c", "sigterm", "sigint-ignored-at-start"])
+def test_a_signal_shuts_down_cleanly_and_keeps_the_recording(tmp_path: Path, sig: int, ignore_sigint: bool) -> None:
+    """Ctrl-C or SIGTERM stops ``morphwalk live`` with exit 0 and a complete recording, even when the process
+    was started with SIGINT ignored (a background job of a non-interactive shell)."""
     pytest.importorskip("aiohttp")
-    out = tmp_path / "rec"
-    code = ("import sys; from morphwalk.web.server import serve; "
-            f"sys.exit(0 if serve(None, port=0, record_dir={str(out)!r}, figures=False, time_scale=2.0) else 3)")
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env)
-    try:
-        assert proc.stdout is not None
-        banner = proc.stdout.readline()
-        assert "morphwalk live: open http://127.0.0.1:" in banner, banner + (proc.stderr.read() if proc.stderr else "")
-        time.sleep(1.5)
-        proc.send_signal(sig)
-        stdout, stderr = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-    assert proc.returncode == 0, stderr
+    live = LiveProcess(tmp_path, ignore_sigint=ignore_sigint)
+    live.wait_for_simulated(1.0)
+    live.proc.send_signal(sig)
+    code = live.finish()
+    stdout, stderr = live.stdout, live.stderr
+    assert code == 0, stderr
     assert "Traceback" not in stderr
-    assert f"wrote {out}/" in stdout
-    assert {p.name for p in out.iterdir()} >= RUN_FILES
-    recorded, _, diff = replay_difference(out)
+    assert f"writing recording to {live.out}/" in stdout
+    assert f"wrote {live.out}/" in stdout
+    assert {p.name for p in live.out.iterdir()} >= RUN_FILES
+    recorded, _, diff = replay_difference(live.out)
     assert diff == 0.0
-    assert recorded.duration_s > 1.0
-    summary: dict[str, Any] = json.loads((out / "summary.json").read_text())
+    assert recorded.n >= 1000                                # at least the 1 s simulated before the signal
+    summary: dict[str, Any] = json.loads((live.out / "summary.json").read_text())
     assert summary["live"]["ended_by"] == "shutdown"
     assert not list(tmp_path.glob(".*partial"))             # no staging folder left behind
+
+
+def test_a_second_signal_while_writing_does_not_lose_the_recording(tmp_path: Path) -> None:
+    """Ctrl-C, then Ctrl-C and SIGTERM while the recording is being written: warned, ignored, the write completes."""
+    pytest.importorskip("aiohttp")
+    gate = tmp_path / "gate"
+    gate.mkdir()
+    live = LiveProcess(tmp_path, GATE=str(gate))
+    live.wait_for_simulated(1.0)
+    live.proc.send_signal(signal.SIGINT)
+    wait_until(lambda: (gate / "writing").exists(), "the write to start")
+    assert f"writing recording to {live.out}/" in live.stdout
+    live.proc.send_signal(signal.SIGINT)
+    wait_until(lambda: live.stderr.count("still writing the recording") == 1, "the first warning")
+    live.proc.send_signal(signal.SIGTERM)
+    wait_until(lambda: live.stderr.count("still writing the recording") == 2, "the second warning")
+    assert live.proc.poll() is None                          # still writing, not killed
+    (gate / "go").touch()
+    code = live.finish()
+    assert code == 0, live.stderr
+    assert "Traceback" not in live.stderr
+    assert f"wrote {live.out}/" in live.stdout
+    assert replay_difference(live.out)[2] == 0.0
+
+
+def test_a_recording_that_cannot_be_written_exits_non_zero(tmp_path: Path) -> None:
+    """If a segment cannot be written, ``morphwalk live`` says so and exits with status 2, not 0."""
+    pytest.importorskip("aiohttp")
+    live = LiveProcess(tmp_path, FAIL_WRITE="1")
+    live.wait_for_simulated(0.5)
+    live.proc.send_signal(signal.SIGINT)
+    code = live.finish()
+    assert code == 2, live.stdout + live.stderr
+    assert "No space left on device" in live.stderr
+    assert "recording lost" in live.stderr
+    assert "Traceback" not in live.stderr
+    assert not live.out.exists() or not any(live.out.iterdir())

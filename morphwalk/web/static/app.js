@@ -28,9 +28,13 @@ const view = new TopView($("view"));
 const chart = new SpeedChart($("chart"));
 
 // -- connection ----------------------------------------------------------------------------------
+// The server may require the token of the page's URL (any address other than 127.0.0.1): pass it on.
+const TOKEN = new URLSearchParams(location.search).get("token");
+
 function connect() {
   const proto = location.protocol === "https:" ? "wss" : "ws";
-  const ws = new WebSocket(`${proto}://${location.host}/ws`);
+  const query = TOKEN ? `?token=${encodeURIComponent(TOKEN)}` : "";
+  const ws = new WebSocket(`${proto}://${location.host}/ws${query}`);
   app.ws = ws;
   ws.onopen = () => {
     app.connected = true;
@@ -249,7 +253,7 @@ function updateHud() {
   $("time").textContent = `t = ${s.time_s.toFixed(1)} s`;
   $("v-cmd").textContent = fmt(s.commanded.speed);
   $("v-app").textContent = fmt(s.applied.speed);
-  $("v-ach").textContent = fmt(s.achieved.speed_avg ?? s.achieved.speed);
+  $("v-ach").textContent = fmt(s.achieved.speed_avg ?? s.achieved.speed);   // signed: < 0 walking backward
   $("k-cmd").textContent = fmt(s.commanded.curvature);
   $("k-app").textContent = fmt(s.applied.curvature);
   $("k-ach").textContent = fmt(s.achieved.curvature);
@@ -280,7 +284,8 @@ let hudAt = 0;
 function frame(now) {
   pollGamepad(now);
   view.draw(app.state, app.hello);
-  chart.draw(app.hello ? app.hello.limits.max_speed_m_s : 0.35);
+  const L = limits();
+  chart.draw(L.vmax, L.vmin);
   if (now - hudAt > 66) { updateHud(); hudAt = now; }
   app.stats.frames++;
   fpsCount++;

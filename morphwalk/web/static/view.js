@@ -354,7 +354,8 @@ export class TopView {
   }
 }
 
-/** Strip chart of the speed: commanded (raw), applied (rate-limited) and achieved, last `windowS` seconds. */
+/** Strip chart of the speed: commanded (raw), applied (rate-limited) and achieved, last `windowS` seconds.
+ *  Speeds are signed (negative: walking backward); the achieved one is the period average when known. */
 export class SpeedChart {
   constructor(canvas, windowS = 10) {
     this.canvas = canvas;
@@ -371,21 +372,22 @@ export class SpeedChart {
     const last = this.samples[this.samples.length - 1];
     if (last && state.time_s < last[0]) this.samples = [];
     if (last && state.time_s - last[0] < 0.03) return;
-    this.samples.push([state.time_s, state.commanded.speed, state.applied.speed, state.achieved.speed]);
+    const achieved = state.achieved.speed_avg ?? state.achieved.speed;
+    this.samples.push([state.time_s, state.commanded.speed, state.applied.speed, achieved]);
     while (this.samples.length && state.time_s - this.samples[0][0] > this.windowS) this.samples.shift();
   }
 
-  draw(vmax) {
+  draw(vmax, vmin = -0.15) {
     const ctx = this.ctx, w = this.w, h = this.h, pad = 26;
     ctx.clearRect(0, 0, w, h);
-    const top = Math.max(vmax || 0.35, 0.1), bottom = -0.15;
+    const top = Math.max(vmax || 0.35, 0.1), bottom = Math.min(vmin ?? -0.15, -0.1) - 0.02;
     const Y = (v) => 6 + (top - v) / (top - bottom) * (h - 18);
     ctx.font = "10px 'DejaVu Sans', sans-serif";
     ctx.lineWidth = 1;
-    for (const v of [0, 0.1, 0.2, 0.3].filter((v) => v <= top + 1e-9)) {
+    for (let v = Math.ceil(bottom * 10) / 10; v <= top + 1e-9; v = Math.round((v + 0.1) * 10) / 10) {
       ctx.strokeStyle = v === 0 ? "rgba(90,100,115,0.6)" : "rgba(120,135,155,0.22)";
       ctx.beginPath(); ctx.moveTo(pad, Y(v)); ctx.lineTo(w, Y(v)); ctx.stroke();
-      ctx.fillStyle = "#6b7585"; ctx.fillText(v.toFixed(1), 2, Y(v) + 3);
+      ctx.fillStyle = "#6b7585"; ctx.fillText((v + 0).toFixed(1), 2, Y(v) + 3);
     }
     if (this.samples.length < 2) return;
     const tEnd = this.samples[this.samples.length - 1][0];
