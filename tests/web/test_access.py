@@ -20,7 +20,7 @@ import pytest
 pytest.importorskip("aiohttp", reason="the live view needs aiohttp: pip install 'morphwalk[web]'")
 
 from morphwalk.web.access import AccessPolicy, is_loopback, split_host_header
-from morphwalk.web.server import LiveServer, LiveSession, run_live, startup_lines
+from morphwalk.web.server import LiveError, LiveServer, LiveSession, run_live, startup_lines
 
 
 def frozen_clock() -> float:
@@ -198,3 +198,15 @@ def test_a_wildcard_address_warns_and_never_suggests_0_0_0_0() -> None:
     assert local.token is None
     assert startup_lines(local, scenario="live", record_dir=None) == [
         "morphwalk live: open http://127.0.0.1:8765/ (scenario live); Ctrl-C to stop"]
+
+
+def test_the_live_command_takes_a_token_and_extra_host_names() -> None:
+    """``morphwalk live --token T --allow-host NAME`` (repeatable) reaches serve(); a bad token is refused."""
+    from morphwalk.cli import build_parser
+
+    args = build_parser().parse_args(["live", "--host", "0.0.0.0", "--token", "abc", "--allow-host", "robot.lan",
+                                      "--allow-host", "robot"])
+    assert (args.host, args.token, args.allow_host) == ("0.0.0.0", "abc", ["robot.lan", "robot"])
+    assert build_parser().parse_args(["live"]).allow_host == []
+    with pytest.raises(LiveError, match="token must be"):
+        LiveServer(LiveSession(None, clock=frozen_clock), token="has space")
