@@ -169,7 +169,7 @@ def wait_until(predicate: Any, what: str, timeout_s: float = 60.0) -> Any:
 
 
 class LiveProcess:
-    """``morphwalk live --record DIR`` in its own process, output to files."""
+    """``morphwalk live --record DIR`` in its own process, output to files; killed on leaving ``with``."""
 
     def __init__(self, tmp_path: Path, *, ignore_sigint: bool = False, **env: str) -> None:
         self.out = tmp_path / "rec"
@@ -178,6 +178,14 @@ class LiveProcess:
         with self.stdout_path.open("w") as out, self.stderr_path.open("w") as err:
             self.proc = subprocess.Popen([sys.executable, "-c", LIVE_CLI, str(self.out)], stdout=out, stderr=err,
                                          env={**os.environ, "PYTHONUNBUFFERED": "1", **env}, preexec_fn=preexec)
+
+    def __enter__(self) -> LiveProcess:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.proc.poll() is None:              # a failed assertion must not leave it running
+            self.proc.kill()
+            self.proc.wait()
 
     @property
     def stdout(self) -> str:
@@ -222,10 +230,10 @@ def test_a_signal_shuts_down_cleanly_and_keeps_the_recording(tmp_path: Path, sig
     """Ctrl-C or SIGTERM stops ``morphwalk live`` with exit 0 and a complete recording, even when the process
     was started with SIGINT ignored (a background job of a non-interactive shell)."""
     pytest.importorskip("aiohttp")
-    live = LiveProcess(tmp_path, ignore_sigint=ignore_sigint)
-    live.wait_for_simulated(1.0)
-    live.proc.send_signal(sig)
-    code = live.finish()
+    with LiveProcess(tmp_path, ignore_sigint=ignore_sigint) as live:
+        live.wait_for_simulated(1.0)
+        live.proc.send_signal(sig)
+        code = live.finish()
     stdout, stderr = live.stdout, live.stderr
     assert code == 0, stderr
     assert "Traceback" not in stderr
@@ -245,18 +253,18 @@ def test_a_second_signal_while_writing_does_not_lose_the_recording(tmp_path: Pat
     pytest.importorskip("aiohttp")
     gate = tmp_path / "gate"
     gate.mkdir()
-    live = LiveProcess(tmp_path, GATE=str(gate))
-    live.wait_for_simulated(1.0)
-    live.proc.send_signal(signal.SIGINT)
-    wait_until(lambda: (gate / "writing").exists(), "the write to start")
-    assert f"writing recording to {live.out}/" in live.stdout
-    live.proc.send_signal(signal.SIGINT)
-    wait_until(lambda: live.stderr.count("still writing the recording") == 1, "the first warning")
-    live.proc.send_signal(signal.SIGTERM)
-    wait_until(lambda: live.stderr.count("still writing the recording") == 2, "the second warning")
-    assert live.proc.poll() is None                          # still writing, not killed
-    (gate / "go").touch()
-    code = live.finish()
+    with LiveProcess(tmp_path, GATE=str(gate)) as live:
+        live.wait_for_simulated(1.0)
+        live.proc.send_signal(signal.SIGINT)
+        wait_until(lambda: (gate / "writing").exists(), "the write to start")
+        assert f"writing recording to {live.out}/" in live.stdout
+        live.proc.send_signal(signal.SIGINT)
+        wait_until(lambda: live.stderr.count("still writing the recording") == 1, "the first warning")
+        live.proc.send_signal(signal.SIGTERM)
+        wait_until(lambda: live.stderr.count("still writing the recording") == 2, "the second warning")
+        assert live.proc.poll() is None                      # still writing, not killed
+        (gate / "go").touch()
+        code = live.finish()
     assert code == 0, live.stderr
     assert "Traceback" not in live.stderr
     assert f"wrote {live.out}/" in live.stdout
@@ -266,10 +274,10 @@ def test_a_second_signal_while_writing_does_not_lose_the_recording(tmp_path: Pat
 def test_a_recording_that_cannot_be_written_exits_non_zero(tmp_path: Path) -> None:
     """If a segment cannot be written, ``morphwalk live`` says so and exits with status 2, not 0."""
     pytest.importorskip("aiohttp")
-    live = LiveProcess(tmp_path, FAIL_WRITE="1")
-    live.wait_for_simulated(0.5)
-    live.proc.send_signal(signal.SIGINT)
-    code = live.finish()
+    with LiveProcess(tmp_path, FAIL_WRITE="1") as live:
+        live.wait_for_simulated(0.5)
+        live.proc.send_signal(signal.SIGINT)
+        code = live.finish()
     assert code == 2, live.stdout + live.stderr
     assert "No space left on device" in live.stderr
     assert "recording lost" in live.stderr
