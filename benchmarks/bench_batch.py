@@ -159,8 +159,8 @@ def main() -> None:
     print("# engine")
     rows = []
     for n in sizes:
-        steps = int(max(50, min(20_000, budget / n)))
-        warm = 300 if n <= 10_000 else 0
+        steps = int(max(50, min(7_200, budget / n)))          # within the walking window 0.3 … 7.5 s
+        warm = 300 if n <= 100_000 else 0
         one = engine_rate(n, steps, warm, 1)
         both = engine_rate(n, steps, warm, cores)
         rows.append((one, both))
@@ -170,8 +170,9 @@ def main() -> None:
     lines += ["## Robot-steps per second against N", "",
               "Random Simulation-A commands (v ∈ [−0.1, 0.3] m/s, |κ| ≤ 2 1/m, changed every 1–3 s, stop at "
               f"8 s; {SCHEDULES} distinct schedules shared round-robin), dt = 1 ms, full foot logic, no logs, "
-              "events drained but not kept. Up to N = 10,000 the robots first walk 0.3 s (timed from there on); "
-              "the larger batches are timed from rest (their first 0.19 s is standing, a little cheaper). The "
+              "events drained but not kept. Up to N = 100,000 the robots first walk 0.3 s and are timed while "
+              "they walk (before the stop at 8 s); N = 1,000,000 is timed from rest over 50 steps, which are "
+              "all standing (the first lift-off is at 0.19 s), the cheaper part of the step. The "
               "set-up of the robots is not timed. Memory per robot: state record "
               f"{STATE.itemsize} B + parameter record {PARAMS.itemsize} B + event buffer (8–256 events of "
               f"{EVENT.itemsize} B, 8–16 for large N): about {per_robot / 1024:.1f} KB for large N "
