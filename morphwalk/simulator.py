@@ -335,7 +335,22 @@ class Simulator:
         if not isinstance(push, Push):
             raise ParameterError(f"apply_push takes a Push, got {push!r}")
         self.pushes = (*self.pushes, push)
-        self._robots.set_pushes(0, self.pushes)
+
+    @property
+    def pushes(self) -> tuple[Push, ...]:
+        """The external pushes, in the order their forces are summed; assigning replaces them from the
+        next step on (e.g. a live session dropping those that ended)."""
+        return self._pushes
+
+    @pushes.setter
+    def pushes(self, pushes: Sequence[Push]) -> None:
+        pushes = tuple(pushes)
+        for push in pushes:
+            if not isinstance(push, Push):
+                raise ParameterError(f"pushes must be Push objects, got {push!r}")
+        self._pushes = pushes
+        if hasattr(self, "_robots"):
+            self._robots.set_pushes(0, pushes)
 
     # -- support region --------------------------------------------------------------------------
     def _refresh_support(self) -> None:

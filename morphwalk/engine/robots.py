@@ -223,7 +223,10 @@ class Robots:
     def set_pushes(self, i: int, pushes: tuple[Push, ...]) -> None:
         """Give robot ``i`` these pushes from now on (a live push)."""
         self.inputs[i].pushes = pushes
-        self._push_sets.append(pushes)
+        if len(self.inputs) == 1:                  # one robot: its set replaces the former (a bounded table)
+            self._push_sets = [(), pushes]
+        else:
+            self._push_sets.append(pushes)
         self.params[i: i + 1]["push_id"] = len(self._push_sets) - 1
         self.tables = self.tables._replace(pushes=self._push_table())
         width = self.event_capacity + kernel.EVENTS_PER_STEP + self.tables.pushes.shape[1]
