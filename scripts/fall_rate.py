@@ -1,4 +1,4 @@
-"""Fall rate over random command sequences inside the envelope, from the batch engine.
+"""Fall rate over random command sequences inside the envelope, from the compiled engine (a batch).
 
 Run: nice -n 10 python scripts/fall_rate.py [--sequences 1000] [--duration 60] [--seed0 0] [--reflex]
 
