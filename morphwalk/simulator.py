@@ -204,7 +204,7 @@ class Simulator:
         self._last_raw: Command | None = None
         self._raw = Command()
         self._stepped = False
-        self._bound: tuple[Any, Any] = (None, None)
+        self._bound: tuple[Any, Any, int] = (None, None, -1)
         self._step_call: tuple[Callable[..., int], tuple[Any, ...]] = (kernel.step_once, ())
         self._refresh_support()
 
@@ -385,18 +385,17 @@ class Simulator:
         st["raw_wants"][0] = raw.wants_to_walk
 
     def _advance(self, steps: int, log_every: int = 0, sink: LogSink | None = None) -> list[Event]:
+        """``steps`` steps of a scheduled run in compiled chunks."""
         if self.fell:
             return []
-        if self._schedule is None:
-            self._write_command()
-        else:
-            self._validate_schedule()
+        self._validate_schedule()
         self._stepped = True
         return self._robots.advance(self.step_index + steps, use_schedule=self._schedule is not None,
                                     log_every=log_every, sink=sink)[0]
 
-    def step(self) -> list[Event]:
-        """Advance one control period; returns this step's foot and push events."""
+    def _compiled_step(self, log_every: int) -> int:
+        """One compiled step (the command written first when it comes from a callback); returns the
+        kernel's count of buffered events (0: nothing to drain)."""
         if self._schedule is None:
             self._write_command()
         elif not self._validated:
@@ -404,18 +403,22 @@ class Simulator:
         self._stepped = True
         robots = self._robots
         views, tables = robots.views(), robots.tables
-        if self._bound[0] is not views or self._bound[1] is not tables:   # bind the compiled step's arguments
-            self._bound = (views, tables)
+        if self._bound[0] is not views or self._bound[1] is not tables or self._bound[2] != log_every:
+            self._bound = (views, tables, log_every)         # bind the compiled step's arguments once
             self._step_call = (compiled_entry(kernel.step_once), (*views, *tables, robots.scratch,
-                                                                 self._schedule is not None))
+                                                                 self._schedule is not None, log_every))
         call, args = self._step_call
         count = call(*args)
         if call is kernel.step_once:               # it compiled just now: bind the compiled code next time
-            self._bound = (None, None)
-        if count == 0:
+            self._bound = (None, None, -1)
+        return count
+
+    def step(self) -> list[Event]:
+        """Advance one control period; returns this step's foot and push events."""
+        if self._compiled_step(0) == 0:
             return []
         new: list[list[Event]] = [[]]
-        robots.drain(new)
+        self._robots.drain(new)
         return [e for e in new[0] if e.kind in ("lift-off", "touch-down", "push")]
 
     # -- running -----------------------------------------------------------------------------------
@@ -452,8 +455,6 @@ class Simulator:
         chunk = min(CHUNK_STEPS, n_steps)
         if progress is not None:
             chunk = min(chunk, max(1, n_steps // 100))
-        if self._schedule is None:
-            chunk = 1                                   # the callback writes the command before each step
         robots.allocate_logs((min(CHUNK_STEPS, n_steps) // every + 1) if logging else 0)
 
         def collect(c: LogChunk) -> None:
@@ -473,7 +474,15 @@ class Simulator:
         try:
             while done < n_steps and not self.fell:
                 steps = min(chunk, n_steps - done)
-                self._advance(steps, every if logging else 0, collect if logging else None)
+                if self._schedule is not None:
+                    self._advance(steps, every if logging else 0, collect if logging else None)
+                else:                                   # the callback writes the command before each step
+                    for _ in range(steps):
+                        count = self._compiled_step(every if logging else 0)
+                        if count != 0:
+                            robots.drain(None, collect if logging else None)
+                        if count < 0:
+                            break
                 done = self.step_index - start_step
                 if progress is not None and done >= next_report and not self.fell:
                     progress(done / n_steps)

@@ -56,6 +56,9 @@ PUSH_SLIVER_S = 1e-12
 #: Most events one step can add besides its pushes (a mode change, a lift-off, a touch-down).
 EVENTS_PER_STEP = 4
 
+#: What :func:`step_once` returns when the event or log buffer is full.
+BUFFER_FULL = 1 << 30
+
 _desired_zmp = twin(desired_zmp)
 _lipm_advance = twin(lipm_advance)
 _moving_frame = twin(moving_frame_coordinates)
@@ -486,9 +489,16 @@ def run_parallel(states, params, events, logs, paths, schedules, pushes, scratch
 
 
 @njit
-def step_once(states, params, events, logs, paths, schedules, pushes, scratch, use_schedule: bool) -> int:
-    """One step of robot 0 (``Simulator.step``): returns its buffered event count, −1 once it fell."""
+def step_once(states, params, events, logs, paths, schedules, pushes, scratch, use_schedule: bool,
+              log_every: int) -> int:
+    """One step of robot 0 (``Simulator.step``, or ``run`` with a command callback): returns its
+    buffered event count, −1 once it fell, :data:`BUFFER_FULL` when the buffers must be drained."""
     s = states[0]
     if not s.fell:
-        step(s, params[0], events[0], logs[0], scratch[0], paths, schedules, pushes, use_schedule, 0, 0)
-    return -1 if s.fell else s.n_events
+        step(s, params[0], events[0], logs[0], scratch[0], paths, schedules, pushes, use_schedule, log_every, 0)
+    if s.fell:
+        return -1
+    if s.n_events > events.shape[1] - EVENTS_PER_STEP - pushes.shape[1] or (
+            log_every > 0 and s.n_logged >= logs.shape[1]):
+        return BUFFER_FULL
+    return s.n_events
