@@ -22,6 +22,7 @@ import argparse
 import os
 import platform
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -65,24 +66,31 @@ def machine() -> list[str]:
             f"both the C loop and the engine slower; the ratios hold better than the absolute rates)"]
 
 
-def c_limit(n: int, steps: int) -> float:
-    """ns per robot-step of the reference C loop (built here from ``benchmarks/limit.c``)."""
+def c_limit(n: int, steps: int) -> tuple[float, float]:
+    """ns per robot-step of the reference C loop (built here from ``benchmarks/limit.c``): as it
+    measures it (wall clock) and in CPU time of the process."""
     folder = Path(tempfile.mkdtemp(prefix="morphwalk-limit-"))
     try:
         exe = folder / "limit"
         subprocess.run(["cc", "-O2", "-march=native", "-o", str(exe), str(ROOT / "benchmarks" / "limit.c"), "-lm"],
                        check=True)
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         out = subprocess.run([str(exe), str(n), str(steps)], check=True, capture_output=True, text=True).stdout
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     match = re.search(r"limit: ([0-9.]+) ns per robot-step", out)
     assert match, out
-    return float(match.group(1))
+    return float(match.group(1)), 1e9 * cpu / (n * steps)
 
 
 def robots(n: int) -> Robots:
+    """``n`` robots with default parameters (one shared object) and random Simulation-A commands."""
     schedules = [mw.CommandSchedule.random(i, duration_s=10.0, stop_at_s=8.0) for i in range(min(n, SCHEDULES))]
-    return Robots([_inputs(RobotSpec(commands=schedules[i % len(schedules)])) for i in range(n)], keep_events=False)
+    params = mw.Parameters()
+    return Robots([_inputs(RobotSpec(parameters=params, commands=schedules[i % len(schedules)])) for i in range(n)],
+                  keep_events=False)
 
 
 def engine_rate(n: int, steps: int, warm: int, threads: int) -> dict[str, float]:
@@ -90,11 +98,12 @@ def engine_rate(n: int, steps: int, warm: int, threads: int) -> dict[str, float]
     numba.set_num_threads(threads)
     r = robots(n)
     r.advance(warm, parallel=threads > 1)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     r.advance(warm + steps, parallel=threads > 1)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     done = int(r.states["step_index"].sum()) - warm * n
-    return {"n": n, "steps": steps, "wall_s": wall, "rate": done / wall, "ns": 1e9 * wall / done}
+    return {"n": n, "steps": steps, "wall_s": wall, "rate": done / wall, "ns": 1e9 * wall / done,
+            "cpu_ns": 1e9 * cpu / done}
 
 
 def single_robot(seconds: float) -> dict[str, float]:
@@ -153,8 +162,8 @@ def main() -> None:
              "`nice -n 10 python benchmarks/bench_batch.py`.", "", "## Machine", "", *machine(), ""]
 
     print("# C loop")
-    c_ns = c_limit(10_000, 1000 if args.quick else 3000)
-    print(f"C loop N=10000: {c_ns:.1f} ns per robot-step")
+    c_ns, c_cpu_ns = c_limit(10_000, 1000 if args.quick else 3000)
+    print(f"C loop N=10000: {c_ns:.1f} ns per robot-step ({c_cpu_ns:.1f} ns of CPU)")
 
     print("# engine")
     rows = []
@@ -178,20 +187,24 @@ def main() -> None:
               f"{EVENT.itemsize} B, 8–16 for large N): about {per_robot / 1024:.1f} KB for large N "
               "(parameters equal between robots could share one record; they are per robot so that any "
               "parameter may vary).", "",
-              f"| N | steps | one core: robot-steps/s | ns per robot-step | {cores} cores: robot-steps/s | "
-              f"speed-up | one core / C loop |", "|---:|---:|---:|---:|---:|---:|---:|"]
+              f"| N | steps | one core: robot-steps/s | ns per robot-step (CPU ns) | {cores} cores: robot-steps/s | "
+              f"speed-up | one core / C loop (in CPU time) |", "|---:|---:|---:|---:|---:|---:|---:|"]
     c_rate = 1e9 / c_ns
     for one, both in rows:
-        lines.append(f"| {one['n']:,} | {one['steps']:,} | {one['rate']:,.0f} | {one['ns']:.0f} | "
-                     f"{both['rate']:,.0f} | {both['rate'] / one['rate']:.2f}× | 1/{c_rate / one['rate']:.1f} |")
+        lines.append(f"| {one['n']:,} | {one['steps']:,} | {one['rate']:,.0f} | "
+                     f"{one['ns']:.0f} ({one['cpu_ns']:.0f}) | {both['rate']:,.0f} | "
+                     f"{both['rate'] / one['rate']:.2f}× | 1/{c_rate / one['rate']:.1f} "
+                     f"(1/{one['cpu_ns'] / c_cpu_ns:.1f}) |")
     at10k = next(one for one, _ in rows if one["n"] == 10_000)
     lines += ["", f"The reference C loop (`benchmarks/limit.c`, the moving-frame state, the desired ZMP of "
               "(26)–(29), a box clamp of the ZMP and the closed-form LIPM step, no foot logic; "
               f"`cc -O2 -march=native`, `./limit 10000 T`) runs at {c_ns:.0f} ns per robot-step "
-              f"({c_rate:,.0f} robot-steps/s) in the same run; the engine, with the foot state machine, the "
+              f"({c_rate:,.0f} robot-steps/s; {c_cpu_ns:.0f} ns of CPU) in the same run; the engine, with the "
+              "foot state machine, the "
               f"support hull, the clamp, the landing rule with its reach limits and the fall check, runs at "
-              f"{at10k['ns']:.0f} ns per robot-step at N = 10,000 on one core: 1/{c_rate / at10k['rate']:.1f} "
-              "of the C loop.", ""]
+              f"{at10k['ns']:.0f} ns per robot-step ({at10k['cpu_ns']:.0f} ns of CPU) at N = 10,000 on one core: "
+              f"1/{c_rate / at10k['rate']:.1f} of the C loop (1/{at10k['cpu_ns'] / c_cpu_ns:.1f} in CPU time, "
+              "the fairer figure on a shared machine: a process that waits for a core does not count).", ""]
 
     print("# one robot")
     single = single_robot(5.0 if args.quick else 20.0)
