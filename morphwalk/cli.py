@@ -509,6 +509,33 @@ def _cmd_pushmap(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    """``morphwalk compare``: each scenario with morphwalk and with placo's planned footsteps (extra [compare])."""
+    from morphwalk.compare.figures import comparison_figures
+    from morphwalk.compare.runner import compare_scenario, comparison_table, load_comparison_scenario
+
+    require_extra("placo", "compare")
+    scenarios = [load_comparison_scenario(name) for name in args.scenarios]   # all inputs checked first
+    out = Path(args.out) if args.out else default_run_dir("compare", DEFAULT_ROOT)
+    out.mkdir(parents=True, exist_ok=True)
+    comparisons, written = [], []
+    for scenario in scenarios:
+        comparison = compare_scenario(scenario, duration_s=args.duration)
+        comparisons.append(comparison)
+        if not args.no_figures:
+            written += comparison_figures(comparison, out)
+    reports = [c.to_json() for c in comparisons]
+    atomic_write_text(out / "comparison.json", json.dumps(reports if len(reports) > 1 else reports[0], indent=1))
+    atomic_write_text(out / "comparison.md", comparison_table(comparisons))
+    written += [out / "comparison.json", out / "comparison.md"]
+    if args.json:
+        print(json.dumps(reports if len(reports) > 1 else reports[0], indent=1))
+    else:
+        print(comparison_table(comparisons), end="")
+        print(f"wrote {len(written)} files to {out}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``morphwalk`` with its subcommands."""
     parser = argparse.ArgumentParser(
@@ -591,6 +618,19 @@ def build_parser() -> argparse.ArgumentParser:
                              description="Push-recovery map; `morphwalk pushmap --help` lists its options.")
     pushmap.add_argument("options", nargs=argparse.REMAINDER)
     pushmap.set_defaults(func=_cmd_pushmap)
+
+    compare = sub.add_parser("compare", help="a scenario with morphwalk and with placo's planned footsteps "
+                                             "(extra [compare])",
+                             description="Run each scenario with morphwalk and with placo's walk pattern generator "
+                                         "on the same point mass; write figures, comparison.md and "
+                                         "comparison.json. A fall is a result here: the exit code stays 0.")
+    compare.add_argument("scenarios", nargs="+", metavar="SCENARIO",
+                         help="built-in name, TOML file, run directory, or speed-step / curvature-step")
+    compare.add_argument("--out", metavar="DIR", help="where to write (default: runs/compare-<time>/)")
+    compare.add_argument("--duration", type=_positive_float, metavar="S", help="simulated time [s]")
+    compare.add_argument("--no-figures", action="store_true", help="only the table and the JSON")
+    compare.add_argument("--json", action="store_true", help="print the figures of merit as JSON on stdout")
+    compare.set_defaults(func=_cmd_compare)
     return parser
 
 

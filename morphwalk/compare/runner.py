@@ -190,3 +190,40 @@ def placo_push_map(grid: PushGrid, parameters: Parameters | None = None,
     b0, b1 = one_step_capture_bound(dirs, params, grid.push_duration_s)
     return PushMapResult(("walking",), dirs, dvs, phase_grid, {"walking": survived}, grid.speed_m_s, 0.0,
                          grid.push_duration_s, b0, b1, _time.perf_counter() - wall0, {"robots": runs}, params)
+
+
+# -- table -----------------------------------------------------------------------------------------
+
+#: Columns of the comparison table: (key, header, scale, format).
+TABLE_COLUMNS: tuple[tuple[str, str, float, str], ...] = (
+    ("fell", "fell", 1.0, ""),
+    ("mean_speed_error", "speed error [mm/s]", 1e3, ".1f"),
+    ("lateral_error_rms_m", "lateral error RMS [mm]", 1e3, ".1f"),
+    ("response_time_s", "response [s]", 1.0, ".2f"),
+    ("stop_time_s", "stop time [s]", 1.0, ".2f"),
+    ("stop_distance_m", "stop distance [mm]", 1e3, ".0f"),
+    ("max_zmp_outside_support_m", "desired ZMP outside [mm]", 1e3, ".1f"),
+    ("compute_us_per_step", "compute [µs/step]", 1.0, ".0f"),
+)
+
+
+def _cell(value: Any, scale: float, fmt: str, metrics: dict[str, Any]) -> str:
+    if isinstance(value, bool):
+        return f"at {metrics['fall_time_s']:.2f} s" if value else "no"
+    if value is None:
+        return "–"
+    return format(value * scale, fmt)
+
+
+def comparison_table(comparisons: Sequence[Comparison]) -> str:
+    """A Markdown table, one row per scenario and controller."""
+    head = "| scenario | controller | " + " | ".join(h for _, h, _, _ in TABLE_COLUMNS) + " |"
+    rule = "|" + "---|" * (len(TABLE_COLUMNS) + 2)
+    rows = [head, rule]
+    for c in comparisons:
+        for name in CONTROLLERS:
+            m = c.metrics[name]
+            cells = [_cell(m.get(k), s, f, m) for k, _, s, f in TABLE_COLUMNS]
+            label = c.extra.get("label", c.scenario.name)
+            rows.append(f"| {label} | {name} | " + " | ".join(cells) + " |")
+    return "\n".join(rows) + "\n"
