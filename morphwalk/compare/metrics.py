@@ -75,7 +75,7 @@ def command_changes(schedule: CommandSchedule, duration_s: float) -> list[tuple[
     out = []
     for i in range(1, len(cmds)):
         t, prev, cur = times[i], cmds[i - 1], cmds[i]
-        t_next = times[i + 1] if i + 1 < len(times) else duration_s
+        t_next = min(times[i + 1], duration_s) if i + 1 < len(times) else duration_s
         if not (prev.wants_to_walk and cur.wants_to_walk) or t_next <= t:
             continue
         if abs(cur.speed - prev.speed) >= SPEED_CHANGE_M_S:

@@ -86,7 +86,8 @@ class Comparison:
 
     def to_json(self) -> dict[str, Any]:
         """``{"scenario": name, "controllers": {"morphwalk": {...}, "placo": {...}}}``."""
-        return {"scenario": self.scenario.name, "duration_s": self.scenario.duration_s, "seed": self.scenario.seed,
+        return {"scenario": self.scenario.name, "duration_s": self.extra.get("duration_s", self.scenario.duration_s),
+                "seed": self.scenario.seed,
                 "controllers": self.metrics, "placo_replan_ms": self.placo_replan_ms}
 
 
@@ -108,7 +109,7 @@ def compare_scenario(scenario: Scenario, settings: PlacoSettings | None = None,
     metrics = {name: comparison_metrics(res, scenario.commands) for name, res in results.items()}
     replan = 1e3 * float(np.mean(walker.replan_wall_s)) if walker.replan_wall_s else None
     metrics["placo"]["planned_zmp_outside_support_m"] = float(theirs.zmp_phase.max()) if theirs.n else None
-    return Comparison(scenario, results, metrics, replan)
+    return Comparison(scenario, results, metrics, replan, {"duration_s": duration})
 
 
 # -- push maps -------------------------------------------------------------------------------------
