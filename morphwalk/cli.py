@@ -520,7 +520,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     comparisons, written = [], []
     for scenario in scenarios:
-        comparison = compare_scenario(scenario, duration_s=args.duration)
+        comparison = compare_scenario(scenario, duration_s=args.duration, step_adjustment=args.step_adjustment)
         comparisons.append(comparison)
         if not args.no_figures:
             written += comparison_figures(comparison, out)
@@ -629,6 +629,8 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--out", metavar="DIR", help="where to write (default: runs/compare-<time>/)")
     compare.add_argument("--duration", type=_positive_float, metavar="S", help="simulated time [s]")
     compare.add_argument("--no-figures", action="store_true", help="only the table and the JSON")
+    compare.add_argument("--step-adjustment", action="store_true",
+                         help="also run placo with its step adjustment (update_supports) as 'placo-adjust'")
     compare.add_argument("--json", action="store_true", help="print the figures of merit as JSON on stdout")
     compare.set_defaults(func=_cmd_compare)
     return parser

@@ -11,6 +11,7 @@ Needs the ``[compare]`` extra (placo). Run from the repository root::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 from pathlib import Path
@@ -23,6 +24,7 @@ from morphwalk.compare.figures import comparison_figures, push_maps_figure
 from morphwalk.compare.placo_walker import PlacoSettings, PlacoWalker
 from morphwalk.compare.runner import (
     CONTROLLERS,
+    STEP_ADJUSTMENT,
     Comparison,
     PushGrid,
     compare_scenario,
@@ -63,7 +65,7 @@ def _run_all(seeds_a: tuple[int, ...], seeds_b: tuple[int, ...]) -> list[Compari
             overrides = [Override("seed", seed, "--seed")] if seed is not None else []
             scenario = load_comparison_scenario(name, overrides)
             t0 = time.perf_counter()
-            c = compare_scenario(scenario)
+            c = compare_scenario(scenario, step_adjustment=name == "sim-b")
             c.extra["label"] = f"{name} (seed {seed})" if seed is not None else name
             print(f"{c.extra['label']}: {time.perf_counter() - t0:.1f} s", flush=True)
             if name in FIGURES and seed in (None, 0):
@@ -75,7 +77,7 @@ def _run_all(seeds_a: tuple[int, ...], seeds_b: tuple[int, ...]) -> list[Compari
 def _aggregate(comparisons: list[Comparison], name: str) -> dict[str, dict[str, Any]]:
     rows = [c for c in comparisons if c.scenario.name == name]
     agg: dict[str, dict[str, Any]] = {}
-    for ctrl in CONTROLLERS:
+    for ctrl in rows[0].metrics:
         ms = [c.metrics[ctrl] for c in rows]
         agg[ctrl] = {"falls": sum(m["fell"] for m in ms), "runs": len(ms),
                      **{k: _mean([m[k] for m in ms]) for k in ("lateral_error_rms_m", "response_time_s",
@@ -86,8 +88,7 @@ def _aggregate(comparisons: list[Comparison], name: str) -> dict[str, dict[str, 
 
 def _sim_text(agg: dict[str, dict[str, Any]]) -> str:
     parts = []
-    for ctrl in CONTROLLERS:
-        a = agg[ctrl]
+    for ctrl, a in agg.items():
         parts.append(f"{ctrl} {a['falls']}/{a['runs']} falls, lateral error "
                      f"{_fmt(a['lateral_error_rms_m'], 1e3, '.1f')} mm, response {_fmt(a['response_time_s'])} s")
     return "; ".join(parts)
@@ -122,7 +123,9 @@ def main(argv: list[str] | None = None) -> None:
     comparisons = _run_all(seeds_a, seeds_b)
     grid = PushGrid(directions=4, delta_v_m_s=(0.2, 0.4, 0.6), phases=2) if args.quick else PushGrid()
     t0 = time.perf_counter()
-    maps = {"morphwalk": morphwalk_push_map(grid, params), "placo": placo_push_map(grid, params, settings)}
+    adjusting = dataclasses.replace(settings, step_adjustment=True)
+    maps = {"morphwalk": morphwalk_push_map(grid, params), "placo": placo_push_map(grid, params, settings),
+            STEP_ADJUSTMENT: placo_push_map(grid, params, adjusting)}
     print(f"push maps: {time.perf_counter() - t0:.1f} s", flush=True)
     push_maps_figure(maps, IMAGES / "comparison-pushmap.png")
     replan_ms = _mean([c.placo_replan_ms for c in comparisons])
@@ -188,6 +191,15 @@ trajectories, used through its Python API as its own examples use them). Generat
   `replan_supports` (the swinging foot's landing is kept) and `replan`; horizon
   {settings.planned_timesteps} planner steps, {settings.steps_ahead} steps ahead. A stop is `configure(0, 0, 0, 1)`:
   one step to bring the feet together, then the end support. From standing, `plan` starts a new walk.
+- **Step adjustment (variant `placo-adjust`).** placo can also re-optimise the next footstep and the
+  current step's duration from the measured DCM (`update_supports`). A user fighting pushes would
+  turn it on, so the push map and Simulation B also show placo with it: whenever the DCM is more than
+  {adjusting.adjust_threshold_m * 1e3:g} mm from the plan (at most every
+  {adjusting.adjust_period_s * 1e3:g} ms, in single support), the replan goes through
+  `update_supports` with our reach as the landing region and the DCM kept between the
+  next sole's centre and the feet's midpoint at touch-down. placo's `update_supports` takes the next
+  support to be the next foot, so this variant walks without double support (the whole
+  {timing.step_period_s:.3f} s step is single support).
 - **Tracking.** The planned ZMP p_ref and DCM ξ_ref are tracked with DCM feedback,
   p = p_ref + k_ξ (ξ − ξ_ref) with ξ = x + ẋ/ω and k_ξ = {settings.dcm_gain:g}: the DCM error then decays as
   e^(−(k_ξ − 1) ω t), at the pendulum's own rate ω = {params.controller.zeta:.2f} 1/s. The result is clamped onto the
@@ -250,14 +262,16 @@ that). The paper's rule without the stepping reflex. Largest survivable Δv [m/s
 - **Pushes.** Δv survived in every direction and phase: morphwalk {worst["morphwalk"]:.2f} m/s, placo
   {worst["placo"]:.2f} m/s; mean of the map morphwalk {mean_map["morphwalk"]:.2f} m/s, placo
   {mean_map["placo"]:.2f} m/s.
-  Falls over all the table's runs: morphwalk {falls["morphwalk"]}, placo {falls["placo"]}.
+  With step adjustment placo survives {worst[STEP_ADJUSTMENT]:.2f} m/s in every direction and phase (map mean
+  {mean_map[STEP_ADJUSTMENT]:.2f} m/s). Falls over all the table's runs: morphwalk {falls["morphwalk"]},
+  placo {falls["placo"]}.
 - **Compute.** The whole control loop per 1 ms step: morphwalk {_fmt(compute["morphwalk"], 1.0, ".0f")} µs, placo
   {_fmt(compute["placo"], 1.0, ".0f")} µs (placo's replans of about {_fmt(replan_ms, 1.0, ".0f")} ms each, every
   {settings.replan_period_s:g} s in single support, dominate; the rest is Python on both sides).
 
 What the comparison does not cover: placo's plan tracked by a whole-body controller on a physical
-robot (the physics row), placo's step-timing adaptation (`update_supports`) and its other planners
-and MPC options. The placo walker here is what its walk example does, plus the usual DCM feedback.
+robot (the physics row), placo's step adjustment with double supports, and its other planners and
+MPC options. The placo walker here is what its walk example does, plus the usual DCM feedback.
 """
     atomic_write_text(DOCS / "comparison.md", text)
     print(f"wrote {DOCS / 'comparison.md'} ({total_s:.0f} s)")

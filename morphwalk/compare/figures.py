@@ -14,7 +14,7 @@ from morphwalk.plotting.topview import plot_top_view
 from .metrics import achieved_speed_and_curvature, command_changes
 from .runner import CONTROLLERS, Comparison
 
-COLOURS = {"morphwalk": "tab:blue", "placo": "tab:orange"}
+COLOURS = {"morphwalk": "tab:blue", "placo": "tab:orange", "placo-adjust": "tab:green"}
 LABELS = {"morphwalk": "morphwalk (dynamics morphing)", "placo": "placo (planned footsteps + DCM feedback)"}
 
 

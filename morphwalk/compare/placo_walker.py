@@ -66,7 +66,15 @@ class PlacoSettings:
         zmp_margin_m: placo's margin keeping the planned ZMP inside the soles [m].
         startend_double_support_ratio: Start/end double support over the single support.
         lookahead_m: Pure-pursuit lookahead on a given path, from the COM's projection [m].
-        timing: Single/double support durations; ``None``: matched to morphwalk's gait.
+        timing: Single/double support durations; ``None``: matched to morphwalk's gait (with step
+            adjustment: the whole matched step period as single support).
+        step_adjustment: Also use placo's step adjustment (``update_supports``: the next footstep and the
+            current step's duration re-optimised from the measured DCM) whenever the DCM is more than
+            ``adjust_threshold_m`` from the plan, at most every ``adjust_period_s``. placo's
+            ``update_supports`` takes the next support to be the next foot, so this mode walks without
+            double support.
+        adjust_threshold_m: DCM error that triggers a step adjustment [m].
+        adjust_period_s: Least time between two step adjustments [s].
     """
 
     dcm_gain: float = 2.0
@@ -78,6 +86,9 @@ class PlacoSettings:
     startend_double_support_ratio: float = 1.0
     lookahead_m: float = 0.25
     timing: StepTiming | None = None
+    step_adjustment: bool = False
+    adjust_threshold_m: float = 0.01
+    adjust_period_s: float = 0.02
 
     def __post_init__(self) -> None:
         checks = (("dcm_gain", self.dcm_gain, 0.0, 50.0),
@@ -86,10 +97,14 @@ class PlacoSettings:
                   ("replan_period_s", self.replan_period_s, 0.0, 10.0),
                   ("steps_ahead", self.steps_ahead, 2, 100), ("zmp_margin_m", self.zmp_margin_m, 0.0, 0.05),
                   ("startend_double_support_ratio", self.startend_double_support_ratio, 0.1, 10.0),
-                  ("lookahead_m", self.lookahead_m, 0.01, 10.0))
+                  ("lookahead_m", self.lookahead_m, 0.01, 10.0),
+                  ("adjust_threshold_m", self.adjust_threshold_m, 0.0, 1.0),
+                  ("adjust_period_s", self.adjust_period_s, 0.0, 10.0))
         for name, value, lo, hi in checks:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
                 raise ParameterError(f"placo.{name} = {value!r} is out of range: must be in [{lo:g}, {hi:g}]")
+        if not isinstance(self.step_adjustment, bool):
+            raise ParameterError(f"placo.step_adjustment = {self.step_adjustment!r} must be true or false")
 
 
 def _frame(x: float, y: float, yaw: float) -> np.ndarray:
@@ -135,7 +150,11 @@ class PlacoWalker:
         self.given_path, self.pushes, self.initial_pose = check_run_inputs(self.parameters, path, pushes,
                                                                            initial_pose)
         self.settings = settings if settings is not None else PlacoSettings()
-        self.timing = self.settings.timing if self.settings.timing is not None else matched_timing(self.parameters)
+        if self.settings.timing is not None:
+            self.timing = self.settings.timing
+        else:
+            matched = matched_timing(self.parameters)
+            self.timing = StepTiming(matched.step_period_s, 0.0) if self.settings.step_adjustment else matched
         self.humanoid_parameters = self._humanoid_parameters()
         # planned ZMP/DCM use ω = sqrt(g / walk_com_height) with placo's g; ours is the controller's ζ
         self.omega = self.parameters.controller.zeta
@@ -162,6 +181,18 @@ class PlacoWalker:
         hp.walk_max_dx_backward = p.robot.max_step_backward_m
         hp.walk_max_dy = p.robot.max_step_width_m - p.robot.foot_distance_m
         hp.walk_max_dtheta = p.robot.max_step_yaw_rad
+        if s.step_adjustment:
+            r = p.robot
+            # in the frame of a right support foot (placo mirrors them for a left one); placo's polygon
+            # constraints want the corners clockwise. Where the next (left) sole may land: our reach box.
+            hp.op_space_polygon = [np.array(c) for c in ((-r.max_step_backward_m, r.max_step_width_m),
+                                                         (r.max_step_forward_m, r.max_step_width_m),
+                                                         (r.max_step_forward_m, r.min_step_width_m),
+                                                         (-r.max_step_backward_m, r.min_step_width_m))]
+            # where the DCM may end relative to that next sole: within its length, between its centre
+            # and the midpoint of the feet
+            hl, half = 0.5 * r.sole_length_m, 0.5 * r.foot_distance_m
+            hp.dcm_offset_polygon = [np.array(c) for c in ((-hl, 0.0), (hl, 0.0), (hl, -half), (-hl, -half))]
         return hp
 
     @property
@@ -214,6 +245,7 @@ class PlacoWalker:
         self.left_z = self.right_z = 0.0
         self.replan_times_s = []
         self.replan_wall_s = []
+        self.adjustments = 0
         from morphwalk.dynamics import lipm_step_coefficients
 
         self._lipm = lipm_step_coefficients(p.controller.zeta, p.simulation.dt_s)
@@ -268,9 +300,17 @@ class PlacoWalker:
 
     def _maybe_replan(self, t: float) -> None:
         traj = self.trajectory
-        if t - self.last_replan_s < self.settings.replan_period_s or t >= traj.t_end:
+        s = self.settings
+        if t >= traj.t_end:
             return
-        if not self.wpg.can_replan_supports(traj, t):
+        periodic = t - self.last_replan_s >= s.replan_period_s
+        adjust = False
+        if s.step_adjustment and t - self.last_replan_s >= s.adjust_period_s:
+            xi_ref = traj.get_p_world_DCM(t, self.omega)
+            err = math.hypot(self.com_x + self.com_vx / self.omega - float(xi_ref[0]),
+                             self.com_y + self.com_vy / self.omega - float(xi_ref[1]))
+            adjust = err > s.adjust_threshold_m
+        if not (periodic or adjust) or not self.wpg.can_replan_supports(traj, t):
             return
         wall0 = _time.perf_counter()
         if self.mode == STOPPING:
@@ -280,6 +320,11 @@ class PlacoWalker:
             self.step_cmd = self._current_step_command(t)
             self.planner.configure(*self.step_cmd, self.settings.steps_ahead)
         supports = self.wpg.replan_supports(self.planner, traj, t, self.last_replan_s)
+        if adjust:
+            supports[0].target_world_dcm = traj.get_support(t).target_world_dcm   # the DCM the step aims at
+            measured = np.array([self.com_x + self.com_vx / self.omega, self.com_y + self.com_vy / self.omega])
+            supports = self.wpg.update_supports(t, supports, measured)
+            self.adjustments += 1
         self.trajectory = self.wpg.replan(supports, traj, t)
         self.replan_wall_s.append(_time.perf_counter() - wall0)
         self.replan_times_s.append(t)

@@ -8,6 +8,7 @@ schedule, the given path and the pushes; morphwalk runs it with its own :class:`
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 from collections.abc import Sequence
@@ -27,6 +28,8 @@ from .metrics import comparison_metrics
 from .placo_walker import PlacoSettings, PlacoWalker
 
 CONTROLLERS = ("morphwalk", "placo")
+#: The optional variant: placo with its step adjustment (``update_supports``).
+STEP_ADJUSTMENT = "placo-adjust"
 
 #: Scenarios made for the comparison (besides the built-ins): a speed step response.
 EXTRA_SCENARIOS: dict[str, str] = {
@@ -92,13 +95,14 @@ class Comparison:
 
 
 def compare_scenario(scenario: Scenario, settings: PlacoSettings | None = None,
-                     duration_s: float | None = None) -> Comparison:
+                     duration_s: float | None = None, step_adjustment: bool = False) -> Comparison:
     """Run ``scenario`` with both controllers and score them.
 
     Args:
         scenario: The scenario.
         settings: placo's set-up (default :class:`PlacoSettings`).
         duration_s: Override the scenario's duration [s].
+        step_adjustment: Also run placo with its step adjustment, as controller ``"placo-adjust"``.
     """
     duration = float(duration_s if duration_s is not None else scenario.duration_s)
     ours = scenario.simulator().run(duration)
@@ -109,6 +113,13 @@ def compare_scenario(scenario: Scenario, settings: PlacoSettings | None = None,
     metrics = {name: comparison_metrics(res, scenario.commands) for name, res in results.items()}
     replan = 1e3 * float(np.mean(walker.replan_wall_s)) if walker.replan_wall_s else None
     metrics["placo"]["planned_zmp_outside_support_m"] = float(theirs.zmp_phase.max()) if theirs.n else None
+    if step_adjustment:
+        base = settings if settings is not None else PlacoSettings()
+        adjusted = PlacoWalker(scenario.parameters, scenario.commands, scenario.build_path(), scenario.pushes,
+                               scenario.resolved_initial_pose(), dataclasses.replace(base, step_adjustment=True))
+        results[STEP_ADJUSTMENT] = adjusted.run(duration)
+        metrics[STEP_ADJUSTMENT] = comparison_metrics(results[STEP_ADJUSTMENT], scenario.commands)
+        metrics[STEP_ADJUSTMENT]["step_adjustments"] = adjusted.adjustments
     return Comparison(scenario, results, metrics, replan, {"duration_s": duration})
 
 
@@ -222,7 +233,7 @@ def comparison_table(comparisons: Sequence[Comparison]) -> str:
     rule = "|" + "---|" * (len(TABLE_COLUMNS) + 2)
     rows = [head, rule]
     for c in comparisons:
-        for name in CONTROLLERS:
+        for name in c.metrics:
             m = c.metrics[name]
             cells = [_cell(m.get(k), s, f, m) for k, _, s, f in TABLE_COLUMNS]
             label = c.extra.get("label", c.scenario.name)
