@@ -204,3 +204,50 @@ def test_dcm_feedback_absorbs_a_small_push_and_a_stop_comes_to_rest():
     assert stop_time is not None and 0.0 < stop_time < 3.0
     assert 0.0 < distance < 0.3
     assert np.hypot(*res.com_velocity_in_world[-1]) < 1e-3
+
+
+def test_step_adjustment_catches_a_forward_push_the_plain_plan_does_not():
+    pytest.importorskip("placo", reason="placo is not installed (extra [compare])")
+    from morphwalk.compare.placo_walker import PlacoSettings, PlacoWalker
+    from morphwalk.pushes import Push
+
+    params = Parameters()
+    push = Push.from_velocity_change(5.1, 0.5, 0.0, params.robot.mass_kg)
+    plain = PlacoWalker(params, Command(speed=0.15), pushes=[push]).run(8.0, log=False)
+    adjusting = PlacoWalker(params, Command(speed=0.15), pushes=[push], settings=PlacoSettings(step_adjustment=True))
+    adjusted = adjusting.run(8.0, log=False)
+    assert plain.fell and not adjusted.fell
+    assert adjusting.adjustments > 0
+    assert adjusting.step_period_s == pytest.approx(matched_timing(params).step_period_s, abs=0.01)   # all single
+
+
+def test_placo_settings_are_validated():
+    from morphwalk.compare.placo_walker import PlacoSettings
+
+    with pytest.raises(ParameterError, match="dcm_gain"):
+        PlacoSettings(dcm_gain=-1.0)
+    with pytest.raises(ParameterError, match="step_adjustment"):
+        PlacoSettings(step_adjustment=1)
+
+
+def test_cli_compare_prints_both_controllers_as_json(tmp_path, capsys):
+    pytest.importorskip("placo", reason="placo is not installed (extra [compare])")
+    import json
+
+    from morphwalk.cli import main
+
+    code = main(["compare", "stop-from-speed", "--duration", "4", "--no-figures", "--json", "--out", str(tmp_path)])
+    assert code == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["scenario"] == "stop-from-speed" and report["duration_s"] == 4.0
+    assert set(report["controllers"]) == {"morphwalk", "placo"}
+    assert (tmp_path / "comparison.md").read_text().count("| stop-from-speed |") == 2
+    assert json.loads((tmp_path / "comparison.json").read_text()) == report
+
+
+def test_cli_compare_refuses_an_unknown_scenario(capsys):
+    pytest.importorskip("placo", reason="placo is not installed (extra [compare])")
+    from morphwalk.cli import main
+
+    assert main(["compare", "no-such-scenario", "--no-figures"]) == 2
+    assert "no-such-scenario" in capsys.readouterr().err
