@@ -23,16 +23,24 @@ def _save(figure: Any, path: Path) -> Path:
 
 
 def top_views(comparison: Comparison, path: str | Path) -> Path:
-    """Both walks seen from above, side by side, on the same axes limits."""
+    """Both walks seen from above on the same axes limits: side by side, or stacked for a long, narrow walk."""
     res = comparison.results
     pts = np.vstack([res[c].com_position_in_world for c in CONTROLLERS])
-    span = np.ptp(pts, axis=0) + 0.3
-    aspect = float(span[1] / max(span[0], 1e-6))
-    width = 13.0
-    height = min(max(width / 2 * aspect + 1.6, 3.8), 9.0)
-    fig = _style.new_figure((width, height), layout="constrained")
-    axes = fig.subplots(1, 2)
     lo, hi = pts.min(axis=0) - 0.15, pts.max(axis=0) + 0.15
+    centre, span = 0.5 * (lo + hi), hi - lo
+    span[1] = max(span[1], 0.5)                       # at least 0.5 m across, so the soles are legible
+    lo, hi = centre - 0.5 * span, centre + 0.5 * span
+    aspect = float(span[1] / span[0])
+    width = 13.0
+    stacked = aspect < 0.35
+    if stacked:
+        height = min(max(2 * width * aspect + 2.2, 4.0), 9.0)
+        fig = _style.new_figure((width, height), layout="constrained")
+        axes = fig.subplots(2, 1)
+    else:
+        height = min(max(width / 2 * aspect + 1.6, 3.8), 9.0)
+        fig = _style.new_figure((width, height), layout="constrained")
+        axes = fig.subplots(1, 2)
     for ax, name in zip(axes, CONTROLLERS, strict=True):
         m = comparison.metrics[name]
         fell = f", fell at {m['fall_time_s']:.2f} s" if m["fell"] else ""
@@ -40,8 +48,9 @@ def top_views(comparison: Comparison, path: str | Path) -> Path:
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal", adjustable="box")
-        ax.legend(fontsize=7, loc="best")
-    fig.suptitle(f"{comparison.scenario.name}: top views (axes in m; footprints to scale)")
+        ax.legend(fontsize=7, loc="upper left", ncol=5 if stacked else 1)
+    fig.suptitle(f"{comparison.scenario.name}: top views (axes in m; soles to scale, blue left, red right, "
+                 "darker = later)")
     return _save(fig, Path(path))
 
 
@@ -156,8 +165,11 @@ def push_maps_figure(maps: dict[str, Any], path: str | Path) -> Path:
 
     _, b1 = one_step_capture_bound(fine, first.parameters, first.push_duration_s)
     ax.plot(fine, b1, color="k", lw=1.0, ls=":", label="LIPM 1-step bound (same reach)")
+    top = max(float(pm.largest_survivable("walking").max()) for pm in maps.values())
+    ax.set_rlim(0.0, 1.3 * top + 0.1)                  # the bound may run off the plot: the maps matter here
     ax.set_theta_zero_location("N")
-    ax.set_rlabel_position(135)
+    ax.set_thetagrids(range(0, 360, 45), [f"{(a + 180) % 360 - 180}°" for a in range(0, 360, 45)])
+    ax.set_rlabel_position(157.5)
     ax.set_title(f"Largest survivable Δv [m/s] by push direction (0° = forward, 90° = left)\n"
                  f"walking {first.speed_m_s:g} m/s, push {first.push_duration_s:g} s, {len(first.phases)} phases")
     fig.legend(loc="outside lower center", ncol=2, fontsize=8, frameon=False)
