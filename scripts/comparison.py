@@ -133,6 +133,8 @@ def main(argv: list[str] | None = None) -> None:
     by = {c.extra["label"]: c.metrics for c in comparisons}
     resp = {ctrl: _mean([c.metrics[ctrl]["response_time_s"] for c in comparisons
                          if c.scenario.name in ("speed-step", "curvature-step", "sim-a")]) for ctrl in CONTROLLERS}
+    floor = _mean([c.metrics["morphwalk"]["command_response_time_s"] for c in comparisons
+                   if c.scenario.name in ("speed-step", "curvature-step", "sim-a")])
     stops = {ctrl: _mean([c.metrics[ctrl]["stop_time_s"] for c in comparisons]) for ctrl in CONTROLLERS}
     stop_d = {ctrl: _mean([c.metrics[ctrl]["stop_distance_m"] for c in comparisons]) for ctrl in CONTROLLERS}
     zmp_out = {ctrl: max(c.metrics[ctrl]["max_zmp_outside_support_m"] or 0.0 for c in comparisons)
@@ -243,7 +245,9 @@ that). The paper's rule without the stepping reflex. Largest survivable Δv [m/s
 ## What each approach does better, in numbers
 
 - **Responsiveness.** Mean response time over the speed steps, the curvature steps and Simulation A:
-  morphwalk {_fmt(resp["morphwalk"])} s, placo {_fmt(resp["placo"])} s. placo's command reaches the footsteps only at a
+  morphwalk {_fmt(resp["morphwalk"])} s, placo {_fmt(resp["placo"])} s; the rate-limited command itself scores
+  {_fmt(floor)} s on this measure (the floor: rate limit plus the centred cycle average). placo's
+  command reaches the footsteps only at a
   replan in single support, and the swinging foot's landing is already committed, so a change acts one
   to two steps later; morphwalk's desired ZMP changes the same millisecond.
 - **Path tracking under first-person commands.** Lateral error RMS over the arcs and the curvature

@@ -10,7 +10,8 @@ logs the same channels) and the raw :class:`~morphwalk.commands.CommandSchedule`
   least 0.2 1/m, both speeds at least 0.05 m/s), the time from the change until the achieved,
   cycle-averaged value has covered 90 % of its own change (from its mean over the lateral period
   before the change to its mean over the last lateral period before the next change); the mean over
-  the changes. The cycle average is centred (the mean over one lateral period, two steps, around
+  the changes (``command_response_time_s``: the same measure of the rate-limited command itself, the
+  score of an ideal follower). The cycle average is centred (the mean over one lateral period, two steps, around
   each time). The achieved curvature is the turn rate of the cycle-averaged COM velocity over its
   magnitude.
 - ``stop_time_s``: from the first stop command after walking to the time from which the COM speed
@@ -86,14 +87,24 @@ def command_changes(schedule: CommandSchedule, duration_s: float) -> list[tuple[
     return out
 
 
-def response_times(result: SimulationResult, schedule: CommandSchedule) -> list[tuple[str, float, float | None]]:
-    """``(kind, t_change, response_s or None)`` per counted change (None: 90 % not reached in time)."""
+def response_times(result: SimulationResult, schedule: CommandSchedule, *,
+                   of_command: bool = False) -> list[tuple[str, float, float | None]]:
+    """``(kind, t_change, response_s or None)`` per counted change (None: 90 % not reached in time).
+
+    With ``of_command`` the same measure is applied to the rate-limited command itself (its speed and
+    curvature, cycle-averaged the same way): the score of an ideal follower, the floor of the measure.
+    """
     if result.n < 2:
         return []
     t = result.time_s
     dt = float(t[1] - t[0])
     half = 0.5 * result.parameters.controller.lateral_period_s
-    speed, curvature = achieved_speed_and_curvature(result)
+    if of_command:
+        window = round(result.parameters.controller.lateral_period_s / dt)
+        speed = centred_average(result.command_applied[:, 0], window)
+        curvature = centred_average(result.reference_curvature_1_m, window)
+    else:
+        speed, curvature = achieved_speed_and_curvature(result)
     out: list[tuple[str, float, float | None]] = []
     for kind, tc, tn in command_changes(schedule, float(t[-1])):
         sig = speed if kind == "speed" else curvature
@@ -169,6 +180,7 @@ def comparison_metrics(result: SimulationResult, schedule: CommandSchedule) -> d
     base = result.metrics()
     responses = [r for _, _, r in response_times(result, schedule)]
     reached = [r for r in responses if r is not None]
+    floor = [r for _, _, r in response_times(result, schedule, of_command=True) if r is not None]
     stop_time, stop_distance = stop_metrics(result, schedule)
     steps = round((result.simulated_s or result.duration_s) / result.parameters.simulation.dt_s)
     outside = zmp_outside_support_m(result)
@@ -180,6 +192,7 @@ def comparison_metrics(result: SimulationResult, schedule: CommandSchedule) -> d
         "response_time_s": float(np.mean(reached)) if reached else None,
         "response_changes": len(responses),
         "response_not_reached": len(responses) - len(reached),
+        "command_response_time_s": float(np.mean(floor)) if floor else None,
         "stop_time_s": stop_time,
         "stop_distance_m": stop_distance,
         "max_zmp_outside_support_m": float(outside.max()) if len(outside) else None,
