@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from morphwalk.commands import Command, CommandFilter, CommandSchedule
-from morphwalk.errors import GeometryError, ParameterError, require_extra
+from morphwalk.errors import CommandError, GeometryError, ParameterError, require_extra
 from morphwalk.geometry.frames import moving_frame_state
 from morphwalk.parameters import Parameters
 from morphwalk.paths.commanded import CommandedPath
@@ -146,6 +146,10 @@ class PlacoWalker:
             commands = CommandSchedule([(0.0, Command())])
         elif isinstance(commands, Command):
             commands = CommandSchedule([(0.0, commands)])
+        if not isinstance(commands, CommandSchedule):
+            raise CommandError(f"commands must be a CommandSchedule or a Command, got {commands!r}")
+        for cmd in commands.commands:
+            CommandFilter(self.parameters).validate(cmd)
         self.commands = commands
         self.given_path, self.pushes, self.initial_pose = check_run_inputs(self.parameters, path, pushes,
                                                                            initial_pose)

@@ -251,3 +251,14 @@ def test_cli_compare_refuses_an_unknown_scenario(capsys):
 
     assert main(["compare", "no-such-scenario", "--no-figures"]) == 2
     assert "no-such-scenario" in capsys.readouterr().err
+
+
+def test_placo_walker_refuses_bad_commands():
+    pytest.importorskip("placo", reason="placo is not installed (extra [compare])")
+    from morphwalk.compare.placo_walker import PlacoWalker
+    from morphwalk.errors import CommandError
+
+    with pytest.raises(CommandError, match="CommandSchedule"):
+        PlacoWalker(commands=lambda t, sim: Command())
+    with pytest.raises(CommandError, match="curvature"):
+        PlacoWalker(commands=Command(speed=0.1, curvature=50.0))
