@@ -479,12 +479,12 @@ class PlacoWalker:
         # feet as planned: support phase, touch-downs and lift-offs
         phase, left, right = self._feet(t)
         if phase != self.phase:
-            if phase == DOUBLE_SUPPORT:
+            if self.phase != DOUBLE_SUPPORT:            # the swing foot lands (on a double or its own support)
                 side = "left" if self.phase == RIGHT_SUPPORT else "right"
                 pose = left if side == "left" else right
                 step_events.append(Event(t, "touch-down", side, {"x": pose[0], "y": pose[1], "yaw": pose[2]}))
                 self.footprints.append(Footprint(t, side, *pose))
-            else:
+            if phase != DOUBLE_SUPPORT:                 # the other foot lifts
                 side = "right" if phase == LEFT_SUPPORT else "left"
                 step_events.append(Event(t, "lift-off", side))
         self.phase, self.left_pose, self.right_pose = phase, left, right

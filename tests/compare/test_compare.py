@@ -219,6 +219,10 @@ def test_step_adjustment_catches_a_forward_push_the_plain_plan_does_not():
     assert plain.fell and not adjusted.fell
     assert adjusting.adjustments > 0
     assert adjusting.step_period_s == pytest.approx(matched_timing(params).step_period_s, abs=0.01)   # all single
+    touch = [e.time_s for e in adjusted.events if e.kind == "touch-down" and e.time_s < 5.0]
+    lifts = [e.time_s for e in adjusted.events if e.kind == "lift-off" and e.time_s < 5.0]
+    assert len(touch) >= 8 and len(lifts) >= 8                    # steps are logged without double support too
+    assert np.median(np.diff(touch)) == pytest.approx(adjusting.step_period_s, abs=0.01)
 
 
 def test_placo_settings_are_validated():
