@@ -338,6 +338,8 @@ class PlacoWalker:
     def _update_mode(self, raw: Command, t: float) -> None:
         at_end = isinstance(self.path, GivenPath) and self.path.at_end(2 * END_MARGIN_M)
         wants = raw.wants_to_walk and not at_end
+        if self.trajectory is not None and t >= self.trajectory.t_end:     # the plan has ended: stand
+            self._start_standing(t)
         if self.mode == STANDING:
             if wants:
                 self.mode = WALKING
@@ -349,9 +351,7 @@ class PlacoWalker:
             if not wants:
                 self.mode = STOPPING
                 self.events.append(Event(t, "stop"))
-        elif self.trajectory is not None and t >= self.trajectory.t_end:   # STOPPING: the plan has ended
-            self._start_standing(t)
-        elif wants:
+        elif wants:                                                         # STOPPING, told to walk again
             self.mode = WALKING
 
     def _start_standing(self, t: float) -> None:

@@ -266,3 +266,16 @@ def test_placo_walker_refuses_bad_commands():
         PlacoWalker(commands=lambda t, sim: Command())
     with pytest.raises(CommandError, match="curvature"):
         PlacoWalker(commands=Command(speed=0.1, curvature=50.0))
+
+
+def test_placo_walks_again_after_a_stop():
+    pytest.importorskip("placo", reason="placo is not installed (extra [compare])")
+    from morphwalk.compare.placo_walker import PlacoWalker
+
+    schedule = CommandSchedule([(0.0, Command(speed=0.15)), (3.0, Command.stop()), (3.3, Command(speed=0.15)),
+                                (9.0, Command.stop())])
+    res = PlacoWalker(commands=schedule).run(12.0)
+    kinds = [e.kind for e in res.events if e.kind in ("walk", "stop", "stand")]
+    assert kinds[:2] == ["walk", "stop"] and kinds.count("walk") == 2 and kinds[-1] == "stand"
+    t = res.time_s
+    assert np.mean(res.speed_along_path()[(t > 7.0) & (t < 9.0)]) == pytest.approx(0.15, abs=0.01)
