@@ -108,6 +108,32 @@ def _push_table(maps: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+GAINS = (1.5, 2.0, 3.0, 5.0)
+
+
+def _gain_sensitivity(params: Parameters, quick: bool) -> dict[float, list[float]]:
+    """Largest survivable Δv of placo for several DCM gains over a sample of pushes (3 directions × 2 phases)."""
+    from morphwalk.commands import Command
+    from morphwalk.pushes import Push
+
+    out: dict[float, list[float]] = {}
+    for gain in GAINS[1:3] if quick else GAINS:
+        row = []
+        for direction in (0.0, math.pi / 2, math.pi):
+            for offset_s in (0.0, 0.2):
+                best = 0.0
+                for dv in (0.2, 0.3, 0.4, 0.5):
+                    push = Push.from_velocity_change(5.1 + offset_s, dv, direction, params.robot.mass_kg)
+                    res = PlacoWalker(params, Command(speed=0.15), pushes=[push],
+                                      settings=PlacoSettings(dcm_gain=gain)).run(7.8, log=False)
+                    if res.fell:
+                        break
+                    best = dv
+                row.append(best)
+        out[gain] = row
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two Sim A seeds, one Sim B seed, a coarser push map")
@@ -128,6 +154,8 @@ def main(argv: list[str] | None = None) -> None:
     maps = {"morphwalk": morphwalk_push_map(grid, params), "placo": placo_push_map(grid, params, settings),
             STEP_ADJUSTMENT: placo_push_map(grid, params, adjusting)}
     print(f"push maps: {time.perf_counter() - t0:.1f} s", flush=True)
+    gains = _gain_sensitivity(params, args.quick)
+    gain_text = "; ".join(f"k_ξ = {g:g}: " + ", ".join(f"{v:.1f}" for v in row) for g, row in gains.items())
     push_maps_figure(maps, IMAGES / "comparison-pushmap.png")
     replan_ms = _mean([c.placo_replan_ms for c in comparisons])
     sim_a, sim_b = _aggregate(comparisons, "sim-a"), _aggregate(comparisons, "sim-b")
@@ -168,6 +196,10 @@ trajectories, used through its Python API as its own examples use them). Generat
 `scripts/comparison.py` (this run: {total_s / 60:.1f} min); requires the `[compare]` extra
 (`pip install "morphwalk[compare]"`: placo {placo_version} with pinocchio, coal and eigenpy, about
 80 MB of wheels and 380 MB installed; its boost wheel pins numpy below 2.4, so pip may move numpy).
+Reproduce with `nice -n 10 python scripts/comparison.py` from the repository root (`--quick` for a
+short try); one scenario at a time with `morphwalk compare SCENARIO... [--out DIR] [--json]
+[--step-adjustment]` (the extra scenarios `speed-step` and `curvature-step` are defined in
+`morphwalk.compare.runner`). Timings are of the machine that generated the page.
 
 ## How placo is set up for our robot
 
@@ -208,8 +240,10 @@ trajectories, used through its Python API as its own examples use them). Generat
   {timing.step_period_s:.3f} s step is single support).
 - **Tracking.** The planned ZMP p_ref and DCM ξ_ref are tracked with DCM feedback,
   p = p_ref + k_ξ (ξ − ξ_ref) with ξ = x + ẋ/ω and k_ξ = {settings.dcm_gain:g}: the DCM error then decays as
-  e^(−(k_ξ − 1) ω t), at the pendulum's own rate ω = {params.controller.zeta:.2f} 1/s. The result is clamped onto the
-  planned support region exactly as morphwalk's desired ZMP is.
+  e^(−(k_ξ − 1) ω t), at the pendulum's own rate ω = {params.controller.zeta:.2f} 1/s. The result is clamped onto
+  the planned support region exactly as morphwalk's desired ZMP is. The gain matters little: over a
+  sample of pushes while walking at 0.15 m/s (forward, left, backward; at a touch-down and 0.2 s
+  later; Δv 0.2 to 0.5 m/s in 0.1 steps) the largest survivable Δv [m/s] is {gain_text}.
 
 The figures of merit (`morphwalk.compare.metrics`) are computed the same way from both logs: the
 speed error along the reference heading, the RMS of the cycle-averaged lateral offset from the path
