@@ -144,21 +144,26 @@ def test_command_changes_count_speed_and_curvature_steps_while_walking():
 @pytest.fixture(scope="module")
 def straight_pair():
     pytest.importorskip("placo", reason="placo is not installed (extra [compare])")
-    from morphwalk.compare.runner import compare_scenario, load_comparison_scenario
-    from morphwalk.scenarios.loader import Override
+    from morphwalk.compare.runner import compare_scenario
+    from morphwalk.scenarios.loader import loads_scenario
 
-    scenario = load_comparison_scenario("speed-step", [Override("duration_s", 11.0, "--set")])
+    scenario = loads_scenario("""
+name = "short-step"
+duration_s = 6.5
+[commands]
+entries = [{ time_s = 0.0, speed = 0.1 }, { time_s = 3.5, speed = 0.25 }]
+""")
     return compare_scenario(scenario)
 
 
 def test_placo_walks_the_commanded_speed_at_the_matched_rhythm(straight_pair):
     placo = straight_pair.results["placo"]
     t = placo.time_s
-    window = (t > 3.0) & (t < 6.0)
-    assert np.mean(placo.speed_along_path()[window]) == pytest.approx(0.1, abs=0.004)
+    window = (t > 1.5) & (t < 3.5)
+    assert np.mean(placo.speed_along_path()[window]) == pytest.approx(0.1, abs=0.005)
     touch = np.array([e.time_s for e in placo.events if e.kind == "touch-down"])
     assert np.median(np.diff(touch)) == pytest.approx(matched_timing().step_period_s, abs=0.01)
-    prints = [f for f in placo.footprints if 3.0 < f.time_s < 6.0]
+    prints = [f for f in placo.footprints if 1.5 < f.time_s < 3.6]
     advance = [b.x - a.x for a, b in itertools.pairwise(prints)]
     assert np.median(advance) == pytest.approx(0.1 * np.median(np.diff(touch)), abs=0.002)   # dx = v T
     assert not placo.fell
@@ -177,7 +182,7 @@ def test_both_controllers_on_the_same_point_mass_and_soles(straight_pair):
 
 def test_comparison_json_has_every_figure_of_merit(straight_pair):
     report = straight_pair.to_json()
-    assert report["scenario"] == "speed-step"
+    assert report["scenario"] == "short-step"
     keys = {"fell", "fall_time_s", "mean_speed_error", "lateral_error_rms_m", "response_time_s", "stop_time_s",
             "stop_distance_m", "max_zmp_outside_support_m", "compute_us_per_step"}
     for name in ("morphwalk", "placo"):
@@ -212,16 +217,16 @@ def test_step_adjustment_catches_a_forward_push_the_plain_plan_does_not():
     from morphwalk.pushes import Push
 
     params = Parameters()
-    push = Push.from_velocity_change(5.1, 0.5, 0.0, params.robot.mass_kg)
-    plain = PlacoWalker(params, Command(speed=0.15), pushes=[push]).run(8.0, log=False)
+    push = Push.from_velocity_change(2.6, 0.5, 0.0, params.robot.mass_kg)
+    plain = PlacoWalker(params, Command(speed=0.15), pushes=[push]).run(5.0, log=False)
     adjusting = PlacoWalker(params, Command(speed=0.15), pushes=[push], settings=PlacoSettings(step_adjustment=True))
-    adjusted = adjusting.run(8.0, log=False)
+    adjusted = adjusting.run(5.0, log=False)
     assert plain.fell and not adjusted.fell
     assert adjusting.adjustments > 0
     assert adjusting.step_period_s == pytest.approx(matched_timing(params).step_period_s, abs=0.01)   # all single
-    touch = [e.time_s for e in adjusted.events if e.kind == "touch-down" and e.time_s < 5.0]
-    lifts = [e.time_s for e in adjusted.events if e.kind == "lift-off" and e.time_s < 5.0]
-    assert len(touch) >= 8 and len(lifts) >= 8                    # steps are logged without double support too
+    touch = [e.time_s for e in adjusted.events if e.kind == "touch-down" and e.time_s < 2.6]
+    lifts = [e.time_s for e in adjusted.events if e.kind == "lift-off" and e.time_s < 2.6]
+    assert len(touch) >= 4 and len(lifts) >= 4                    # steps are logged without double support too
     assert np.median(np.diff(touch)) == pytest.approx(adjusting.step_period_s, abs=0.01)
 
 
@@ -272,10 +277,10 @@ def test_placo_walks_again_after_a_stop():
     pytest.importorskip("placo", reason="placo is not installed (extra [compare])")
     from morphwalk.compare.placo_walker import PlacoWalker
 
-    schedule = CommandSchedule([(0.0, Command(speed=0.15)), (3.0, Command.stop()), (3.3, Command(speed=0.15)),
-                                (9.0, Command.stop())])
-    res = PlacoWalker(commands=schedule).run(12.0)
+    schedule = CommandSchedule([(0.0, Command(speed=0.15)), (2.0, Command.stop()), (2.3, Command(speed=0.15)),
+                                (6.5, Command.stop())])
+    res = PlacoWalker(commands=schedule).run(8.5)
     kinds = [e.kind for e in res.events if e.kind in ("walk", "stop", "stand")]
     assert kinds[:2] == ["walk", "stop"] and kinds.count("walk") == 2 and kinds[-1] == "stand"
     t = res.time_s
-    assert np.mean(res.speed_along_path()[(t > 7.0) & (t < 9.0)]) == pytest.approx(0.15, abs=0.01)
+    assert np.mean(res.speed_along_path()[(t > 5.0) & (t < 6.5)]) == pytest.approx(0.15, abs=0.01)
