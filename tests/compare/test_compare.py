@@ -277,10 +277,10 @@ def test_placo_walks_again_after_a_stop():
     pytest.importorskip("placo", reason="placo is not installed (extra [compare])")
     from morphwalk.compare.placo_walker import PlacoWalker
 
-    schedule = CommandSchedule([(0.0, Command(speed=0.15)), (2.0, Command.stop()), (2.3, Command(speed=0.15)),
+    schedule = CommandSchedule([(0.0, Command(speed=0.15)), (2.0, Command.stop()), (3.5, Command(speed=0.15)),
                                 (6.5, Command.stop())])
     res = PlacoWalker(commands=schedule).run(8.5)
     kinds = [e.kind for e in res.events if e.kind in ("walk", "stop", "stand")]
-    assert kinds[:2] == ["walk", "stop"] and kinds.count("walk") == 2 and kinds[-1] == "stand"
+    assert kinds == ["walk", "stop", "stand", "walk", "stop", "stand"]   # stood between the two walks
     t = res.time_s
     assert np.mean(res.speed_along_path()[(t > 5.0) & (t < 6.5)]) == pytest.approx(0.15, abs=0.01)
