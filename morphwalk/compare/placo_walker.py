@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from morphwalk.commands import Command, CommandFilter, CommandSchedule
+from morphwalk.dynamics import lipm_advance, lipm_step_coefficients
 from morphwalk.errors import CommandError, GeometryError, ParameterError, require_extra
 from morphwalk.geometry.frames import moving_frame_state
 from morphwalk.parameters import Parameters
@@ -250,8 +251,6 @@ class PlacoWalker:
         self.replan_times_s = []
         self.replan_wall_s = []
         self.adjustments = 0
-        from morphwalk.dynamics import lipm_step_coefficients
-
         self._lipm = lipm_step_coefficients(p.controller.zeta, p.simulation.dt_s)
         self._poly_key: tuple[Any, ...] | None = None
         self._poly: list[tuple[float, float]] = []
@@ -510,8 +509,6 @@ class PlacoWalker:
         if log is not None:
             self._log(log)
         m = p.robot.mass_kg
-        from morphwalk.dynamics import lipm_advance
-
         self.com_x, self.com_vx = lipm_advance(cx, cvx, zx, fx / m, self._lipm)
         self.com_y, self.com_vy = lipm_advance(cy, cvy, zy, fy / m, self._lipm)
         self.step_index += 1
