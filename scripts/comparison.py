@@ -90,8 +90,10 @@ def _aggregate(comparisons: list[Comparison], name: str) -> dict[str, dict[str, 
 def _sim_text(agg: dict[str, dict[str, Any]]) -> str:
     parts = []
     for ctrl, a in agg.items():
-        parts.append(f"{ctrl} {a['falls']}/{a['runs']} falls, lateral error "
-                     f"{_fmt(a['lateral_error_rms_m'], 1e3, '.1f')} mm, response {_fmt(a['response_time_s'])} s")
+        text = f"{ctrl} {a['falls']}/{a['runs']} falls, lateral error {_fmt(a['lateral_error_rms_m'], 1e3, '.1f')} mm"
+        if a["response_time_s"] is not None:
+            text += f", response {_fmt(a['response_time_s'])} s"
+        parts.append(text)
     return "; ".join(parts)
 
 
@@ -166,8 +168,10 @@ def main(argv: list[str] | None = None) -> None:
                    if c.scenario.name in ("speed-step", "curvature-step", "sim-a")])
     stops = {ctrl: _mean([c.metrics[ctrl]["stop_time_s"] for c in comparisons]) for ctrl in CONTROLLERS}
     stop_d = {ctrl: _mean([c.metrics[ctrl]["stop_distance_m"] for c in comparisons]) for ctrl in CONTROLLERS}
-    zmp_out = {ctrl: max(c.metrics[ctrl]["max_zmp_outside_support_m"] or 0.0 for c in comparisons)
-               for ctrl in CONTROLLERS}
+    zmp_out = {ctrl: max(c.metrics[ctrl]["max_zmp_outside_support_m"] or 0.0 for c in comparisons
+                         if not c.scenario.pushes) for ctrl in CONTROLLERS}
+    zmp_pushed = {ctrl: max(c.metrics[ctrl]["max_zmp_outside_support_m"] or 0.0 for c in comparisons
+                            if c.scenario.pushes) for ctrl in CONTROLLERS}
     planned_out = max(c.metrics["placo"]["planned_zmp_outside_support_m"] or 0.0 for c in comparisons)
     compute = {ctrl: _mean([c.metrics[ctrl]["compute_us_per_step"] for c in comparisons]) for ctrl in CONTROLLERS}
     falls = {ctrl: sum(c.metrics[ctrl]["fell"] for c in comparisons) for ctrl in CONTROLLERS}
@@ -297,8 +301,11 @@ that). The paper's rule without the stepping reflex. Largest survivable Δv [m/s
   {_fmt(stop_d["morphwalk"], 1e3, ".0f")} mm, placo {_fmt(stops["placo"])} s over
   {_fmt(stop_d["placo"], 1e3, ".0f")} mm. placo's end support is planned to bring the COM
   to rest exactly; morphwalk decelerates at the rate limit and lets its sway die out between the feet.
-- **ZMP feasibility.** The desired ZMP left the soles by at most {_fmt(zmp_out["morphwalk"], 1e3, ".1f")} mm with
-  morphwalk and {_fmt(zmp_out["placo"], 1e3, ".1f")} mm with placo; placo's own planned ZMP by
+- **ZMP feasibility.** Without pushes the desired ZMP left the soles by at most
+  {_fmt(zmp_out["morphwalk"], 1e3, ".1f")} mm with morphwalk (at abrupt command changes of Simulation A) and
+  {_fmt(zmp_out["placo"], 1e3, ".1f")} mm with placo; under Simulation B's pushes by
+  {_fmt(zmp_pushed["morphwalk"], 1e3, ".1f")} mm and {_fmt(zmp_pushed["placo"], 1e3, ".1f")} mm (morphwalk's desired
+  ZMP is not bounded by the soles; the clamp is what the support region allows). placo's own planned ZMP left them by
   {_fmt(planned_out, 1e3, ".1f")} mm (its constraints hold at the planner's time points only; right after a double →
   single support switch the planned ZMP is briefly outside the new support foot).
 - **Pushes.** Δv survived in every direction and phase: morphwalk {worst["morphwalk"]:.2f} m/s, placo
@@ -309,7 +316,8 @@ that). The paper's rule without the stepping reflex. Largest survivable Δv [m/s
   placo {falls["placo"]}.
 - **Compute.** The whole control loop per 1 ms step: morphwalk {_fmt(compute["morphwalk"], 1.0, ".0f")} µs, placo
   {_fmt(compute["placo"], 1.0, ".0f")} µs (placo's replans of about {_fmt(replan_ms, 1.0, ".0f")} ms each, every
-  {settings.replan_period_s:g} s in single support, dominate; the rest is Python on both sides).
+  {settings.replan_period_s:g} s in single support, dominate; the rest is Python on both sides). These are
+  wall times of a machine shared with other jobs: the ratio means more than the values.
 
 What the comparison does not cover: placo's plan tracked by a whole-body controller on a physical
 robot (the physics row), placo's step adjustment with double supports, and its other planners and
