@@ -189,8 +189,9 @@ def main(argv: list[str] | None = None) -> None:
 
     text = f"""# Side by side: dynamics morphing against planned footsteps (placo)
 
-The paper's claim is responsiveness: there is no footstep plan, so a new speed or curvature acts at
-once, the robot can stop at any moment, and a push is absorbed by the same law that walks. The usual
+The claim of Atsuta, Nozaki and Sugihara's "Smooth-Path-Tracking Control of a Biped Robot at Variable
+Speed Based on Dynamics Morphing" is responsiveness: there is no footstep plan, so a new speed or
+curvature acts at once, the robot can stop at any moment, and a push is absorbed by the same law that walks. The usual
 alternative plans footsteps from the command and tracks a ZMP/COM trajectory planned over them. This
 page runs both on **the same work**: the same point mass (the closed-form LIPM of
 `morphwalk.dynamics`), the same soles and support region, the ZMP clamped onto it, the same command
