@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from morphwalk.errors import CommandError
-from morphwalk.parameters import Parameters
+from morphwalk.parameters import CommandLimits, Parameters
 
 #: Below this speed [m/s] a (v, ω) twist is a turn on the spot.
 TWIST_SPEED_EPS = 1e-3
@@ -166,6 +166,39 @@ class CommandSchedule:
         return cls(entries)
 
 
+#: Weight of the heading rate in the joint lateral limit (:func:`lateral_speed_bound`).
+TURN_WEIGHT = CommandLimits.TURN_WEIGHT
+
+
+def lateral_speed_bound(speed: float, turn_rate: float, *, max_speed: float, max_lateral_speed: float,
+                        max_turn_rate: float) -> float:
+    """Largest |lateral speed| [m/s] allowed with ``speed`` [m/s] and the heading rate ``κ v + yaw_rate`` [rad/s].
+
+    The joint limit is the ellipsoid ``(v/v_max)² + (v_w/v_w,max)² + ¼ (ω/ω_max)² <= 1`` solved for
+    ``v_w``: a forward step and a side-step share the reach of the swing leg and the time of one swing,
+    so at full speed no side-step is left and at rest the whole ``v_w,max``; turning costs a little
+    more (measured: ``docs/sidestep.md``).
+    """
+    ratio = speed / max_speed
+    turn = turn_rate / max_turn_rate
+    rest = 1.0 - ratio * ratio - TURN_WEIGHT * turn * turn
+    return max_lateral_speed * math.sqrt(rest) if rest > 0.0 else 0.0
+
+
+def yaw_rate_bounds(turn_rate: float, *, max_turn_rate: float, max_yaw_rate: float) -> tuple[float, float]:
+    """Range ``(lo, hi)`` [rad/s] of the yaw rate with the path already turning at ``κ v`` [rad/s].
+
+    The heading of the reference turns at ``κ v + yaw_rate``; the joint limit keeps that total within
+    ``±max_turn_rate`` (and the yaw rate within ``±max_yaw_rate``). Since ``|κ v| <= max_turn_rate``
+    the range always holds 0.
+    """
+    lo = -max_turn_rate - turn_rate
+    hi = max_turn_rate - turn_rate
+    lo = 0.0 if lo > 0.0 else (lo if lo > -max_yaw_rate else -max_yaw_rate)   # 0 stays in against rounding
+    hi = 0.0 if hi < 0.0 else (hi if hi < max_yaw_rate else max_yaw_rate)
+    return lo, hi
+
+
 def _approach(current: float, target: float, max_step: float) -> float:
     if target > current + max_step:
         return current + max_step
@@ -177,9 +210,15 @@ def _approach(current: float, target: float, max_step: float) -> float:
 class CommandFilter:
     """Rate and magnitude limits between the raw command and the controller (SPEC §6–§7).
 
-    Applied: speed bound and acceleration limit; lateral speed bound and acceleration; curvature
-    rate limit, the turn-rate limit ``|κ v| <= ω_max`` and the geometric bound
-    ``|κ| max(|Δw|, l) <= 1 − margin``; yaw rate bound and acceleration.
+    Applied: speed bound and acceleration limit; curvature rate limit, the turn-rate limit
+    ``|κ v| <= ω_max`` and the geometric bound ``|κ| max(|Δw|, l) <= 1 − margin``; yaw rate bound and
+    acceleration; lateral speed bound and acceleration. Two joint limits (``docs/sidestep.md``) hold
+    on the applied values: the heading turns at most at ω_max, ``|κ v + yaw_rate| <= ω_max``
+    (:func:`yaw_rate_bounds`), and the lateral speed lies in the ellipse
+    ``(v/v_max)² + (v_w/v_w,max)² + ¼ (ω/ω_max)² <= 1`` with ω = κ v + yaw_rate
+    (:func:`lateral_speed_bound`). Each joint limit clips the
+    target and then the applied value, so it holds at every control step; with no yaw rate and no
+    lateral speed commanded they change nothing.
     """
 
     def __init__(self, parameters: Parameters) -> None:
@@ -226,10 +265,20 @@ class CommandFilter:
         if abs(kappa) > kgeo:
             kappa = math.copysign(kgeo, kappa)
         self.curvature = kappa
-        ymax = lim.max_yaw_rate_rad_s
-        yaw_rate = ymax if yaw_rate > ymax else (-ymax if yaw_rate < -ymax else yaw_rate)
-        self.yaw_rate = _approach(self.yaw_rate, yaw_rate, self._dyaw)
-        lmax = lim.max_lateral_speed_m_s
+        # yaw rate: the total heading rate |κ v + yaw_rate| <= ω_max (joint limit)
+        ylo, yhi = yaw_rate_bounds(kappa * self.speed, max_turn_rate=lim.max_turn_rate_rad_s,
+                                   max_yaw_rate=lim.max_yaw_rate_rad_s)
+        yaw_rate = yhi if yaw_rate > yhi else (ylo if yaw_rate < ylo else yaw_rate)
+        yaw_now = _approach(self.yaw_rate, yaw_rate, self._dyaw)
+        self.yaw_rate = yhi if yaw_now > yhi else (ylo if yaw_now < ylo else yaw_now)
+        # lateral speed: inside the ellipsoid with the target speed (so a side-step gives way as soon as
+        # more speed is asked for, at its own acceleration limit), then with the applied values
+        lat_max, turn_max = lim.max_lateral_speed_m_s, lim.max_turn_rate_rad_s
+        lmax = lateral_speed_bound(speed, kappa * speed + yaw_rate, max_speed=vmax, max_lateral_speed=lat_max,
+                                   max_turn_rate=turn_max)
         lateral_speed = lmax if lateral_speed > lmax else (-lmax if lateral_speed < -lmax else lateral_speed)
-        self.lateral_speed = _approach(self.lateral_speed, lateral_speed, self._dlat)
+        lat_now = _approach(self.lateral_speed, lateral_speed, self._dlat)
+        lmax = lateral_speed_bound(self.speed, kappa * self.speed + self.yaw_rate, max_speed=vmax,
+                                   max_lateral_speed=lat_max, max_turn_rate=turn_max)
+        self.lateral_speed = lmax if lat_now > lmax else (-lmax if lat_now < -lmax else lat_now)
         return self.speed, self.curvature, self.yaw_rate, self.lateral_speed

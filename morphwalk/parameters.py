@@ -167,10 +167,34 @@ class CommandLimits(_Validated):
     max_turn_rate_rad_s: float = _p(0.8, 0.0, 20.0, lo_open=True, unit="rad/s", doc="bound of |κ v|")
     curvature_margin: float = _p(0.2, 0.0, 1.0, lo_open=True, hi_open=True,
                                  doc="keep |κ|·max(|Δw|, l) <= 1 - margin")
-    max_yaw_rate_rad_s: float = _p(0.6, 0.0, 20.0, lo_open=True, unit="rad/s", doc="turning on the spot")
+    max_yaw_rate_rad_s: float = _p(0.6, 0.0, 20.0, lo_open=True, unit="rad/s",
+                                   doc="turning on the spot; jointly |κv + yaw_rate| <= max_turn_rate")
     max_yaw_acceleration_rad_s2: float = _p(2.0, 0.0, 1000.0, lo_open=True, unit="rad/s^2")
-    max_lateral_speed_m_s: float = _p(0.1, 0.0, 5.0, lo_open=True, unit="m/s", doc="side-step speed bound")
+    max_lateral_speed_m_s: float = _p(0.1, 0.0, 5.0, lo_open=True, unit="m/s",
+                                      doc="side-step speed bound at rest; jointly (v/max_speed)² + (v_w/this)² + "
+                                          "¼((κv + yaw_rate)/max_turn_rate)² <= 1 (docs/sidestep.md)")
     max_lateral_acceleration_m_s2: float = _p(0.5, 0.0, 100.0, lo_open=True, unit="m/s^2")
+
+    #: Weight of the heading rate in the joint lateral-speed limit (see :meth:`joint_limits`).
+    TURN_WEIGHT: ClassVar[float] = 0.25
+
+    def joint_limits(self) -> dict[str, Any]:
+        """The joint limits the command filter holds on the applied commands, as plain data.
+
+        ``heading_rate``: ``|κ v + yaw_rate| <= max_turn_rate``; ``lateral_ellipsoid``:
+        ``(v/max_speed)² + (v_w/max_lateral_speed)² + turn_weight ((κ v + yaw_rate)/max_turn_rate)² <= 1``,
+        held by lowering the lateral speed (``docs/sidestep.md``).
+        """
+        return {
+            "heading_rate": {"expression": "abs(curvature*speed + yaw_rate) <= max_turn_rate",
+                             "max_turn_rate_rad_s": self.max_turn_rate_rad_s},
+            "lateral_ellipsoid": {
+                "expression": "(speed/max_speed)^2 + (lateral_speed/max_lateral_speed)^2 "
+                              "+ turn_weight*((curvature*speed + yaw_rate)/max_turn_rate)^2 <= 1",
+                "max_speed_m_s": self.max_speed_m_s, "max_lateral_speed_m_s": self.max_lateral_speed_m_s,
+                "max_turn_rate_rad_s": self.max_turn_rate_rad_s, "turn_weight": self.TURN_WEIGHT,
+                "reduces": "lateral_speed"},
+        }
 
 
 @dataclass(frozen=True)
@@ -217,6 +241,14 @@ class Parameters:
         for name, cls in _SECTIONS.items():
             if not isinstance(getattr(self, name), cls):
                 raise ParameterError(f"Parameters.{name} must be a {cls.__name__}")
+        period = self.controller.lateral_period_s
+        vw_reach = (self.robot.max_step_width_m - self.robot.foot_distance_m) / period
+        if self.limits.max_lateral_speed_m_s > vw_reach:
+            raise ParameterError(
+                f"limits.max_lateral_speed_m_s = {self.limits.max_lateral_speed_m_s:g} m/s is out of range: must be "
+                f"<= (robot.max_step_width_m - robot.foot_distance_m)/T = ({self.robot.max_step_width_m:g} - "
+                f"{self.robot.foot_distance_m:g})/{period:.4g} = {vw_reach:.4g} m/s (T = 2π/(ζ√q_w), the lateral "
+                f"period): a side-step's wide stance l + |v_w| T must fit the reach box (docs/sidestep.md)")
         margin = self.limits.curvature_margin
         if self.max_curvature_1_m <= 0.0:  # pragma: no cover - guarded by the ranges above
             raise ParameterError(f"limits.curvature_margin = {margin:g} leaves no admissible curvature")

@@ -344,7 +344,8 @@ class Simulator:
         # foot control with the ZMP as applied in the current support region
         zx, zy = self._clamp(zdx, zdy)
         foot_events = self.feet.update(t, cx, cy, st.frame_heading, delta_u, st.delta_w, st.v_u, v_w_rel,
-                                       kappa, zx, zy, self.mode != STANDING, self.rho, cvx, cvy)
+                                       kappa, zx, zy, self.mode != STANDING, self.rho, cvx, cvy,
+                                       lateral)
         for e in foot_events:
             if e.kind == "lift-off":
                 self._lifted_since_start = True

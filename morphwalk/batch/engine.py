@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from morphwalk.commands import TURN_WEIGHT
 from morphwalk.control.morphing import desired_zmp
 from morphwalk.control.regulator import regulator_zmp
 from morphwalk.errors import CommandError, ParameterError
@@ -29,6 +30,7 @@ from morphwalk.feet.controller import INSIDE_TOLERANCE_M
 from morphwalk.feet.landing import landing_target
 from morphwalk.feet.phase import zmp_phase, zmp_phase_point
 from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
+from morphwalk.feet.sidestep import sidestep_track
 from morphwalk.feet.swing import lift_height, swing_fraction
 from morphwalk.geometry.arc import arc_angle_and_offset
 from morphwalk.geometry.frames import MIN_RADIUS_RATIO
@@ -118,6 +120,24 @@ def _approach(current: Array, target: Array, max_step: Value) -> Array:
 def _clip_symmetric(value: Array, bound: Value) -> Array:
     """``bound if v > bound else (-bound if v < -bound else v)``."""
     return np.where(value > bound, bound, np.where(value < -bound, -bound, value))
+
+
+def yaw_rate_bounds(turn_rate: Array, *, max_turn_rate: Value, max_yaw_rate: Value) -> tuple[Array, Array]:
+    """``commands.yaw_rate_bounds`` over arrays."""
+    lo = -max_turn_rate - turn_rate
+    hi = max_turn_rate - turn_rate
+    lo = np.where(lo > 0.0, 0.0, np.where(lo > -max_yaw_rate, lo, -max_yaw_rate))
+    hi = np.where(hi < 0.0, 0.0, np.where(hi < max_yaw_rate, hi, max_yaw_rate))
+    return lo, hi
+
+
+def lateral_speed_bound(speed: Array, turn_rate: Array, *, max_speed: Value, max_lateral_speed: Value,
+                        max_turn_rate: Value) -> Array:
+    """``commands.lateral_speed_bound`` over arrays."""
+    ratio = speed / max_speed
+    turn = turn_rate / max_turn_rate
+    rest = 1.0 - ratio * ratio - TURN_WEIGHT * turn * turn
+    return np.where(rest > 0.0, max_lateral_speed * np.sqrt(np.maximum(rest, 0.0)), 0.0)
 
 
 class BatchEngine:
@@ -406,10 +426,17 @@ class BatchEngine:
         reach = np.maximum(np.abs(delta_w_prev), p["foot_distance_m"])
         kgeo = p["one_minus_margin"] / reach
         kappa = np.where(np.abs(kappa) > kgeo, np.copysign(kgeo, kappa), kappa)
-        yaw_t = _clip_symmetric(tgt[:, 2], p["max_yaw_rate_rad_s"])
-        f_yaw = _approach(f[:, 2], yaw_t, p["dyaw"])
-        lat_t = _clip_symmetric(tgt[:, 3], p["max_lateral_speed_m_s"])
-        f_lat = _approach(f[:, 3], lat_t, p["dlat"])
+        # joint limits (CommandFilter.update): |κ v + yaw_rate| <= ω_max, the lateral-speed ellipsoid
+        ylo, yhi = yaw_rate_bounds(kappa * f_speed, max_turn_rate=turn, max_yaw_rate=p["max_yaw_rate_rad_s"])
+        yaw_t = np.minimum(np.maximum(tgt[:, 2], ylo), yhi)
+        f_yaw = np.minimum(np.maximum(_approach(f[:, 2], yaw_t, p["dyaw"]), ylo), yhi)
+        lat_max, vmax = p["max_lateral_speed_m_s"], p["max_speed_m_s"]
+        lmax = lateral_speed_bound(speed_t, kappa * speed_t + yaw_t, max_speed=vmax, max_lateral_speed=lat_max,
+                                   max_turn_rate=turn)
+        lat_t = np.minimum(np.maximum(tgt[:, 3], -lmax), lmax)
+        lmax = lateral_speed_bound(f_speed, kappa * f_speed + f_yaw, max_speed=vmax, max_lateral_speed=lat_max,
+                                   max_turn_rate=turn)
+        f_lat = np.minimum(np.maximum(_approach(f[:, 3], lat_t, p["dlat"]), -lmax), lmax)
         S.filter = np.stack([f_speed, kappa, f_yaw, f_lat], axis=1)
         v_d, kappa_cmd, yaw_rate, lateral = f_speed, np.where(S.given, S.ref[:, 3], kappa), f_yaw, f_lat
         S.applied = np.stack([v_d, kappa_cmd, yaw_rate, lateral], axis=1)
@@ -480,7 +507,7 @@ class BatchEngine:
         zx, zy = self._clamp(zdx, zdy)
         alive = ~geometry_fall
         self._feet(t, cx, cy, heading, delta_u, st_dw, st_vu, v_w_rel, kappa_safe, zx, zy, ~standing, S.rho, alive,
-                   S.com_vx, S.com_vy)
+                   S.com_vx, S.com_vy, lateral)
 
         # support region after foot control, and the ZMP applied to the dynamics
         self._update_polygon()
@@ -611,7 +638,7 @@ class BatchEngine:
 
     def _feet(self, t: float, cx: Array, cy: Array, heading: Array, delta_u: Array, delta_w: Array, v_u: Array,
               v_w: Array, kappa: Array, zx: Array, zy: Array, stepping: Array, lift_scale: Array,
-              alive: Array, cvx: Array, cvy: Array) -> None:
+              alive: Array, cvx: Array, cvy: Array, lateral: Array) -> None:
         S, p = self.state, self.table
         n = S.ids.shape[0]
         zmp_u, zmp_w = K.world_to_moving(zx, zy, cx, cy, heading)
@@ -729,8 +756,17 @@ class BatchEngine:
         u_sp, w_sp = regulator_zmp(delta_u[idx], d_w, v_u[idx], v_w[idx], kappa=kap, zeta=q["zeta"], q_u=q["q_u"],
                                    q_w=q["q_w"])
         left_kicks = ki == LEFT
-        ul, wl = landing_target("left", u_sp, w_sp, d_w, kappa=kap, foot_distance=q["foot_distance_m"])
-        ur, wr = landing_target("right", u_sp, w_sp, d_w, kappa=kap, foot_distance=q["foot_distance_m"])
+        # side-steps: the tracks lead by v_w T/4 and are l + |v_w| T/2 apart (exactly the paper's at v_w = 0)
+        track_w, track_distance = d_w, q["foot_distance_m"]
+        lat = lateral[idx]
+        side_stepping = lat != 0.0
+        if side_stepping.any():
+            lead_w, lead_distance = sidestep_track(d_w, lat, foot_distance=track_distance,
+                                                   lateral_period_s=sub(p["lateral_period_s"], idx))
+            track_w = np.where(side_stepping, lead_w, d_w)
+            track_distance = np.where(side_stepping, lead_distance, track_distance)
+        ul, wl = landing_target("left", u_sp, w_sp, track_w, kappa=kap, foot_distance=track_distance)
+        ur, wr = landing_target("right", u_sp, w_sp, track_w, kappa=kap, foot_distance=track_distance)
         u_kf, w_kf = np.where(left_kicks, ul, ur), np.where(left_kicks, wl, wr)
         phi_kf, _ = arc_angle_and_offset(u_kf, w_kf, d_w, kap)
         tx, ty = K.moving_to_world(u_kf, w_kf, c_x, c_y, hd)

@@ -29,7 +29,7 @@ def _derived(p: Parameters) -> dict[str, float]:
     lipm = lipm_step_coefficients(zeta, dt)
     return {
         # controller
-        "zeta": zeta, "q_u": ctrl.q_u, "q_w": ctrl.q_w, "k": ctrl.k, "dbar": ctrl.dbar_m,
+        "zeta": zeta, "lateral_period_s": ctrl.lateral_period_s, "q_u": ctrl.q_u, "q_w": ctrl.q_w, "k": ctrl.k, "dbar": ctrl.dbar_m,
         "lipm_cosh": lipm.cosh, "lipm_sinh_over_zeta": lipm.sinh_over_zeta, "lipm_zeta_sinh": lipm.zeta_sinh,
         "lipm_zeta2": lipm.zeta2,
         # robot

@@ -41,6 +41,7 @@ from morphwalk.feet.landing import landing_target
 from morphwalk.feet.phase import inner_edge_offset, zmp_phase, zmp_phase_point
 from morphwalk.feet.reach import limit_to_reach, wrap_angle
 from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
+from morphwalk.feet.sidestep import sidestep_track
 from morphwalk.feet.swing import lift_height, swing_fraction
 from morphwalk.geometry.arc import arc_angle_and_offset
 from morphwalk.geometry.frames import moving_to_world, world_to_moving
@@ -85,6 +86,7 @@ class FootController:
         ctrl, robot = parameters.controller, parameters.robot
         self._zeta, self._q_u, self._q_w = ctrl.zeta, ctrl.q_u, ctrl.q_w
         self._dbar = ctrl.dbar_m
+        self._lateral_period = ctrl.lateral_period_s
         self._tol = robot.contact_tolerance_m
         dt = parameters.simulation.dt_s
         self._max_foot_step = robot.max_foot_speed_m_s * dt
@@ -122,7 +124,8 @@ class FootController:
     # -- the step ------------------------------------------------------------------------------
     def update(self, time_s: float, com_x: float, com_y: float, heading: float, delta_u: float,
                delta_w: float, v_u: float, v_w: float, kappa: float, zmp_x: float, zmp_y: float,
-               stepping: bool, lift_scale: float, com_vx: float = 0.0, com_vy: float = 0.0) -> list[Event]:
+               stepping: bool, lift_scale: float, com_vx: float = 0.0, com_vy: float = 0.0,
+               lateral_speed: float = 0.0) -> list[Event]:
         """One control step of the foot state machine.
 
         Args:
@@ -135,6 +138,8 @@ class FootController:
             stepping: Whether walking (ρ > 0): lifting is allowed.
             lift_scale: Scale of the lifting height (ρ while switching).
             com_vx, com_vy: COM velocity in ΣW [m/s] (for the capture point of the stepping reflex).
+            lateral_speed: Applied lateral speed of the path (side-steps, left > 0) [m/s]; the landing
+                tracks lead and widen with it (:func:`morphwalk.feet.sidestep.sidestep_track`).
 
         Returns:
             The events of this step (lift-off, touch-down).
@@ -177,7 +182,7 @@ class FootController:
         if phi == phi:
             self.zmp_phase = phi
         if not (kick.reflex and kick.progress >= 1.0):  # a reflex step keeps its target once its time is up
-            self._retarget(kick, support, com_x, com_y, heading, delta_u, delta_w, v_u, v_w, kappa)
+            self._retarget(kick, support, com_x, com_y, heading, delta_u, delta_w, v_u, v_w, kappa, lateral_speed)
             if reflex:
                 support_sole = self.sole(support)
                 px, py, _ = nearest_point(support_sole, xi_x, xi_y)   # p*: the ZMP's best hold on ξ
@@ -291,13 +296,18 @@ class FootController:
         events.append(Event(time_s, "lift-off", kick.side, data))
 
     def _retarget(self, kick: Foot, support: Foot, com_x: float, com_y: float, heading: float,
-                  delta_u: float, delta_w: float, v_u: float, v_w: float, kappa: float) -> None:
-        """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42)."""
+                  delta_u: float, delta_w: float, v_u: float, v_w: float, kappa: float,
+                  lateral_speed: float = 0.0) -> None:
+        """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42); while
+        side-stepping the tracks lead by ``v_w T/4`` and are ``l + |v_w| T/2`` apart (:mod:`.sidestep`)."""
         u_sp, w_sp = regulator_zmp(delta_u, delta_w, v_u, v_w, kappa=kappa, zeta=self._zeta,
                                    q_u=self._q_u, q_w=self._q_w)
         robot = self.parameters.robot
-        u_kf, w_kf = landing_target(kick.side, u_sp, w_sp, delta_w, kappa=kappa,
-                                    foot_distance=robot.foot_distance_m)
+        track_w, track_distance = delta_w, robot.foot_distance_m
+        if lateral_speed:
+            track_w, track_distance = sidestep_track(delta_w, lateral_speed, foot_distance=track_distance,
+                                                     lateral_period_s=self._lateral_period)
+        u_kf, w_kf = landing_target(kick.side, u_sp, w_sp, track_w, kappa=kappa, foot_distance=track_distance)
         phi_kf, _ = arc_angle_and_offset(u_kf, w_kf, delta_w, kappa)
         tx, ty = moving_to_world(u_kf, w_kf, com_x, com_y, heading)
         kick.target_x, kick.target_y, kick.target_yaw = limit_to_reach(

@@ -14,7 +14,8 @@ EQUIVALENCE_S = 8.0
 
 def mixed_specs() -> list[RobotSpec]:
     """The mixed set: stand, step in place, straight, arcs ±, backward, Simulation A with stops, pushes,
-    a given figure-eight, a turn on the spot, a side-step, a fall, robots with their own parameters, and one with the
+    a given figure-eight, a turn on the spot, a side-step, side-steps at 0.1 m/s
+    alone and under the joint limits, a fall, robots with their own parameters, and one with the
     stepping reflex on, pushed sideways (double- and single-support reflexes), once recovering and once falling."""
     base = mw.Parameters()
     sim_a = [mw.CommandSchedule.random(seed, duration_s=EQUIVALENCE_S, interval_s=(0.5, 1.5), speed_range=(-0.1, 0.3),
@@ -41,6 +42,11 @@ def mixed_specs() -> list[RobotSpec]:
         RobotSpec(commands=turn, label="turn-on-the-spot"),
         RobotSpec(commands=mw.CommandSchedule([(0.0, mw.Command(lateral_speed=0.05)), (4.0, mw.Command.stop())]),
                   initial_pose=(1.0, -0.5, 0.3), label="side-step"),
+        RobotSpec(commands=mw.CommandSchedule([(0.0, mw.Command(lateral_speed=0.1)),
+                                               (3.0, mw.Command(speed=0.15, curvature=-3.0, lateral_speed=-0.1)),
+                                               (5.5, mw.Command(speed=0.3, curvature=2.0, yaw_rate=0.6,
+                                                                lateral_speed=0.1))]),
+                  label="side-step-joint-limits"),
         RobotSpec(commands=mw.Command(speed=0.1), pushes=[mw.Push.from_velocity_change(3.0, 0.9, 1.0, 6.0)],
                   label="falls"),
         RobotSpec(parameters=heavy, commands=mw.Command(speed=0.2, curvature=1.0), pushes=pushes[:1],
