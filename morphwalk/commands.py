@@ -174,10 +174,10 @@ def lateral_speed_bound(speed: float, turn_rate: float, *, max_speed: float, max
                         max_turn_rate: float) -> float:
     """Largest |lateral speed| [m/s] allowed with ``speed`` [m/s] and the heading rate ``κ v + yaw_rate`` [rad/s].
 
-    The joint limit is the ellipsoid ``(v/v_max)² + (v_w/v_w,max)² + ¼ (ω/ω_max)² <= 1`` solved for
+    The joint limit is the ellipsoid ``(v/v_max)² + (v_w/v_w,max)² + (ω/ω_max)² <= 1`` solved for
     ``v_w``: a forward step and a side-step share the reach of the swing leg and the time of one swing,
-    so at full speed no side-step is left and at rest the whole ``v_w,max``; turning costs a little
-    more (measured: ``docs/sidestep.md``).
+    so at full speed no side-step is left and at rest the whole ``v_w,max``; turning takes its share
+    the same way (measured: ``docs/sidestep.md``).
     """
     ratio = speed / max_speed
     turn = turn_rate / max_turn_rate
@@ -215,7 +215,7 @@ class CommandFilter:
     acceleration; lateral speed bound and acceleration. Two joint limits (``docs/sidestep.md``) hold
     on the applied values: the heading turns at most at ω_max, ``|κ v + yaw_rate| <= ω_max``
     (:func:`yaw_rate_bounds`), and the lateral speed lies in the ellipse
-    ``(v/v_max)² + (v_w/v_w,max)² + ¼ (ω/ω_max)² <= 1`` with ω = κ v + yaw_rate
+    ``(v/v_max)² + (v_w/v_w,max)² + (ω/ω_max)² <= 1`` with ω = κ v + yaw_rate
     (:func:`lateral_speed_bound`). Each joint limit clips the
     target and then the applied value, so it holds at every control step; with no yaw rate and no
     lateral speed commanded they change nothing.

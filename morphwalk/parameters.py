@@ -172,11 +172,11 @@ class CommandLimits(_Validated):
     max_yaw_acceleration_rad_s2: float = _p(2.0, 0.0, 1000.0, lo_open=True, unit="rad/s^2")
     max_lateral_speed_m_s: float = _p(0.1, 0.0, 5.0, lo_open=True, unit="m/s",
                                       doc="side-step speed bound at rest; jointly (v/max_speed)² + (v_w/this)² + "
-                                          "¼((κv + yaw_rate)/max_turn_rate)² <= 1 (docs/sidestep.md)")
+                                          "((κv + yaw_rate)/max_turn_rate)² <= 1 (docs/sidestep.md)")
     max_lateral_acceleration_m_s2: float = _p(0.5, 0.0, 100.0, lo_open=True, unit="m/s^2")
 
     #: Weight of the heading rate in the joint lateral-speed limit (see :meth:`joint_limits`).
-    TURN_WEIGHT: ClassVar[float] = 0.25
+    TURN_WEIGHT: ClassVar[float] = 1.0
 
     def joint_limits(self) -> dict[str, Any]:
         """The joint limits the command filter holds on the applied commands, as plain data.
@@ -241,14 +241,19 @@ class Parameters:
         for name, cls in _SECTIONS.items():
             if not isinstance(getattr(self, name), cls):
                 raise ParameterError(f"Parameters.{name} must be a {cls.__name__}")
-        period = self.controller.lateral_period_s
-        vw_reach = (self.robot.max_step_width_m - self.robot.foot_distance_m) / period
-        if self.limits.max_lateral_speed_m_s > vw_reach:
+        ctrl, robot = self.controller, self.robot
+        period = ctrl.lateral_period_s
+        vw_reach = (robot.max_step_width_m - robot.foot_distance_m) / period
+        vw_swing = 4.0 * (ctrl.dbar_m - 0.5 * (robot.foot_distance_m - robot.sole_width_m)) / period
+        vw_max = self.limits.max_lateral_speed_m_s
+        if vw_max > min(vw_reach, vw_swing):
             raise ParameterError(
-                f"limits.max_lateral_speed_m_s = {self.limits.max_lateral_speed_m_s:g} m/s is out of range: must be "
-                f"<= (robot.max_step_width_m - robot.foot_distance_m)/T = ({self.robot.max_step_width_m:g} - "
-                f"{self.robot.foot_distance_m:g})/{period:.4g} = {vw_reach:.4g} m/s (T = 2π/(ζ√q_w), the lateral "
-                f"period): a side-step's wide stance l + |v_w| T must fit the reach box (docs/sidestep.md)")
+                f"limits.max_lateral_speed_m_s = {vw_max:g} m/s is out of range: must be <= both "
+                f"(robot.max_step_width_m - robot.foot_distance_m)/T = {vw_reach:.4g} m/s (the wide stance "
+                f"l + |v_w| T of a side-step fits the reach box) and 4(controller.dbar_m - (robot.foot_distance_m "
+                f"- robot.sole_width_m)/2)/T = {vw_swing:.4g} m/s (the ZMP swing still reaches the soles), with "
+                f"T = {period:.4g} s the lateral period 2π/(ζ√q_w) set by controller.com_height_m, "
+                f"controller.gravity_m_s2 and controller.q_w (docs/sidestep.md)")
         margin = self.limits.curvature_margin
         if self.max_curvature_1_m <= 0.0:  # pragma: no cover - guarded by the ranges above
             raise ParameterError(f"limits.curvature_margin = {margin:g} leaves no admissible curvature")

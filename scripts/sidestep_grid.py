@@ -6,22 +6,29 @@ of ``limits.max_speed_m_s``), a lateral speed in ``--laterals`` (fractions of
 raw value a command may carry (the filter then applies the joint limits):
 
     none         κ = 0, yaw rate 0
+    κ±½          κ = ±½ ω_max/|v| (half the turn rate; ±½ of the geometric bound at v = 0)
     κ±           κ = ±(1 − margin)/l (the geometric bound; the turn-rate limit cuts κ v to ±ω_max)
+    yaw±½        yaw rate ±½ max_yaw_rate
     yaw±         yaw rate ±max_yaw_rate
-    κ+yaw±       both at once, same sign (the heading-rate limit cuts the yaw rate)
+    κ±yaw±       κ and yaw rate both at their bounds, same sign (for v > 0 the heading-rate limit
+                 then cuts the yaw rate; for v < 0 κ v and the yaw rate have opposite signs)
 
 It prints, for each (speed, turn) row and lateral column, ``ok`` and the lateral speed the filter
-applied at the end [m/s], or the fall time [s]; then the number of falls (0 expected).
+applied at the end [m/s], or the fall time [s]; then the number of falls (0 expected). With
+``--random N`` it also runs N robots whose four command fields jump every 0.5–2 s to random values in
+±1.2 times their bounds (seeds 0..N−1), to check the transitions between the grid's points.
 
 Usage (from the repository root)::
 
     PYTHONPATH=. python scripts/sidestep_grid.py                  # the full grid, 30 s each
-    PYTHONPATH=. python scripts/sidestep_grid.py --duration 4 --speeds -1,0,1 --laterals -1,1
+    PYTHONPATH=. python scripts/sidestep_grid.py --duration 4 --speeds=-1,0,1 --laterals=-1,1
+    PYTHONPATH=. python scripts/sidestep_grid.py --random 40 --speeds= --laterals=   # random schedules only
 """
 
 from __future__ import annotations
 
 import argparse
+import random
 import sys
 import time
 from collections.abc import Sequence
@@ -29,7 +36,7 @@ from collections.abc import Sequence
 import morphwalk as mw
 from morphwalk.batch import BatchSimulator, RobotSpec
 
-TURNS = ("none", "κ+", "κ-", "yaw+", "yaw-", "κ+yaw+", "κ-yaw-")
+TURNS = ("none", "κ+½", "κ-½", "κ+", "κ-", "yaw+½", "yaw-½", "yaw+", "yaw-", "κ+yaw+", "κ-yaw-")
 
 
 def grid_specs(parameters: mw.Parameters, speeds: Sequence[float], laterals: Sequence[float],
@@ -40,9 +47,13 @@ def grid_specs(parameters: mw.Parameters, speeds: Sequence[float], laterals: Seq
     specs = []
     for fv in speeds:
         for turn in turns:
-            sign = -1.0 if turn.endswith("-") else 1.0
+            sign = -1.0 if "-" in turn else 1.0
+            half = turn.endswith("½")
             kappa = sign * kmax if "κ" in turn else 0.0
-            yaw = sign * lim.max_yaw_rate_rad_s if "yaw" in turn else 0.0
+            if half and "κ" in turn:
+                v = abs(fv) * lim.max_speed_m_s
+                kappa = sign * (0.5 * lim.max_turn_rate_rad_s / v if v > 0.0 else 0.5 * kmax)
+            yaw = sign * lim.max_yaw_rate_rad_s * (0.5 if half else 1.0) if "yaw" in turn else 0.0
             for fw in laterals:
                 command = mw.Command(speed=fv * lim.max_speed_m_s, curvature=kappa, yaw_rate=yaw,
                                      lateral_speed=fw * lim.max_lateral_speed_m_s, step=True)
@@ -58,6 +69,23 @@ def run_grid(speeds: Sequence[float], laterals: Sequence[float], turns: Sequence
     specs = grid_specs(p, speeds, laterals, turns)
     every = max(1, round(0.1 / p.simulation.dt_s))
     return specs, BatchSimulator(specs, backend=backend).run(duration_s, log_every=every)
+
+
+def random_specs(parameters: mw.Parameters, count: int, duration_s: float) -> list[RobotSpec]:
+    """Robots whose four command fields jump every 0.5–2 s to values in ±1.2 times their bounds."""
+    lim = parameters.limits
+    bounds = (lim.max_speed_m_s, parameters.max_curvature_1_m, lim.max_yaw_rate_rad_s, lim.max_lateral_speed_m_s)
+    specs = []
+    for seed in range(count):
+        rng = random.Random(seed)
+        entries, t = [], 0.0
+        while t < duration_s:
+            v, k, yaw, lat = (rng.uniform(-1.2, 1.2) * b for b in bounds)
+            k = max(-bounds[1], min(bounds[1], k))          # a raw κ beyond the geometric bound is refused
+            entries.append((t, mw.Command(speed=v, curvature=k, yaw_rate=yaw, lateral_speed=lat, step=True)))
+            t += rng.uniform(0.5, 2.0)
+        specs.append(RobotSpec(parameters=parameters, commands=mw.CommandSchedule(entries), label=f"random:{seed}"))
+    return specs
 
 
 def table(specs: Sequence[RobotSpec], result: mw.batch.BatchResult, laterals: Sequence[float],
@@ -82,7 +110,7 @@ def table(specs: Sequence[RobotSpec], result: mw.batch.BatchResult, laterals: Se
 
 
 def _fractions(text: str) -> list[float]:
-    return [float(x) for x in text.split(",")]
+    return [float(x) for x in text.split(",") if x.strip()]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -92,14 +120,25 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="speed fractions of limits.max_speed_m_s (default -1,-2/3,...,1)")
     parser.add_argument("--laterals", type=_fractions, default=[-1.0, -0.5, 0.0, 0.5, 1.0],
                         help="lateral speed fractions of limits.max_lateral_speed_m_s (default -1,-0.5,0,0.5,1)")
+    parser.add_argument("--random", type=int, default=0, help="also run this many random schedules")
     parser.add_argument("--backend", default="auto", help="batch backend (auto, serial, processes)")
     args = parser.parse_args(argv)
-    wall = time.perf_counter()
-    specs, result = run_grid(args.speeds, args.laterals, duration_s=args.duration, backend=args.backend)
-    print(table(specs, result, args.laterals))
-    falls = int(result.fell.sum())
-    print(f"\n{len(specs)} robots x {args.duration:g} s: {falls} falls "
-          f"(wall {time.perf_counter() - wall:.0f} s)")
+    falls = 0
+    if args.speeds and args.laterals:
+        wall = time.perf_counter()
+        specs, result = run_grid(args.speeds, args.laterals, duration_s=args.duration, backend=args.backend)
+        print(table(specs, result, args.laterals))
+        falls += int(result.fell.sum())
+        print(f"\ngrid: {len(specs)} robots x {args.duration:g} s: {int(result.fell.sum())} falls "
+              f"(wall {time.perf_counter() - wall:.0f} s)")
+    if args.random:
+        wall = time.perf_counter()
+        specs = random_specs(mw.Parameters(), args.random, args.duration)
+        result = BatchSimulator(specs, backend=args.backend).run(args.duration)
+        fell = [s.label for s, f in zip(specs, result.fell, strict=True) if f]
+        falls += len(fell)
+        print(f"random schedules: {len(specs)} robots x {args.duration:g} s: {len(fell)} falls {fell} "
+              f"(wall {time.perf_counter() - wall:.0f} s)")
     return 1 if falls else 0
 
 

@@ -756,13 +756,14 @@ class BatchEngine:
         u_sp, w_sp = regulator_zmp(delta_u[idx], d_w, v_u[idx], v_w[idx], kappa=kap, zeta=q["zeta"], q_u=q["q_u"],
                                    q_w=q["q_w"])
         left_kicks = ki == LEFT
-        # side-steps: the tracks lead by v_w T/4 and are l + |v_w| T/2 apart (exactly the paper's at v_w = 0)
+        # side-steps: the tracks lead by v_w λT and are l + |v_w| T/2 apart (exactly the paper's at v_w = 0)
         track_w, track_distance = d_w, q["foot_distance_m"]
         lat = lateral[idx]
         side_stepping = lat != 0.0
         if side_stepping.any():
             lead_w, lead_distance = sidestep_track(d_w, lat, foot_distance=track_distance,
-                                                   lateral_period_s=sub(p["lateral_period_s"], idx))
+                                                   lateral_period_s=sub(p["lateral_period_s"], idx),
+                                                   lead=sub(p["sidestep_lead"], idx))
             track_w = np.where(side_stepping, lead_w, d_w)
             track_distance = np.where(side_stepping, lead_distance, track_distance)
         ul, wl = landing_target("left", u_sp, w_sp, track_w, kappa=kap, foot_distance=track_distance)

@@ -16,6 +16,7 @@ import numpy as np
 
 from morphwalk.dynamics import lipm_step_coefficients
 from morphwalk.errors import ParameterError
+from morphwalk.feet.sidestep import lead_fraction
 from morphwalk.parameters import Parameters
 
 Value = Any  # float (shared by every robot) or ndarray over robots
@@ -29,7 +30,10 @@ def _derived(p: Parameters) -> dict[str, float]:
     lipm = lipm_step_coefficients(zeta, dt)
     return {
         # controller
-        "zeta": zeta, "lateral_period_s": ctrl.lateral_period_s, "q_u": ctrl.q_u, "q_w": ctrl.q_w, "k": ctrl.k, "dbar": ctrl.dbar_m,
+        "zeta": zeta, "q_u": ctrl.q_u, "q_w": ctrl.q_w, "k": ctrl.k, "dbar": ctrl.dbar_m,
+        "lateral_period_s": ctrl.lateral_period_s,
+        "sidestep_lead": lead_fraction(foot_distance=robot.foot_distance_m, sole_width=robot.sole_width_m,
+                                       dbar=ctrl.dbar_m),
         "lipm_cosh": lipm.cosh, "lipm_sinh_over_zeta": lipm.sinh_over_zeta, "lipm_zeta_sinh": lipm.zeta_sinh,
         "lipm_zeta2": lipm.zeta2,
         # robot

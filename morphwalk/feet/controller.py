@@ -41,7 +41,7 @@ from morphwalk.feet.landing import landing_target
 from morphwalk.feet.phase import inner_edge_offset, zmp_phase, zmp_phase_point
 from morphwalk.feet.reach import limit_to_reach, wrap_angle
 from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
-from morphwalk.feet.sidestep import sidestep_track
+from morphwalk.feet.sidestep import lead_fraction, sidestep_track
 from morphwalk.feet.swing import lift_height, swing_fraction
 from morphwalk.geometry.arc import arc_angle_and_offset
 from morphwalk.geometry.frames import moving_to_world, world_to_moving
@@ -87,6 +87,8 @@ class FootController:
         self._zeta, self._q_u, self._q_w = ctrl.zeta, ctrl.q_u, ctrl.q_w
         self._dbar = ctrl.dbar_m
         self._lateral_period = ctrl.lateral_period_s
+        self._sidestep_lead = lead_fraction(foot_distance=robot.foot_distance_m, sole_width=robot.sole_width_m,
+                                            dbar=ctrl.dbar_m)
         self._tol = robot.contact_tolerance_m
         dt = parameters.simulation.dt_s
         self._max_foot_step = robot.max_foot_speed_m_s * dt
@@ -299,14 +301,14 @@ class FootController:
                   delta_u: float, delta_w: float, v_u: float, v_w: float, kappa: float,
                   lateral_speed: float = 0.0) -> None:
         """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42); while
-        side-stepping the tracks lead by ``v_w T/4`` and are ``l + |v_w| T/2`` apart (:mod:`.sidestep`)."""
+        side-stepping the tracks lead by ``v_w λT`` and are ``l + |v_w| T/2`` apart (:mod:`.sidestep`)."""
         u_sp, w_sp = regulator_zmp(delta_u, delta_w, v_u, v_w, kappa=kappa, zeta=self._zeta,
                                    q_u=self._q_u, q_w=self._q_w)
         robot = self.parameters.robot
         track_w, track_distance = delta_w, robot.foot_distance_m
         if lateral_speed:
             track_w, track_distance = sidestep_track(delta_w, lateral_speed, foot_distance=track_distance,
-                                                     lateral_period_s=self._lateral_period)
+                                                     lateral_period_s=self._lateral_period, lead=self._sidestep_lead)
         u_kf, w_kf = landing_target(kick.side, u_sp, w_sp, track_w, kappa=kappa, foot_distance=track_distance)
         phi_kf, _ = arc_angle_and_offset(u_kf, w_kf, delta_w, kappa)
         tx, ty = moving_to_world(u_kf, w_kf, com_x, com_y, heading)

@@ -12,7 +12,7 @@ import pytest
 
 import morphwalk as mw
 from morphwalk.commands import CommandFilter, lateral_speed_bound, yaw_rate_bounds
-from morphwalk.feet.sidestep import max_sidestep_speed, sidestep_track, stance_widths
+from morphwalk.feet.sidestep import lead_fraction, max_sidestep_speed, sidestep_track, stance_widths
 
 ISSUE_COMMANDS = {
     "lateral 0.07": mw.Command(lateral_speed=0.07),
@@ -58,23 +58,47 @@ def test_side_step_at_the_limit_moves_sideways_at_the_commanded_speed(v_w):
 
 
 def test_sidestep_track_is_the_paper_at_zero_and_leads_and_widens_with_v_w():
-    assert sidestep_track(0.013, 0.0, foot_distance=0.1, lateral_period_s=0.8) == (0.013, 0.1)
-    dw, dist = sidestep_track(0.0, 0.1, foot_distance=0.1, lateral_period_s=0.8)
-    assert dw == pytest.approx(0.1 * 0.8 / 4) and dist == pytest.approx(0.1 + 0.1 * 0.8 / 2)
-    dw, dist = sidestep_track(0.0, -0.1, foot_distance=0.1, lateral_period_s=0.8)
-    assert dw == pytest.approx(-0.02) and dist == pytest.approx(0.14)
-    arrays = sidestep_track(np.zeros(2), np.array([0.1, -0.1]), foot_distance=0.1, lateral_period_s=0.8)
-    assert np.allclose(arrays[0], [0.02, -0.02]) and np.allclose(arrays[1], [0.14, 0.14])
+    kw = {"foot_distance": 0.1, "lateral_period_s": 0.8, "lead": 0.3}
+    assert sidestep_track(0.013, 0.0, **kw) == (0.013, 0.1)
+    dw, dist = sidestep_track(0.0, 0.1, **kw)
+    assert dw == pytest.approx(0.1 * 0.3 * 0.8) and dist == pytest.approx(0.1 + 0.1 * 0.8 / 2)
+    dw, dist = sidestep_track(0.0, -0.1, **kw)
+    assert dw == pytest.approx(-0.024) and dist == pytest.approx(0.14)
+    arrays = sidestep_track(np.zeros(2), np.array([0.1, -0.1]), **kw)
+    assert np.allclose(arrays[0], [0.024, -0.024]) and np.allclose(arrays[1], [0.14, 0.14])
 
 
-def test_the_advertised_lateral_speed_fits_the_reach_box():
+def test_the_lead_is_the_time_from_touch_down_to_the_zmp_peak_over_the_landed_foot():
+    """λ from the limit cycle's geometry, and measured stepping in place (ZMP swing relative to the path)."""
     p = mw.Parameters()
-    vmax = max_sidestep_speed(foot_distance=p.robot.foot_distance_m, max_step_width=p.robot.max_step_width_m,
-                              lateral_period_s=p.controller.lateral_period_s)
-    assert vmax == pytest.approx((0.24 - 0.10) / p.controller.lateral_period_s)
+    lam = lead_fraction(foot_distance=0.1, sole_width=0.072, dbar=0.05)
+    assert lam == pytest.approx((math.pi - math.acos(0.28)) / (2 * math.pi))
+    assert lead_fraction(foot_distance=0.1, sole_width=0.1, dbar=0.05) == pytest.approx(0.25)
+    assert lead_fraction(foot_distance=0.3, sole_width=0.072, dbar=0.05) == pytest.approx(0.5)
+    r = mw.simulate(8.0, mw.Command(step=True))
+    t = r.time_s
+    swing = r.zmp_desired_in_world[:, 1] - r.reference_pose_in_world[:, 1]
+    period = p.controller.lateral_period_s
+    delays = []
+    for e in r.events:
+        if e.kind == "touch-down" and e.foot == "left" and 3.0 < e.time_s < 7.0:
+            window = (t > e.time_s) & (t < e.time_s + 0.8 * period)
+            delays.append(t[window][np.argmax(swing[window])] - e.time_s)
+    assert len(delays) >= 4
+    assert np.mean(delays) / period == pytest.approx(lam, abs=0.01)
+
+
+def test_the_advertised_lateral_speed_fits_the_reach_box_and_the_zmp_swing():
+    p = mw.Parameters()
+    period = p.controller.lateral_period_s
+    vmax = max_sidestep_speed(foot_distance=0.1, max_step_width=0.24, sole_width=0.072, dbar=0.05,
+                              lateral_period_s=period)
+    assert vmax == pytest.approx(min((0.24 - 0.10) / period, 4 * (0.05 - 0.014) / period))
     assert p.limits.max_lateral_speed_m_s <= vmax
     with pytest.raises(mw.ParameterError, match="max_lateral_speed_m_s"):
         p.with_overrides({"limits.max_lateral_speed_m_s": 0.2})
+    with pytest.raises(mw.ParameterError, match=r"controller\.dbar_m"):
+        p.with_overrides({"controller.dbar_m": 0.02})
 
 
 def test_joint_limit_functions():
@@ -82,8 +106,9 @@ def test_joint_limit_functions():
     assert lateral_speed_bound(0.0, 0.0, **kw) == 0.1
     assert lateral_speed_bound(0.3, 0.0, **kw) == 0.0
     assert lateral_speed_bound(-0.15, 0.0, **kw) == pytest.approx(0.1 * math.sqrt(0.75))
-    assert lateral_speed_bound(0.0, 0.8, **kw) == pytest.approx(0.1 * math.sqrt(0.75))
-    assert lateral_speed_bound(0.29, 0.8, **kw) == 0.0
+    assert lateral_speed_bound(0.0, -0.4, **kw) == pytest.approx(0.1 * math.sqrt(0.75))
+    assert lateral_speed_bound(0.0, 0.8, **kw) == 0.0
+    assert lateral_speed_bound(0.15, 0.4, **kw) == pytest.approx(0.1 * math.sqrt(0.5))
     assert yaw_rate_bounds(0.0, max_turn_rate=0.8, max_yaw_rate=0.6) == (-0.6, 0.6)
     assert yaw_rate_bounds(0.8, max_turn_rate=0.8, max_yaw_rate=0.6) == (-0.6, 0.0)
     assert yaw_rate_bounds(-0.5, max_turn_rate=0.8, max_yaw_rate=0.6) == pytest.approx((-0.3, 0.6))
@@ -106,7 +131,7 @@ def test_the_filter_holds_the_joint_limits_at_every_step():
             assert abs(k * v + yaw) <= lim.max_turn_rate_rad_s * (1 + 1e-12)
             assert abs(yaw) <= lim.max_yaw_rate_rad_s
             turn = (k * v + yaw) / lim.max_turn_rate_rad_s
-            assert (v / lim.max_speed_m_s) ** 2 + (lat / lim.max_lateral_speed_m_s) ** 2 + 0.25 * turn ** 2 \
+            assert (v / lim.max_speed_m_s) ** 2 + (lat / lim.max_lateral_speed_m_s) ** 2 + turn ** 2 \
                 <= 1.0 + 1e-12 or lat == 0.0
     plain, joint = CommandFilter(p), CommandFilter(p)
     for _ in range(900):

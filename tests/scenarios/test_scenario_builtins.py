@@ -73,11 +73,15 @@ def test_arcs_turn_the_right_way_and_close_the_circle() -> None:
         assert sign * float(np.max(sign * y)) == pytest.approx(sign * 2.0, abs=0.15)
 
 
-def test_side_step_moves_left() -> None:
-    """side-step ends about 0.4 m to the left (0.05 m/s for 8 s), barely moving forward."""
-    x, y = _run("side-step").com_position_in_world[-1]
-    assert y == pytest.approx(0.4, abs=0.1)
-    assert abs(x) < 0.05
+def test_side_step_moves_left_then_right() -> None:
+    """side-step goes about 0.5 m to the left (0.1 m/s for 5 s), then back (−0.1 m/s for 5 s), barely
+    moving forward and keeping its heading."""
+    result = _run("side-step")
+    y = result.com_position_in_world[:, 1]
+    assert float(np.max(y)) == pytest.approx(0.5, abs=0.05)
+    assert y[-1] == pytest.approx(0.0, abs=0.05)
+    assert float(np.max(np.abs(result.com_position_in_world[:, 0]))) < 0.05
+    assert float(np.max(np.abs(result.left_foot_pose_in_world[:, 2]))) < 1e-9
 
 
 def test_given_paths_are_followed_to_their_end() -> None:
