@@ -16,7 +16,10 @@ raw value a command may carry (the filter then applies the joint limits):
 It prints, for each (speed, turn) row and lateral column, ``ok`` and the lateral speed the filter
 applied at the end [m/s], or the fall time [s]; then the number of falls (0 expected). With
 ``--random N`` it also runs N robots whose four command fields jump every 0.5–2 s to random values in
-±1.2 times their bounds (seeds 0..N−1), to check the transitions between the grid's points.
+±1.2 times their bounds (seeds 0..N−1), to check the transitions between the grid's points, and
+the same schedules without yaw rate, without lateral speed, and with neither.
+``--capacity`` instead scans lateral speeds alone (from rest, 20 s each, the limit raised to what
+the geometry allows) to find what the controller really carries sideways.
 
 Usage (from the repository root)::
 
@@ -28,6 +31,7 @@ Usage (from the repository root)::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import random
 import sys
 import time
@@ -88,6 +92,17 @@ def random_specs(parameters: mw.Parameters, count: int, duration_s: float) -> li
     return specs
 
 
+def _without(specs: Sequence[RobotSpec], name: str) -> list[RobotSpec]:
+    """The same robots with the command field ``name`` set to 0 in every entry."""
+    out = []
+    for spec in specs:
+        schedule = spec.commands
+        entries = [(t, dataclasses.replace(c, **{name: 0.0}))
+                   for t, c in zip(schedule.times_s, schedule.commands, strict=True)]
+        out.append(RobotSpec(parameters=spec.parameters, commands=mw.CommandSchedule(entries), label=spec.label))
+    return out
+
+
 def table(specs: Sequence[RobotSpec], result: mw.batch.BatchResult, laterals: Sequence[float],
           parameters: mw.Parameters | None = None) -> str:
     """Markdown table: rows (speed, turn), columns lateral speed; cells ``ok v_w`` or ``fell t``."""
@@ -109,6 +124,26 @@ def table(specs: Sequence[RobotSpec], result: mw.batch.BatchResult, laterals: Se
     return "\n".join(lines)
 
 
+def capacity(backend: str = "auto") -> int:
+    """Print which lateral speeds alone (both signs, 20 s from rest) walk with the rule's geometric bound
+    as the limit (:func:`morphwalk.feet.sidestep.max_sidestep_speed`)."""
+    from morphwalk.feet.sidestep import max_sidestep_speed
+    base = mw.Parameters()
+    ctrl, robot = base.controller, base.robot
+    bound = max_sidestep_speed(foot_distance=robot.foot_distance_m, max_step_width=robot.max_step_width_m,
+                               sole_width=robot.sole_width_m, dbar=ctrl.dbar_m,
+                               lateral_period_s=ctrl.lateral_period_s)
+    p = base.with_overrides({"limits.max_lateral_speed_m_s": bound})
+    speeds = [0.10, 0.11, 0.12, 0.125, 0.13, 0.14, 0.15, 0.16]
+    specs = [RobotSpec(parameters=p, commands=mw.Command(lateral_speed=s * v), label=f"{s * v:+.3f}")
+             for v in speeds for s in (1.0, -1.0)]
+    result = BatchSimulator(specs, backend=backend).run(20.0)
+    print(f"geometric bound of the rule: {bound:.4f} m/s")
+    for spec, fell, t in zip(specs, result.fell, result.fall_time_s, strict=True):
+        print(f"v_w {spec.label} m/s: " + (f"fell at {t:.2f} s" if fell else "walks 20 s"))
+    return 0
+
+
 def _fractions(text: str) -> list[float]:
     return [float(x) for x in text.split(",") if x.strip()]
 
@@ -121,8 +156,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--laterals", type=_fractions, default=[-1.0, -0.5, 0.0, 0.5, 1.0],
                         help="lateral speed fractions of limits.max_lateral_speed_m_s (default -1,-0.5,0,0.5,1)")
     parser.add_argument("--random", type=int, default=0, help="also run this many random schedules")
+    parser.add_argument("--capacity", action="store_true", help="scan lateral speeds alone beyond the limit")
     parser.add_argument("--backend", default="auto", help="batch backend (auto, serial, processes)")
     args = parser.parse_args(argv)
+    if args.capacity:
+        return capacity(args.backend)
     falls = 0
     if args.speeds and args.laterals:
         wall = time.perf_counter()
@@ -134,11 +172,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.random:
         wall = time.perf_counter()
         specs = random_specs(mw.Parameters(), args.random, args.duration)
-        result = BatchSimulator(specs, backend=args.backend).run(args.duration)
-        fell = [s.label for s, f in zip(specs, result.fell, strict=True) if f]
-        falls += len(fell)
-        print(f"random schedules: {len(specs)} robots x {args.duration:g} s: {len(fell)} falls {fell} "
-              f"(wall {time.perf_counter() - wall:.0f} s)")
+        variants = {"all four fields": specs, "no yaw rate": _without(specs, "yaw_rate"),
+                    "no lateral speed": _without(specs, "lateral_speed"),
+                    "speed and curvature only": _without(_without(specs, "yaw_rate"), "lateral_speed")}
+        every = [s for group in variants.values() for s in group]
+        result = BatchSimulator(every, backend=args.backend).run(args.duration)
+        for k, (name, group) in enumerate(variants.items()):
+            fell = result.fell[k * len(specs):(k + 1) * len(specs)]
+            labels = [s.label.split(":")[1] for s, f in zip(group, fell, strict=True) if f]
+            print(f"random schedules, {name}: {len(group)} robots x {args.duration:g} s: {len(labels)} falls "
+                  f"(seeds {', '.join(labels) or '-'})")
+            falls += len(labels)
+        print(f"(wall {time.perf_counter() - wall:.0f} s)")
     return 1 if falls else 0
 
 
