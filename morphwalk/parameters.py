@@ -173,9 +173,7 @@ class CommandLimits(_Validated):
     max_lateral_speed_m_s: float = _p(0.1, 0.0, 5.0, lo_open=True, unit="m/s",
                                       doc="side-step speed bound at rest; jointly (v/max_speed)² + (v_w/this)² + "
                                           "((κv + yaw_rate)/max_turn_rate)² <= 1 (docs/sidestep.md)")
-    max_lateral_acceleration_m_s2: float = _p(0.2, 0.0, 100.0, lo_open=True, unit="m/s^2",
-                                              doc="rate limit of the lateral speed: a full reversal takes longer "
-                                                  "than a lateral period, so each step adapts (docs/sidestep.md)")
+    max_lateral_acceleration_m_s2: float = _p(0.5, 0.0, 100.0, lo_open=True, unit="m/s^2")
 
     #: Weight of the heading rate in the joint lateral-speed limit (see :meth:`joint_limits`).
     TURN_WEIGHT: ClassVar[float] = 1.0
