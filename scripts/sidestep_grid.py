@@ -1,0 +1,191 @@
+"""Side-steps combined with every other command field, up to and at the limits (batch engine).
+
+Every robot starts at rest and gets one command for the whole run: a speed in ``--speeds`` (fractions
+of ``limits.max_speed_m_s``), a lateral speed in ``--laterals`` (fractions of
+``limits.max_lateral_speed_m_s``) and one of the turns below, where "at the limit" means the largest
+raw value a command may carry (the filter then applies the joint limits):
+
+    none         κ = 0, yaw rate 0
+    κ±½          κ = ±½ ω_max/|v| (half the turn rate; ±½ of the geometric bound at v = 0)
+    κ±           κ = ±(1 − margin)/l (the geometric bound; the turn-rate limit cuts κ v to ±ω_max)
+    yaw±½        yaw rate ±½ max_yaw_rate
+    yaw±         yaw rate ±max_yaw_rate
+    κ±yaw±       κ and yaw rate both at their bounds, same sign (for v > 0 the heading-rate limit
+                 then cuts the yaw rate; for v < 0 κ v and the yaw rate have opposite signs)
+
+It prints, for each (speed, turn) row and lateral column, ``ok`` and the lateral speed the filter
+applied at the end [m/s], or the fall time [s]; then the number of falls (0 expected). With
+``--random N`` it also runs N robots whose four command fields jump every 0.5–2 s to random values in
+±1.2 times their bounds (seeds 0..N−1), to check the transitions between the grid's points, and
+the same schedules without yaw rate, without lateral speed, and with neither.
+``--capacity`` instead scans lateral speeds alone (from rest, 20 s each, the limit raised to what
+the geometry allows) to find what the controller really carries sideways.
+
+Usage (from the repository root)::
+
+    PYTHONPATH=. python scripts/sidestep_grid.py                  # the full grid, 30 s each
+    PYTHONPATH=. python scripts/sidestep_grid.py --duration 4 --speeds=-1,0,1 --laterals=-1,1
+    PYTHONPATH=. python scripts/sidestep_grid.py --random 40 --speeds= --laterals=   # random schedules only
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import random
+import sys
+import time
+from collections.abc import Sequence
+
+import morphwalk as mw
+from morphwalk.batch import BatchSimulator, RobotSpec
+
+TURNS = ("none", "κ+½", "κ-½", "κ+", "κ-", "yaw+½", "yaw-½", "yaw+", "yaw-", "κ+yaw+", "κ-yaw-")
+
+
+def grid_specs(parameters: mw.Parameters, speeds: Sequence[float], laterals: Sequence[float],
+               turns: Sequence[str] = TURNS) -> list[RobotSpec]:
+    """One robot per (speed fraction, turn, lateral fraction), labelled ``"v|turn|v_w"``."""
+    lim = parameters.limits
+    kmax = parameters.max_curvature_1_m
+    specs = []
+    for fv in speeds:
+        for turn in turns:
+            sign = -1.0 if "-" in turn else 1.0
+            half = turn.endswith("½")
+            kappa = sign * kmax if "κ" in turn else 0.0
+            if half and "κ" in turn:
+                v = abs(fv) * lim.max_speed_m_s
+                kappa = sign * (0.5 * lim.max_turn_rate_rad_s / v if v > 0.0 else 0.5 * kmax)
+            yaw = sign * lim.max_yaw_rate_rad_s * (0.5 if half else 1.0) if "yaw" in turn else 0.0
+            for fw in laterals:
+                command = mw.Command(speed=fv * lim.max_speed_m_s, curvature=kappa, yaw_rate=yaw,
+                                     lateral_speed=fw * lim.max_lateral_speed_m_s, step=True)
+                specs.append(RobotSpec(parameters=parameters, commands=command, label=f"{fv:g}|{turn}|{fw:g}"))
+    return specs
+
+
+def run_grid(speeds: Sequence[float], laterals: Sequence[float], turns: Sequence[str] = TURNS, *,
+             duration_s: float = 30.0, parameters: mw.Parameters | None = None,
+             backend: str = "auto") -> tuple[list[RobotSpec], mw.batch.BatchResult]:
+    """Run the grid; returns the specs and the batch result (logged every 0.1 s)."""
+    p = parameters if parameters is not None else mw.Parameters()
+    specs = grid_specs(p, speeds, laterals, turns)
+    every = max(1, round(0.1 / p.simulation.dt_s))
+    return specs, BatchSimulator(specs, backend=backend).run(duration_s, log_every=every)
+
+
+def random_specs(parameters: mw.Parameters, count: int, duration_s: float) -> list[RobotSpec]:
+    """Robots whose four command fields jump every 0.5–2 s to values in ±1.2 times their bounds."""
+    lim = parameters.limits
+    bounds = (lim.max_speed_m_s, parameters.max_curvature_1_m, lim.max_yaw_rate_rad_s, lim.max_lateral_speed_m_s)
+    specs = []
+    for seed in range(count):
+        rng = random.Random(seed)
+        entries, t = [], 0.0
+        while t < duration_s:
+            v, k, yaw, lat = (rng.uniform(-1.2, 1.2) * b for b in bounds)
+            k = max(-bounds[1], min(bounds[1], k))          # a raw κ beyond the geometric bound is refused
+            entries.append((t, mw.Command(speed=v, curvature=k, yaw_rate=yaw, lateral_speed=lat, step=True)))
+            t += rng.uniform(0.5, 2.0)
+        specs.append(RobotSpec(parameters=parameters, commands=mw.CommandSchedule(entries), label=f"random:{seed}"))
+    return specs
+
+
+def _without(specs: Sequence[RobotSpec], name: str) -> list[RobotSpec]:
+    """The same robots with the command field ``name`` set to 0 in every entry."""
+    out = []
+    for spec in specs:
+        schedule = spec.commands
+        entries = [(t, dataclasses.replace(c, **{name: 0.0}))
+                   for t, c in zip(schedule.times_s, schedule.commands, strict=True)]
+        out.append(RobotSpec(parameters=spec.parameters, commands=mw.CommandSchedule(entries), label=spec.label))
+    return out
+
+
+def table(specs: Sequence[RobotSpec], result: mw.batch.BatchResult, laterals: Sequence[float],
+          parameters: mw.Parameters | None = None) -> str:
+    """Markdown table: rows (speed, turn), columns lateral speed; cells ``ok v_w`` or ``fell t``."""
+    p = parameters if parameters is not None else mw.Parameters()
+    lim = p.limits
+    head = "| v [m/s] | turn | " + " | ".join(f"v_w = {fw * lim.max_lateral_speed_m_s:+.3f}" for fw in laterals) + " |"
+    lines = [head, "|" + "---|" * (2 + len(laterals))]
+    fell = result.fell
+    for row in range(0, len(specs), len(laterals)):
+        fv, turn, _ = specs[row].label.split("|")
+        cells = []
+        for i in range(row, row + len(laterals)):
+            if fell[i]:
+                cells.append(f"**fell {result.fall_time_s[i]:.2f} s**")
+            else:
+                applied = result.result(i).command_applied[-1]
+                cells.append(f"ok {applied[3]:+.3f}")
+        lines.append(f"| {float(fv) * lim.max_speed_m_s:+.2f} | {turn} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def capacity(backend: str = "auto") -> int:
+    """Print which lateral speeds alone (both signs, 20 s from rest) walk with the rule's geometric bound
+    as the limit (:func:`morphwalk.feet.sidestep.max_sidestep_speed`)."""
+    from morphwalk.feet.sidestep import max_sidestep_speed
+    base = mw.Parameters()
+    ctrl, robot = base.controller, base.robot
+    bound = max_sidestep_speed(foot_distance=robot.foot_distance_m, max_step_width=robot.max_step_width_m,
+                               sole_width=robot.sole_width_m, dbar=ctrl.dbar_m,
+                               lateral_period_s=ctrl.lateral_period_s)
+    p = base.with_overrides({"limits.max_lateral_speed_m_s": bound})
+    speeds = [0.10, 0.11, 0.12, 0.125, 0.13, 0.14, 0.15, 0.16]
+    specs = [RobotSpec(parameters=p, commands=mw.Command(lateral_speed=s * v), label=f"{s * v:+.3f}")
+             for v in speeds for s in (1.0, -1.0)]
+    result = BatchSimulator(specs, backend=backend).run(20.0)
+    print(f"geometric bound of the rule: {bound:.4f} m/s")
+    for spec, fell, t in zip(specs, result.fell, result.fall_time_s, strict=True):
+        print(f"v_w {spec.label} m/s: " + (f"fell at {t:.2f} s" if fell else "walks 20 s"))
+    return 0
+
+
+def _fractions(text: str) -> list[float]:
+    return [float(x) for x in text.split(",") if x.strip()]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=30.0, help="simulated time per robot [s] (30)")
+    parser.add_argument("--speeds", type=_fractions, default=[-1.0, -2 / 3, -1 / 3, 0.0, 1 / 3, 2 / 3, 1.0],
+                        help="speed fractions of limits.max_speed_m_s (default -1,-2/3,...,1)")
+    parser.add_argument("--laterals", type=_fractions, default=[-1.0, -0.5, 0.0, 0.5, 1.0],
+                        help="lateral speed fractions of limits.max_lateral_speed_m_s (default -1,-0.5,0,0.5,1)")
+    parser.add_argument("--random", type=int, default=0, help="also run this many random schedules")
+    parser.add_argument("--capacity", action="store_true", help="scan lateral speeds alone beyond the limit")
+    parser.add_argument("--backend", default="auto", help="batch backend (auto, serial, processes)")
+    args = parser.parse_args(argv)
+    if args.capacity:
+        return capacity(args.backend)
+    falls = 0
+    if args.speeds and args.laterals:
+        wall = time.perf_counter()
+        specs, result = run_grid(args.speeds, args.laterals, duration_s=args.duration, backend=args.backend)
+        print(table(specs, result, args.laterals))
+        falls += int(result.fell.sum())
+        print(f"\ngrid: {len(specs)} robots x {args.duration:g} s: {int(result.fell.sum())} falls "
+              f"(wall {time.perf_counter() - wall:.0f} s)")
+    if args.random:
+        wall = time.perf_counter()
+        specs = random_specs(mw.Parameters(), args.random, args.duration)
+        variants = {"all four fields": specs, "no yaw rate": _without(specs, "yaw_rate"),
+                    "no lateral speed": _without(specs, "lateral_speed"),
+                    "speed and curvature only": _without(_without(specs, "yaw_rate"), "lateral_speed")}
+        every = [s for group in variants.values() for s in group]
+        result = BatchSimulator(every, backend=args.backend).run(args.duration)
+        for k, (name, group) in enumerate(variants.items()):
+            fell = result.fell[k * len(specs):(k + 1) * len(specs)]
+            labels = [s.label.split(":")[1] for s, f in zip(group, fell, strict=True) if f]
+            print(f"random schedules, {name}: {len(group)} robots x {args.duration:g} s: {len(labels)} falls "
+                  f"(seeds {', '.join(labels) or '-'})")
+            falls += len(labels)
+        print(f"(wall {time.perf_counter() - wall:.0f} s)")
+    return 1 if falls else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
