@@ -83,6 +83,7 @@ def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     with os.fdopen(fd, "wb") as fh:
         fh.write(buf.getvalue())
+    os.chmod(tmp, 0o644)                              # mkstemp makes 0600; give the usual mode
     os.replace(tmp, path)
 
 

@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import get_thread_id, prange
 
+from morphwalk.commands import lateral_speed_bound, yaw_rate_bounds
 from morphwalk.control.morphing import desired_zmp
 from morphwalk.dynamics import LipmStep, lipm_advance
 from morphwalk.engine.jit import njit, twin
@@ -60,6 +61,8 @@ EVENTS_PER_STEP = 4
 BUFFER_FULL = 1 << 30
 
 _desired_zmp = twin(desired_zmp)
+_yaw_rate_bounds = twin(yaw_rate_bounds)
+_lateral_speed_bound = twin(lateral_speed_bound)
 _lipm_advance = twin(lipm_advance)
 _moving_frame = twin(moving_frame_coordinates)
 _singular = twin(singular_radius_ratio)
@@ -163,8 +166,13 @@ def update_mode(s, p, ev, time_s: float) -> None:
 def limit_command(s, p, speed: float, curvature: float, yaw_rate: float, lateral: float) -> None:
     """Move the filtered command one step toward the targets (``CommandFilter.update``, spec-notes §6–§7):
     speed bound and acceleration; curvature rate, turn rate ``|κ v| <= ω_max`` and the geometric bound
-    ``|κ| max(|Δw|, l) <= 1 − margin``; yaw rate and lateral speed bounds and accelerations."""
-    s.filter_speed = _approach(s.filter_speed, _clip(speed, p.max_speed_m_s), p.dv)
+    ``|κ| max(|Δw|, l) <= 1 − margin``; the joint limits: the heading rate ``|κ v + yaw_rate| <= ω_max``
+    (:func:`~morphwalk.commands.yaw_rate_bounds`) and the lateral speed inside the ellipsoid of
+    :func:`~morphwalk.commands.lateral_speed_bound` (with the target speed, then the applied values),
+    each with its acceleration limit."""
+    vmax = p.max_speed_m_s
+    speed = _clip(speed, vmax)
+    s.filter_speed = _approach(s.filter_speed, speed, p.dv)
     kappa = _approach(s.filter_curvature, curvature, p.dk)
     v_abs = abs(s.filter_speed)
     if v_abs * abs(kappa) > p.max_turn_rate_rad_s:
@@ -174,8 +182,16 @@ def limit_command(s, p, speed: float, curvature: float, yaw_rate: float, lateral
     if abs(kappa) > kgeo:
         kappa = math.copysign(kgeo, kappa)
     s.filter_curvature = kappa
-    s.filter_yaw_rate = _approach(s.filter_yaw_rate, _clip(yaw_rate, p.max_yaw_rate_rad_s), p.dyaw)
-    s.filter_lateral = _approach(s.filter_lateral, _clip(lateral, p.max_lateral_speed_m_s), p.dlat)
+    ylo, yhi = _yaw_rate_bounds(kappa * s.filter_speed, p.max_turn_rate_rad_s, p.max_yaw_rate_rad_s)
+    yaw_rate = yhi if yaw_rate > yhi else (ylo if yaw_rate < ylo else yaw_rate)
+    yaw_now = _approach(s.filter_yaw_rate, yaw_rate, p.dyaw)
+    s.filter_yaw_rate = yhi if yaw_now > yhi else (ylo if yaw_now < ylo else yaw_now)
+    lat_max, turn_max = p.max_lateral_speed_m_s, p.max_turn_rate_rad_s
+    lmax = _lateral_speed_bound(speed, kappa * speed + yaw_rate, vmax, lat_max, turn_max)
+    lateral = lmax if lateral > lmax else (-lmax if lateral < -lmax else lateral)
+    lat_now = _approach(s.filter_lateral, lateral, p.dlat)
+    lmax = _lateral_speed_bound(s.filter_speed, kappa * s.filter_speed + s.filter_yaw_rate, vmax, lat_max, turn_max)
+    s.filter_lateral = lmax if lat_now > lmax else (-lmax if lat_now < -lmax else lat_now)
 
 
 @njit

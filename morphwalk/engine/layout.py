@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from morphwalk.dynamics import lipm_step_coefficients
+from morphwalk.feet.sidestep import lead_fraction
 from morphwalk.parameters import Parameters
 from morphwalk.results import CHANNELS, DOUBLE_SUPPORT, LEFT_SUPPORT, RIGHT_SUPPORT
 
@@ -81,7 +82,7 @@ STATE = np.dtype([
 ])
 
 PARAMS = np.dtype([(name, _F) for name in (
-    "dt", "zeta", "q_u", "q_w", "k", "dbar",
+    "dt", "zeta", "q_u", "q_w", "k", "dbar", "lateral_period_s", "sidestep_lead",
     "lipm_cosh", "lipm_sinh_over_zeta", "lipm_zeta_sinh", "lipm_zeta2",
     "mass_kg", "sole_length_m", "sole_width_m", "foot_distance_m", "max_lift_height_m", "contact_tolerance_m",
     "max_step_forward_m", "max_step_backward_m", "min_step_width_m", "max_step_width_m", "max_step_yaw_rad",
@@ -112,6 +113,9 @@ def parameter_record(parameters: Parameters, out: np.void | None = None) -> np.n
     rec = np.zeros(1, PARAMS)
     values = {
         "dt": dt, "zeta": zeta, "q_u": ctrl.q_u, "q_w": ctrl.q_w, "k": ctrl.k, "dbar": ctrl.dbar_m,
+        "lateral_period_s": ctrl.lateral_period_s,
+        "sidestep_lead": lead_fraction(foot_distance=robot.foot_distance_m, sole_width=robot.sole_width_m,
+                                       dbar=ctrl.dbar_m),
         "lipm_cosh": lipm.cosh, "lipm_sinh_over_zeta": lipm.sinh_over_zeta, "lipm_zeta_sinh": lipm.zeta_sinh,
         "lipm_zeta2": lipm.zeta2,
         "mass_kg": robot.mass_kg, "sole_length_m": robot.sole_length_m, "sole_width_m": robot.sole_width_m,

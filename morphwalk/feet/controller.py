@@ -55,6 +55,7 @@ from morphwalk.feet.landing import landing_target_on_side
 from morphwalk.feet.phase import inner_edge_offset, zmp_phase_coordinates, zmp_phase_of
 from morphwalk.feet.reach import limit_to_reach_of
 from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
+from morphwalk.feet.sidestep import sidestep_track
 from morphwalk.feet.swing import lift_height, swing_fraction
 from morphwalk.geometry.arc import arc_angle_and_offset
 from morphwalk.geometry.frames import moving_to_world, world_to_moving
@@ -64,6 +65,7 @@ from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sol
 INSIDE_TOLERANCE_M = 1e-9
 
 _regulator_zmp = twin(regulator_zmp)
+_sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
 _inner_edge_offset = twin(inner_edge_offset)
 _zmp_phase_coordinates = twin(zmp_phase_coordinates)
@@ -200,9 +202,14 @@ def reflex_foot(s, p, work, xi_x: float, xi_y: float) -> int:
 
 @njit
 def retarget(s, p, kick: int, support: int, delta_u: float, v_w: float) -> None:
-    """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42)."""
+    """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42); while
+    side-stepping the tracks lead by ``v_w λT`` and are ``l + |v_w| T/2`` apart (:mod:`.sidestep`)."""
     u_sp, w_sp = _regulator_zmp(delta_u, s.delta_w, s.v_u, v_w, s.kappa, p.zeta, p.q_u, p.q_w)
-    u_kf, w_kf = _landing_target(side_sign(kick), u_sp, w_sp, s.delta_w, s.kappa, p.foot_distance_m)
+    track_w, track_distance = s.delta_w, p.foot_distance_m
+    if s.applied_lateral:                      # side-stepping: the tracks lead by v_w λT, l + |v_w| T/2 apart
+        track_w, track_distance = _sidestep_track(s.delta_w, s.applied_lateral, track_distance, p.lateral_period_s,
+                                                  p.sidestep_lead)
+    u_kf, w_kf = _landing_target(side_sign(kick), u_sp, w_sp, track_w, s.kappa, track_distance)
     phi_kf, _ = _arc_angle_and_offset(u_kf, w_kf, s.delta_w, s.kappa)
     heading = s.frame_heading
     tx, ty = _moving_to_world(u_kf, w_kf, s.com_x, s.com_y, heading)

@@ -60,9 +60,10 @@ def test_plain_python_runs_the_same_code_with_the_same_results():
         "import morphwalk as mw\n"
         "from batch_cases import mixed_specs\n"
         "from golden import differences, load\n"
-        "s = mixed_specs()[15]\n"
+        "i = [s.label for s in mixed_specs()].index('reflex-recovers')\n"
+        "s = mixed_specs()[i]\n"
         "r = mw.Simulator(s.parameters, s.commands, s.path, s.pushes, s.initial_pose).run(8.0)\n"
-        "print(differences(load('cases')['15-reflex-recovers'], r))\n"
+        "print(differences(load('cases')[f'{{i:02d}}-reflex-recovers'], r))\n"
     ).format(tests=str(ROOT / "tests" / "batch"), golden=str(ROOT / "tests" / "golden"))
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(ROOT)}
     proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
