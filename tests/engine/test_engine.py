@@ -72,7 +72,7 @@ def test_a_python_callback_writes_the_command_before_each_step():
 
 
 def test_the_cache_goes_to_the_user_folder_when_the_package_is_read_only(monkeypatch, tmp_path):
-    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", "")          # unset for the test, restored afterwards
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     import numba
 
