@@ -11,6 +11,7 @@ from morphwalk.errors import (
     MissingExtraError,
     MorphwalkError,
     ParameterError,
+    ResourceError,
     ScenarioError,
 )
 from morphwalk.parameters import (
@@ -30,7 +31,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Command", "CommandError", "CommandFilter", "CommandLimits", "CommandSchedule", "ControllerParameters",
     "CurvatureProfilePath", "Event", "Footprint", "GeometryError", "MissingExtraError", "MorphwalkError",
-    "ParameterError", "Parameters", "PolylinePath", "Push", "RobotParameters", "ScenarioError",
+    "ParameterError", "Parameters", "PolylinePath", "Push", "ResourceError", "RobotParameters", "ScenarioError",
     "SimulationParameters", "SimulationResult", "Simulator", "__version__", "figure_eight", "random_pushes",
     "simulate", "slalom",
 ]

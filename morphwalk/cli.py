@@ -20,16 +20,14 @@ import datetime as _dt
 import importlib.util
 import json
 import math
-import os
 import signal
 import sys
 import threading
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
-from morphwalk import __version__
+from morphwalk import __version__, budget, progress
 from morphwalk.errors import MorphwalkError, require_extra
 from morphwalk.results import SimulationResult, atomic_write_text
 from morphwalk.rundir import DEFAULT_ROOT, RunDirectory, default_run_dir, run_summary
@@ -50,15 +48,14 @@ SUMMARY_ORDER = ("scenario", "description", "fell", "fall_time_s", "fall_reason"
                  "max_zmp_outside_support_m", "pushes",
                  "wall_time_s", "seed", "duration_s", "morphwalk_version", "source", "run_dir", "created", "files")
 
-#: Environment variable that forces the progress bar on when stderr is not a terminal.
-PROGRESS_ENV = "MORPHWALK_PROGRESS"
+PROGRESS_ENV = progress.PROGRESS_ENV
 
 
 # -- progress ------------------------------------------------------------------------------------
 
 
-class ProgressBar:
-    """A plain-text progress bar on a stream, redrawn in place with ``\\r``.
+class ProgressBar(progress.Progress):
+    """The progress bar of a run over its simulated time (:class:`morphwalk.progress.Progress`, tqdm).
 
     Nothing is drawn during the first ``delay_s`` seconds of wall time, so short runs stay silent.
 
@@ -70,45 +67,13 @@ class ProgressBar:
         delay_s: Wall time before the first draw [s].
     """
 
-    def __init__(self, label: str, total_s: float, stream: TextIO, *, enabled: bool, delay_s: float = 1.0) -> None:
-        self.label = label
-        self.total_s = total_s
-        self.stream = stream
-        self.enabled = enabled
-        self.delay_s = delay_s
-        self.start = time.perf_counter()
-        self.last_draw = -math.inf
-        self.drawn = False
-        self.fraction = 0.0
-
-    def __repr__(self) -> str:
-        return f"ProgressBar({self.label!r}, {self.fraction:.0%})"
+    def __init__(self, label: str, total_s: float, stream: TextIO, *, enabled: bool,
+                 delay_s: float = progress.DEFAULT_DELAY_S) -> None:
+        super().__init__(total_s, desc=label, unit="s sim", enabled=enabled, delay_s=delay_s, stream=stream)
 
     def __call__(self, fraction: float) -> None:
-        """Report the fraction done (0 to 1); redraws at most ten times a second."""
-        self.fraction = fraction
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        elapsed = now - self.start
-        if elapsed < self.delay_s or (now - self.last_draw < 0.1 and fraction < 1.0):
-            return
-        self.last_draw = now
-        width = 30
-        filled = min(width, round(fraction * width))
-        eta = elapsed * (1.0 - fraction) / fraction if fraction > 0 else math.inf
-        eta_text = f"eta {eta:4.0f} s" if math.isfinite(eta) else "eta    ? s"
-        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {fraction:4.0%} "
-                          f"{fraction * self.total_s:6.1f}/{self.total_s:.1f} s sim  {eta_text}")
-        self.stream.flush()
-        self.drawn = True
-
-    def close(self) -> None:
-        """End the line if anything was drawn."""
-        if self.drawn:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.drawn = False
+        """Report the fraction done (0 to 1)."""
+        self.set_fraction(fraction)
 
 
 # -- helpers -------------------------------------------------------------------------------------
@@ -136,11 +101,7 @@ def _warn(message: str) -> None:
 
 
 def _progress_enabled(args: argparse.Namespace) -> bool:
-    if getattr(args, "quiet", False):
-        return False
-    if getattr(args, "progress", False) or os.environ.get(PROGRESS_ENV, "") not in ("", "0"):
-        return True
-    return sys.stderr.isatty()
+    return progress.progress_enabled(quiet=getattr(args, "quiet", False), force=getattr(args, "progress", False))
 
 
 def _format_value(value: Any) -> str:
@@ -257,6 +218,14 @@ def _run(args: argparse.Namespace) -> int:
     outputs = scenario.outputs
     if args.body or args.physics:                 # fail before anything is written
         require_extra("mujoco", "mujoco")
+    estimate = budget.run_estimate(scenario.duration_s, scenario.parameters.simulation.dt_s,
+                                   scenario.log_decimation, what=f"run '{scenario.name}'")
+    if compare:                                   # the unpushed run is held beside the pushed one
+        estimate = dataclasses.replace(estimate, memory_bytes=2 * estimate.memory_bytes)
+    estimate.check()                              # before anything is allocated or written
+    if estimate.big:
+        progress.print_job_size(f"{estimate.describe()}; log {scenario.log_rate_hz:g} Hz",
+                                enabled=not args.quiet)
 
     with run_dir as staging:
         atomic_write_text(staging / "scenario.toml", scenario.to_toml(_scenario_header(scenario)))
@@ -269,7 +238,8 @@ def _run(args: argparse.Namespace) -> int:
         if interrupted and result.n >= 1:   # the resolved scenario reproduces the completed part:
             dt = scenario.parameters.simulation.dt_s   # the last sample is logged at the start of its step
             steps = round(float(result.time_s[-1]) / dt) + 1
-            done = dataclasses.replace(scenario, duration_s=steps * dt)
+            pinned = dataclasses.replace(outputs, log_rate_hz=scenario.log_rate_hz)   # the rate of the long run
+            done = dataclasses.replace(scenario, duration_s=steps * dt, outputs=pinned)
             header = (f"{_scenario_header(scenario)}\nThe run was interrupted: duration_s is the completed part "
                       f"of the requested {scenario.duration_s:g} s.")
             atomic_write_text(staging / "scenario.toml", done.to_toml(header))

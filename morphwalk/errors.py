@@ -40,6 +40,23 @@ class ScenarioError(MorphwalkError):
         super().__init__(f"{where}: {reason}")
 
 
+class ResourceError(MorphwalkError, MemoryError):
+    """A job would need more memory (or other resources) than the machine has.
+
+    Raised *before* anything is allocated (see :mod:`morphwalk.budget`); the message names the
+    estimate, what is available and the option that lowers the estimate.
+
+    Attributes:
+        estimate_bytes: What the job would allocate [B].
+        available_bytes: What the machine has available [B].
+    """
+
+    def __init__(self, message: str, *, estimate_bytes: int | None = None, available_bytes: int | None = None) -> None:
+        super().__init__(message)
+        self.estimate_bytes = estimate_bytes
+        self.available_bytes = available_bytes
+
+
 class MissingExtraError(MorphwalkError, ImportError):
     """An optional dependency is not installed; the message names the extra that provides it."""
 

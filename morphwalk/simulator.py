@@ -15,6 +15,7 @@ import time as _time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from morphwalk.budget import check_run
 from morphwalk.commands import Command, CommandFilter, CommandSchedule
 from morphwalk.control.morphing import desired_zmp
 from morphwalk.dynamics import lipm_advance, lipm_step_coefficients
@@ -425,6 +426,7 @@ class Simulator:
         if isinstance(duration_s, bool) or not isinstance(duration_s, (int, float)) \
                 or not math.isfinite(duration_s) or duration_s <= 0:
             raise ParameterError(f"duration_s = {duration_s!r} is out of range: must be a finite number > 0 s")
+        check_run(self.parameters, duration_s, log=log)           # before allocating the logs
         p = self.parameters
         dt = p.simulation.dt_s
         every = p.simulation.log_every
@@ -498,4 +500,5 @@ def simulate(duration_s: float, commands: CommandSchedule | Command | CommandSou
              parameters: Parameters | None = None, path: GivenPath | None = None,
              pushes: Sequence[Push] = (), initial_pose: tuple[float, float, float] | None = None) -> SimulationResult:
     """Build a :class:`Simulator` and run it: the one-call entry point."""
+    check_run(parameters if parameters is not None else Parameters(), duration_s)
     return Simulator(parameters, commands, path, pushes, initial_pose).run(duration_s)

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 from multiprocessing import get_context
 
+from morphwalk.budget import check_batch
 from morphwalk.errors import ParameterError
 
 from .engine import BatchEngine
@@ -131,6 +132,7 @@ class BatchSimulator:
             raise ParameterError(f"log_every = {log_every!r} must be a whole number >= 1 or None")
         if isinstance(monitor_every, bool) or not isinstance(monitor_every, int) or monitor_every < 0:
             raise ParameterError(f"monitor_every = {monitor_every!r} must be a whole number >= 0")
+        check_batch(len(self.specs), duration_s, self.dt_s, log_every)       # before allocating
         backend, workers = self._plan(round(duration_s / self.dt_s))
         wall0 = _time.perf_counter()
         if backend == "serial":

@@ -33,7 +33,8 @@ unless noted; unknown keys are errors)::
     every_s = 5.0                      # push_duration_s
 
     [initial_pose]                     # x_m, y_m, heading_rad
-    [outputs]                          # video, figures, speedup, fps, max_frames, compare_unpushed
+    [outputs]                          # video, figures, speedup, fps, max_frames, compare_unpushed,
+                                       # log_rate_hz
 
 Every mistake raises :class:`~morphwalk.errors.ScenarioError` with the file, the dotted key and
 the reason. :meth:`Scenario.to_toml` writes the *resolved* scenario: every parameter value, the
@@ -105,6 +106,9 @@ class Outputs:
         fps: Video frames per second.
         max_frames: Most frames in the video (longer runs play faster).
         compare_unpushed: Also run the scenario without pushes and draw the comparison figure.
+        log_rate_hz: Logged samples per simulated second [Hz], at most the control rate
+            ``1/simulation.dt_s``; the control rate over it is rounded to a whole decimation (log one
+            sample every that many control steps). ``None``: the default of :func:`default_log_rate_hz`.
     """
 
     video: bool = True
@@ -113,6 +117,42 @@ class Outputs:
     fps: int = 25
     max_frames: int = 1500
     compare_unpushed: bool = False
+    log_rate_hz: float | None = None
+
+
+#: Runs up to this long log every control step by default [s] (an hour at 1 kHz: 1.1 GB of logs).
+FULL_RATE_LOG_MAX_DURATION_S = 3600.0
+
+#: Default log rate of longer runs [Hz]: about 34 samples per swing of the default gait (0.34 s), the
+#: fastest motion the figures draw; a day of walking is then 8.6 M samples (2.6 GB in memory, or
+#: streamed to disk in chunks).
+LONG_RUN_LOG_RATE_HZ = 100.0
+
+
+def default_log_rate_hz(duration_s: float, dt_s: float) -> float:
+    """The log rate when ``outputs.log_rate_hz`` is not given [Hz].
+
+    Every control step (the control rate ``1/dt``) for runs up to :data:`FULL_RATE_LOG_MAX_DURATION_S`,
+    so today's figures, tests and the bit-exact reproduction of ``trajectory.csv`` are unchanged;
+    :data:`LONG_RUN_LOG_RATE_HZ` beyond (or the control rate if that is lower).
+    """
+    control_rate = 1.0 / dt_s
+    if duration_s <= FULL_RATE_LOG_MAX_DURATION_S:
+        return control_rate
+    return min(control_rate, LONG_RUN_LOG_RATE_HZ)
+
+
+def log_decimation(log_rate_hz: float, dt_s: float) -> int:
+    """Control steps per logged sample: ``round(control rate / log rate)``, at least 1.
+
+    Args:
+        log_rate_hz: Wanted log rate [Hz] (> 0, at most the control rate).
+        dt_s: Control period [s].
+
+    Returns:
+        The decimation factor; the logged rate is ``1 / (dt_s × factor)``.
+    """
+    return max(1, round(1.0 / (dt_s * log_rate_hz)))
 
 
 @dataclass(frozen=True)
@@ -162,8 +202,29 @@ class Scenario:
         Args:
             with_pushes: ``False`` leaves the pushes out (the unpushed comparison run).
         """
-        return Simulator(self.parameters, self.commands, self.build_path(),
+        return Simulator(self.run_parameters(), self.commands, self.build_path(),
                          self.pushes if with_pushes else (), self.resolved_initial_pose())
+
+    @property
+    def log_rate_hz(self) -> float:
+        """The log rate actually used [Hz]: the control rate over :attr:`log_decimation`."""
+        return 1.0 / (self.parameters.simulation.dt_s * self.log_decimation)
+
+    @property
+    def log_decimation(self) -> int:
+        """Control steps per logged sample (from ``outputs.log_rate_hz`` or its default)."""
+        sim = self.parameters.simulation
+        if self.outputs.log_rate_hz is None:
+            if sim.log_every != 1:                      # the parameter said it already
+                return sim.log_every
+            return log_decimation(default_log_rate_hz(self.duration_s, sim.dt_s), sim.dt_s)
+        return log_decimation(self.outputs.log_rate_hz, sim.dt_s)
+
+    def run_parameters(self) -> Parameters:
+        """The parameters a run uses: ``simulation.log_every`` set to :attr:`log_decimation`."""
+        if self.parameters.simulation.log_every == self.log_decimation:
+            return self.parameters
+        return self.parameters.with_overrides({"simulation.log_every": self.log_decimation})
 
     def resolved_initial_pose(self) -> tuple[float, float, float]:
         """The initial pose actually used: the given one, the path's start, or the origin."""
@@ -190,7 +251,7 @@ class Scenario:
         if self.path_spec is not None:
             out["path"] = dict(self.path_spec)
         out["pushes"] = [p.to_dict() for p in self.pushes]
-        out["outputs"] = dataclasses.asdict(self.outputs)
+        out["outputs"] = {**dataclasses.asdict(self.outputs), "log_rate_hz": self.log_rate_hz}
         if not out["pushes"]:
             del out["pushes"]
         return out
@@ -394,6 +455,7 @@ def parse_scenario(data: Mapping[str, Any], *, file: str | None = None, default_
     pushes = chk.pushes(data.get("pushes", []), data.get("pushes_random"), parameters, duration_s, seed)
     initial_pose = chk.pose(data["initial_pose"]) if "initial_pose" in data else None
     outputs = chk.outputs(data.get("outputs", {}))
+    chk.log_rate(outputs, parameters)
     return Scenario(name=name, description=description, duration_s=duration_s, seed=seed, parameters=parameters,
                     commands=commands, path_spec=path_spec, pushes=pushes, initial_pose=initial_pose,
                     outputs=outputs, source=file)
@@ -696,6 +758,21 @@ class _Checker:
         x, y, h = (self.number(table.get(k, 0.0), f"initial_pose.{k}") for k in _POSE_KEYS)
         return (x, y, h)
 
+    def log_rate(self, outputs: Outputs, parameters: Parameters) -> None:
+        """``outputs.log_rate_hz`` against the control rate and ``simulation.log_every``."""
+        rate = outputs.log_rate_hz
+        if rate is None:
+            return
+        sim = parameters.simulation
+        control_rate = 1.0 / sim.dt_s
+        if rate > control_rate * (1.0 + 1e-9):
+            raise self.fail("outputs.log_rate_hz", f"{rate:g} Hz is out of range: must be <= the control rate "
+                                                   f"1/simulation.dt_s = {control_rate:g} Hz")
+        if sim.log_every != 1 and log_decimation(rate, sim.dt_s) != sim.log_every:
+            raise self.fail("outputs.log_rate_hz",
+                            f"{rate:g} Hz logs every {log_decimation(rate, sim.dt_s)} control steps, but "
+                            f"parameters.simulation.log_every = {sim.log_every} says otherwise: set only one of them")
+
     def outputs(self, table: Any) -> Outputs:
         known = tuple(f.name for f in dataclasses.fields(Outputs))
         self.keys(table, "outputs", known)
@@ -706,7 +783,9 @@ class _Checker:
                 continue
             value, where = table[key], f"outputs.{key}"
             default = getattr(defaults, key)
-            if isinstance(default, bool):
+            if key == "log_rate_hz":
+                values[key] = self.number(value, where, lo=0.0, lo_open=True)
+            elif isinstance(default, bool):
                 values[key] = self.boolean(value, where)
             elif isinstance(default, int):
                 values[key] = self.integer(value, where, lo=1)

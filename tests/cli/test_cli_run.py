@@ -238,25 +238,28 @@ def test_overwrite_replaces_an_existing_run(tmp_path: Path, monkeypatch: pytest.
 
 
 def test_progress_bar_draws_in_place_after_its_delay() -> None:
-    """The bar is drawn with \\r after its delay, ends with a newline, and stays silent when disabled."""
+    """The bar (tqdm) is drawn with \\r after its delay with the simulated time and an ETA, ends with a
+    newline, and stays silent before its delay or when disabled."""
     import io
 
     stream = io.StringIO()
     bar = cli.ProgressBar("demo", 10.0, stream, enabled=True, delay_s=0.0)
     for fraction in (0.0, 0.5, 1.0):
-        bar.last_draw = -1e9
         bar(fraction)
     bar.close()
     text = stream.getvalue()
-    assert text.count("\r") == 3 and text.endswith("\n")
-    assert "100%" in text and "10.0/10.0 s sim" in text and "[" + "#" * 30 + "]" in text
+    assert text.count("\r") >= 2 and text.endswith("\n")
+    assert "demo" in text and "100%" in text and "10.0/10.0 s sim" in text
+    assert "<" in text.rsplit("\r", 1)[-1]                    # [elapsed<remaining]: the ETA
     quiet = io.StringIO()
     late = cli.ProgressBar("demo", 10.0, quiet, enabled=True, delay_s=60.0)
     late(0.5)
+    late.close()
     off = cli.ProgressBar("demo", 10.0, quiet, enabled=False, delay_s=0.0)
     off(0.5)
     off.close()
     assert quiet.getvalue() == ""
+    assert off.fraction == 0.5
 
 
 def test_progress_can_be_forced_and_quiet_silences_everything(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
