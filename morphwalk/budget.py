@@ -249,7 +249,7 @@ def check_memory(estimate_bytes: float, what: str, lower_with: str, available_by
     """
     from morphwalk.progress import format_bytes
 
-    if available_bytes is None and estimate_bytes <= ALWAYS_FITS_BYTES:
+    if available_bytes is None and estimate_bytes <= ALWAYS_FITS_BYTES and not os.environ.get(MEMORY_ENV):
         return
     available = available_memory_bytes() if available_bytes is None else available_bytes
     if available is None:

@@ -473,10 +473,12 @@ def _cmd_pushmap(args: argparse.Namespace) -> int:
 
     rest = list(args.options)
     if "--figure" not in rest and "-h" not in rest and "--help" not in rest:
-        folder = default_run_dir("pushmap", DEFAULT_ROOT)
-        rest += ["--figure", str(folder / "pushmap.png"), "--data", str(folder)]
-    pushmap_main(rest)
-    return EXIT_OK
+        given = [rest[i + 1] for i, a in enumerate(rest[:-1]) if a == "--data"]   # resume into a given folder
+        folder = Path(given[-1]) if given else default_run_dir("pushmap", DEFAULT_ROOT)
+        rest += ["--figure", str(folder / "pushmap.png")]
+        if not given:
+            rest += ["--data", str(folder)]
+    return pushmap_main(rest)
 
 
 def build_parser() -> argparse.ArgumentParser:

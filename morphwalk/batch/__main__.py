@@ -16,8 +16,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     if tool == "pushmap":
         from morphwalk.batch.pushmap import main as pushmap_main
 
-        pushmap_main(rest)
-        return
+        raise SystemExit(pushmap_main(rest))
     ap = argparse.ArgumentParser(prog="python -m morphwalk.batch sweep", description="Run a sweep TOML into a table.")
     ap.add_argument("sweep", help="the sweep TOML file")
     ap.add_argument("out", help="the table (.csv; .parquet beside it with pyarrow)")

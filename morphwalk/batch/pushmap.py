@@ -35,10 +35,11 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Sequence
+import zipfile
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -50,6 +51,9 @@ from morphwalk.results import atomic_write_text
 
 from .simulator import BatchSimulator
 from .spec import RobotSpec
+
+if TYPE_CHECKING:
+    from morphwalk.progress import Progress
 
 GAITS = ("standing", "stepping", "walking")
 
@@ -225,12 +229,91 @@ def _reference_times(gait: str, command: Command, parameters: Parameters, phases
     return times, heading
 
 
+#: Robots per chunk of a push map: each chunk is one :class:`BatchSimulator` call whose result (a
+#: boolean per cell) is written to disk before the next one starts, so memory stays flat whatever the
+#: map's size; a few thousand robots keep the cost of spawning the workers (about 1.5 s) small.
+DEFAULT_CHUNK_CELLS = 2048
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """The cells of a push map in a fixed flat order: gait, then direction, Δv, phase."""
+
+    gaits: tuple[str, ...]
+    shapes: tuple[tuple[int, int, int], ...]             # per gait (directions, Δv, phases)
+
+    @property
+    def offsets(self) -> np.ndarray:
+        return np.concatenate([[0], np.cumsum([d * v * p for d, v, p in self.shapes])])
+
+    @property
+    def cells(self) -> int:
+        return int(self.offsets[-1])
+
+    def cell(self, flat: int) -> tuple[int, int, int, int]:
+        """``(gait index, direction, Δv, phase)`` of a flat cell index."""
+        gi = int(np.searchsorted(self.offsets, flat, side="right") - 1)
+        di, vi, pi = np.unravel_index(flat - int(self.offsets[gi]), self.shapes[gi])
+        return gi, int(di), int(vi), int(pi)
+
+
+class _ChunkStore:
+    """Finished chunks of a push map on disk: ``grid.json`` (what the map is) and ``chunk-NNNNNN.npz``.
+
+    Each chunk file is written atomically (a temporary file renamed), so after Ctrl-C or a crash the
+    folder holds only whole chunks; a later call with the same folder and grid loads them instead of
+    running them again. A folder holding another grid is refused.
+    """
+
+    def __init__(self, folder: Path | None, grid: dict[str, Any]) -> None:
+        self.folder = folder
+        if folder is None:
+            return
+        folder.mkdir(parents=True, exist_ok=True)
+        manifest = folder / "grid.json"
+        text = json.dumps(grid, indent=1, sort_keys=True)
+        if manifest.exists():
+            try:
+                old = json.loads(manifest.read_text(encoding="utf-8"))
+            except ValueError:
+                old = None
+            if old != json.loads(text):
+                raise ParameterError(f"{folder} holds the chunks of another push map (its grid.json differs): "
+                                     f"use another folder (--data) or delete it")
+        else:
+            atomic_write_text(manifest, text + "\n")
+
+    def path(self, k: int) -> Path:
+        assert self.folder is not None
+        return self.folder / f"chunk-{k:06d}.npz"
+
+    def load(self, k: int, size: int) -> tuple[np.ndarray, int] | None:
+        """``(fell, robot-steps)`` of chunk ``k`` if it is on disk and whole, else ``None``."""
+        if self.folder is None or not self.path(k).exists():
+            return None
+        try:
+            with np.load(self.path(k)) as data:
+                fell, steps = data["fell"], int(data["robot_steps"])
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile):
+            return None
+        return (fell, steps) if fell.shape == (size,) else None
+
+    def save(self, k: int, fell: np.ndarray, robot_steps: int) -> None:
+        if self.folder is None:
+            return
+        tmp = self.folder / f".chunk-{k:06d}.tmp.npz"
+        np.savez(tmp, fell=fell, robot_steps=np.int64(robot_steps))
+        os.replace(tmp, self.path(k))
+
+
 def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature_1_m: float = 0.0,
              directions: int = 24, delta_v_m_s: Sequence[float] | None = None, phases: int = 4,
              push_duration_s: float = 0.1, after_s: float = 3.0, settle_s: float = SETTLE_S,
              parameters: Parameters | None = None, workers: int | None = None,
-             reflex: bool | None = None) -> PushMapResult:
-    """Survival of single pushes over direction × Δv × phase for each gait.
+             reflex: bool | None = None, chunk_size: int = DEFAULT_CHUNK_CELLS,
+             chunk_dir: str | Path | None = None, progress: bool | Progress = False,
+             on_chunk: Callable[[int, int], None] | None = None) -> PushMapResult:
+    """Survival of single pushes over direction × Δv × phase for each gait, run in chunks.
 
     Args:
         gaits: Among ``"standing"``, ``"stepping"`` (in place) and ``"walking"``.
@@ -245,10 +328,23 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
         workers: Worker processes (default: every core).
         reflex: Override ``simulation.stepping_reflex`` of ``parameters`` (``None``: as given; the
             stepping reflex is beyond the paper, see docs/spec-notes.md).
+        chunk_size: Robots per chunk (one :class:`BatchSimulator` call); memory grows with it, not
+            with the map.
+        chunk_dir: Folder for the finished chunks (``None``: kept in memory only). A call with the
+            same folder and grid resumes: chunks already there are loaded, not run.
+        progress: Draw a bar over the chunks on stderr (``True``), or report to this :class:`Progress`.
+        on_chunk: Called as ``on_chunk(k, n_chunks)`` after chunk ``k`` is done (and on disk).
 
     Returns:
-        The :class:`PushMapResult`.
+        The :class:`PushMapResult` (``meta`` has ``robots``, ``robot_steps``, ``chunks`` and
+        ``chunks_resumed``, the chunks loaded from ``chunk_dir``).
+
+    Raises:
+        ResourceError: A chunk would not fit in the available memory (lower ``chunk_size``).
     """
+    from morphwalk import budget
+    from morphwalk.progress import Progress as _Progress
+
     params = parameters if parameters is not None else Parameters()
     if reflex is not None:
         params = params.with_overrides({"simulation.stepping_reflex": bool(reflex)})
@@ -258,30 +354,75 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
         raise ParameterError("delta_v_m_s must be positive and increasing")
     if directions < 1 or phases < 1:
         raise ParameterError(f"directions = {directions} and phases = {phases} must be >= 1")
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+        raise ParameterError(f"chunk_size = {chunk_size!r} must be a whole number >= 1")
+    for g in gaits:
+        _gait_command(g, speed_m_s, curvature_1_m)          # an unknown gait fails before any run
     dirs = -math.pi + 2 * math.pi * np.arange(directions) / directions
     phase_grid = np.arange(phases) / phases
-    specs: list[RobotSpec] = []
-    index: list[tuple[str, int, int, int]] = []
+    grid = _Grid(tuple(gaits), tuple((directions, len(dvs), phases if g != "standing" else 1) for g in gaits))
+    dt = params.simulation.dt_s
+    period = params.controller.lateral_period_s / 2
+    end_guess = settle_s + 3 * period + 0.1 + after_s                # the largest push time, before running
+    estimate = budget.pushmap_estimate(grid.cells, end_guess, dt, chunk_size=chunk_size).check()
+
+    commands, times, headings = [], [], []
     end_s = 0.0
     for g in gaits:
         cmd = _gait_command(g, speed_m_s, curvature_1_m)
         ph = phase_grid if g != "standing" else phase_grid[:1]
-        times, headings = _reference_times(g, cmd, params, ph, settle_s)
-        end_s = max(end_s, max(times) + after_s)
-        for di, d in enumerate(dirs):
-            for vi, dv in enumerate(dvs):
-                for pi, (t, h) in enumerate(zip(times, headings, strict=True)):
-                    push = Push.from_velocity_change(t, float(dv), h + float(d), params.robot.mass_kg, push_duration_s)
-                    specs.append(RobotSpec(parameters=params, commands=cmd, pushes=[push]))
-                    index.append((g, di, vi, pi))
-    result = BatchSimulator(specs, workers=workers).run(end_s)
-    survived = {g: np.zeros((directions, len(dvs), phases if g != "standing" else 1), dtype=bool) for g in gaits}
-    for (g, di, vi, pi), fell in zip(index, result.fell, strict=True):
-        survived[g][di, vi, pi] = not fell
+        t, h = _reference_times(g, cmd, params, ph, settle_s)
+        commands.append(cmd)
+        times.append(t)
+        headings.append(h)
+        end_s = max(end_s, max(t) + after_s)
+    store = _ChunkStore(None if chunk_dir is None else Path(chunk_dir),
+                        {"gaits": list(gaits), "speed_m_s": speed_m_s, "curvature_1_m": curvature_1_m,
+                         "directions": directions, "delta_v_m_s": dvs.tolist(), "phases": phases,
+                         "push_duration_s": push_duration_s, "after_s": after_s, "settle_s": settle_s,
+                         "chunk_size": chunk_size, "parameters": params.to_dict()})
+
+    fell_flat = np.zeros(grid.cells, dtype=bool)
+    n_chunks = math.ceil(grid.cells / chunk_size)
+    robot_steps = 0
+    resumed = 0
+    wall = 0.0
+    bar = progress if isinstance(progress, _Progress) else _Progress(
+        n_chunks, desc="push map", unit="chunks", enabled=bool(progress))
+    if bool(progress) and estimate.big:
+        bar.write(f"{estimate.describe()}; {n_chunks} chunks of {chunk_size} robots")
+    with bar:
+        for k in range(n_chunks):
+            lo, hi = k * chunk_size, min(grid.cells, (k + 1) * chunk_size)
+            done = store.load(k, hi - lo)
+            if done is not None:
+                resumed += 1
+                fell, steps = done
+            else:
+                specs = []
+                for flat in range(lo, hi):
+                    gi, di, vi, pi = grid.cell(flat)
+                    push = Push.from_velocity_change(times[gi][pi], float(dvs[vi]), headings[gi][pi] + float(dirs[di]),
+                                                     params.robot.mass_kg, push_duration_s)
+                    specs.append(RobotSpec(parameters=params, commands=commands[gi], pushes=[push]))
+                result = BatchSimulator(specs, workers=workers).run(end_s)
+                fell, steps = result.fell, result.robot_steps
+                wall += result.wall_time_s
+                store.save(k, fell, steps)
+                del specs, result
+            fell_flat[lo:hi] = fell
+            robot_steps += steps
+            bar.update(1)
+            if on_chunk is not None:
+                on_chunk(k, n_chunks)
+    survived = {}
+    for gi, g in enumerate(gaits):
+        a, b = int(grid.offsets[gi]), int(grid.offsets[gi + 1])
+        survived[g] = ~fell_flat[a:b].reshape(grid.shapes[gi])
     b0, b1 = one_step_capture_bound(dirs, params, push_duration_s)
     return PushMapResult(tuple(gaits), dirs, dvs, phase_grid, survived, speed_m_s, curvature_1_m, push_duration_s,
-                         b0, b1, result.wall_time_s, {"robots": len(specs), "robot_steps": result.robot_steps},
-                         params)
+                         b0, b1, wall, {"robots": grid.cells, "robot_steps": robot_steps, "chunks": n_chunks,
+                                        "chunks_resumed": resumed}, params)
 
 
 def _polar_panels(result: PushMapResult) -> tuple[Any, Any, np.ndarray, np.ndarray, np.ndarray,
@@ -343,9 +484,16 @@ def reflex_comparison_figure(paper: PushMapResult, reflex: PushMapResult, path: 
                           f"direction (0° = forward, 90° = left); {len(paper.phases)} phases per step")
 
 
-def main(argv: Sequence[str] | None = None) -> None:
-    """``python -m morphwalk.batch pushmap``: compute the push map, print the summary, draw the figure."""
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m morphwalk.batch pushmap``: compute the push map, print the summary, draw the figure.
+
+    With ``--data DIR`` the finished chunks are kept in ``DIR/chunks/``: after Ctrl-C the same
+    command resumes where it stopped. Returns the exit code (0, or 130 when interrupted).
+    """
     import argparse
+    import sys
+
+    from morphwalk.progress import progress_enabled
 
     ap = argparse.ArgumentParser(description="Push survival map (direction × Δv × phase) for three gaits.")
     ap.add_argument("--speed", type=float, default=0.15, help="walking speed [m/s]")
@@ -353,32 +501,61 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--directions", type=int, default=24)
     ap.add_argument("--phases", type=int, default=4)
     ap.add_argument("--dv-step", type=float, default=0.05, help="Δv grid step [m/s] (up to 1 m/s)")
+    ap.add_argument("--gaits", default=",".join(GAITS), help=f"comma-separated, among {','.join(GAITS)}")
     ap.add_argument("--figure", type=Path, default=Path("docs/images/pushmap.png"))
-    ap.add_argument("--data", type=Path, default=None, help="also save() the result into this directory")
+    ap.add_argument("--data", type=Path, default=None,
+                    help="also save() the result into this directory; its chunks/ folder keeps the finished "
+                         "chunks, so the same command resumes after Ctrl-C")
+    ap.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_CELLS,
+                    help=f"robots per chunk (memory grows with it; default {DEFAULT_CHUNK_CELLS})")
+    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
     ap.add_argument("--compare-reflex", action="store_true",
                     help="run the map without and with simulation.stepping_reflex; --figure gets the comparison")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar and no job size")
+    ap.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     args = ap.parse_args(argv)
+    if not args.dv_step > 0:
+        raise ParameterError(f"--dv-step = {args.dv_step} must be > 0")
     dvs = np.round(np.arange(args.dv_step, 1.0 + 1e-9, args.dv_step), 4)
-    if args.compare_reflex:
-        runs = [push_map(speed_m_s=args.speed, curvature_1_m=args.curvature, directions=args.directions,
-                         phases=args.phases, delta_v_m_s=dvs, reflex=flag) for flag in (False, True)]
-        for name, res in zip(("paper", "reflex"), runs, strict=True):
-            print(f"# {name}: {res.meta['robots']} robots in {res.wall_time_s:.1f} s")
-            for g, s in res.summary().items():
-                per = " ".join(f"{d}:{v:.2f}" for d, v in s["per_direction_m_s"].items())
-                mean = " ".join(f"{d}:{v:.3f}" for d, v in s["phase_mean_m_s"].items())
-                print(f"{name} {g}: every direction {s['every_direction_m_s']:.2f} m/s; survived "
-                      f"{100 * s['survived_fraction']:.1f} % of the grid; every phase [deg:m/s] {per}; "
-                      f"mean over phases {mean}")
-            if args.data is not None:
-                res.save(args.data / name, figure=False)
-        args.figure.parent.mkdir(parents=True, exist_ok=True)
-        reflex_comparison_figure(runs[0], runs[1], args.figure)
-        print(f"wrote {args.figure}")
-        return
-    res = push_map(speed_m_s=args.speed, curvature_1_m=args.curvature, directions=args.directions,
-                   phases=args.phases, delta_v_m_s=dvs)
-    print(f"# {res.meta['robots']} robots, {res.meta['robot_steps']:,} robot-steps in {res.wall_time_s:.1f} s")
+    gaits = tuple(g.strip() for g in args.gaits.split(",") if g.strip())
+    show = progress_enabled(quiet=args.quiet, force=args.progress)
+
+    def one_map(name: str, reflex: bool | None, folder: Path | None) -> PushMapResult:
+        chunks = None if folder is None else folder / "chunks"
+        if show and args.compare_reflex:
+            print(f"# {name}", file=sys.stderr)
+        return push_map(gaits=gaits, speed_m_s=args.speed, curvature_1_m=args.curvature,
+                        directions=args.directions, phases=args.phases, delta_v_m_s=dvs, reflex=reflex,
+                        workers=args.workers, chunk_size=args.chunk_size, chunk_dir=chunks, progress=show)
+
+    try:
+        if args.compare_reflex:
+            runs = [one_map(name, flag, None if args.data is None else args.data / name)
+                    for name, flag in (("paper", False), ("reflex", True))]
+            for name, res in zip(("paper", "reflex"), runs, strict=True):
+                print(f"# {name}: {res.meta['robots']} robots in {res.wall_time_s:.1f} s")
+                for g, s in res.summary().items():
+                    per = " ".join(f"{d}:{v:.2f}" for d, v in s["per_direction_m_s"].items())
+                    mean = " ".join(f"{d}:{v:.3f}" for d, v in s["phase_mean_m_s"].items())
+                    print(f"{name} {g}: every direction {s['every_direction_m_s']:.2f} m/s; survived "
+                          f"{100 * s['survived_fraction']:.1f} % of the grid; every phase [deg:m/s] {per}; "
+                          f"mean over phases {mean}")
+                if args.data is not None:
+                    res.save(args.data / name, figure=False)
+            args.figure.parent.mkdir(parents=True, exist_ok=True)
+            reflex_comparison_figure(runs[0], runs[1], args.figure)
+            print(f"wrote {args.figure}")
+            return 0
+        res = one_map("push map", None, args.data)
+    except KeyboardInterrupt:
+        where = (f"the finished chunks are kept in {args.data}/: run the same command again to resume"
+                 if args.data is not None else "nothing was kept (give --data DIR to keep the finished chunks)")
+        print(f"interrupted: {where}", file=sys.stderr)
+        return 130
+    resumed = f", {res.meta['chunks_resumed']} of {res.meta['chunks']} chunks resumed" if res.meta["chunks_resumed"] \
+        else ""
+    print(f"# {res.meta['robots']} robots, {res.meta['robot_steps']:,} robot-steps in {res.wall_time_s:.1f} s"
+          f"{resumed}")
     for g, s in res.summary().items():
         per = " ".join(f"{d}:{v:.2f}" for d, v in s["per_direction_m_s"].items())
         print(f"{g}: survived in every direction and phase up to {s['every_direction_m_s']:.2f} m/s; per direction "
@@ -390,4 +567,4 @@ def main(argv: Sequence[str] | None = None) -> None:
     if args.data is not None:
         res.save(args.data, figure=False)
     print(f"wrote {args.figure}")
-
+    return 0

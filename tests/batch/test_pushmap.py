@@ -100,3 +100,72 @@ def test_the_reflex_enlarges_the_walking_map():
     assert not paper[back, 1, 0] and not paper[right, 0, 0]
     assert paper.sum() == paper.size - 2
     assert reflex.all()
+
+
+# -- chunks: bounded memory, interruption and resumption ------------------------------------------
+
+#: Standing and stepping in place, 3 directions, Δv 0.1 and 1.2 m/s, 2 phases: 3×2×1 + 3×2×2 = 18 robots.
+CHUNKED = {"gaits": ("standing", "stepping"), "directions": 3, "delta_v_m_s": [0.1, 1.2], "phases": 2,
+           "settle_s": 0.6, "after_s": 0.8, "workers": 1}
+
+
+@functools.cache
+def chunked_reference() -> PushMapResult:
+    return push_map(**CHUNKED)                               # one chunk (2048 ≥ 18 robots), nothing on disk
+
+
+def test_chunked_map_equals_the_one_chunk_map():
+    """Chunks of 5 robots (4 chunks) give the same map as one chunk: robots are independent."""
+    ref = chunked_reference()
+    res = push_map(chunk_size=5, **CHUNKED)
+    assert res.meta["chunks"] == 4 and ref.meta["chunks"] == 1
+    assert res.meta["robots"] == ref.meta["robots"] == 18
+    for g in CHUNKED["gaits"]:
+        assert np.array_equal(res.survived[g], ref.survived[g])
+    assert res.meta["robot_steps"] == ref.meta["robot_steps"]
+    assert ref.survived["standing"][:, 0, 0].all() and not ref.survived["standing"][:, 1, 0].any()
+
+
+def test_an_interrupted_map_resumes_to_the_uninterrupted_result(tmp_path):
+    """Ctrl-C (a KeyboardInterrupt from the chunk callback) after chunk 2 keeps chunks 0–1 on disk; the same
+    call again loads them, runs chunks 2–3 only, and gives the map of an uninterrupted run."""
+    folder = tmp_path / "chunks"
+    ran: list[int] = []
+
+    def interrupt_after_chunk_1(k: int, n: int) -> None:
+        ran.append(k)
+        if k == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        push_map(chunk_size=5, chunk_dir=folder, on_chunk=interrupt_after_chunk_1, **CHUNKED)
+    assert ran == [0, 1]
+    assert sorted(p.name for p in folder.iterdir()) == ["chunk-000000.npz", "chunk-000001.npz", "grid.json"]
+    res = push_map(chunk_size=5, chunk_dir=folder, **CHUNKED)
+    assert res.meta["chunks_resumed"] == 2 and res.meta["chunks"] == 4
+    ref = chunked_reference()
+    for g in CHUNKED["gaits"]:
+        assert np.array_equal(res.survived[g], ref.survived[g])
+    assert res.meta["robot_steps"] == ref.meta["robot_steps"]
+    again = push_map(chunk_size=5, chunk_dir=folder, **CHUNKED)          # all four on disk: nothing runs
+    assert again.meta["chunks_resumed"] == 4 and again.wall_time_s == 0.0
+
+
+def test_a_torn_chunk_is_run_again_and_another_grid_is_refused(tmp_path):
+    """A chunk file that is not a whole chunk is ignored (run again); a folder of another grid is an error."""
+    folder = tmp_path / "chunks"
+    first = push_map(chunk_size=9, chunk_dir=folder, **CHUNKED)
+    (folder / "chunk-000001.npz").write_bytes(b"PK\x03\x04 torn")
+    res = push_map(chunk_size=9, chunk_dir=folder, **CHUNKED)
+    assert res.meta["chunks_resumed"] == 1
+    for g in CHUNKED["gaits"]:
+        assert np.array_equal(res.survived[g], first.survived[g])
+    with pytest.raises(mw.ParameterError, match="chunks of another push map"):
+        push_map(chunk_size=9, chunk_dir=folder, **{**CHUNKED, "phases": 3})
+
+
+def test_a_map_too_large_for_the_memory_is_refused_before_running(monkeypatch):
+    """The estimate is checked before any robot runs: a ResourceError naming --chunk-size."""
+    monkeypatch.setenv("MORPHWALK_MEMORY_LIMIT", "1000000")            # 1 MB available
+    with pytest.raises(mw.ResourceError, match="--chunk-size"):
+        push_map(chunk_size=4096, **{**CHUNKED, "directions": 400})
