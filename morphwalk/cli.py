@@ -462,8 +462,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from morphwalk.batch.sweep import run_sweep
 
     out = args.out or str(Path(DEFAULT_ROOT) / f"{Path(args.sweep).stem}-sweep.csv")
-    result = run_sweep(args.sweep, out, scheduler=args.scheduler, workers=args.workers)
-    print(result)
+    try:
+        result = run_sweep(args.sweep, out, scheduler=args.scheduler, workers=args.workers,
+                           progress=_progress_enabled(args))
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished rows are kept in {Path(out).with_suffix('.csv')}: run the same command "
+              "again to continue", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if not args.quiet:
+        print(result)
     return EXIT_OK
 
 
@@ -557,6 +564,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--out", metavar="TABLE", help="the table (.csv; Parquet beside it with pyarrow)")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://host:8786 (extra [dask])")
     sweep.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar, no size and no summary line")
+    sweep.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     sweep.set_defaults(func=_cmd_sweep)
 
     pushmap = sub.add_parser("pushmap", add_help=False, help="push-recovery map: survival over direction × Δv × phase",

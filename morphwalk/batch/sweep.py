@@ -349,8 +349,20 @@ def _chunks(items: list[Any], size: int) -> Iterable[list[Any]]:
         yield items[lo: lo + size]
 
 
+def sweep_estimate(spec: SweepSpec, runs: int, workers: int) -> Any:
+    """The :class:`morphwalk.budget.Estimate` of ``runs`` runs of ``spec`` (the smallest swept control period)."""
+    from morphwalk import budget
+
+    dt = _base(spec)[0].simulation.dt_s
+    swept = [float(p["simulation.dt_s"]) for p in spec.points if "simulation.dt_s" in p]
+    dt = min([dt, *swept])
+    chunk = 8 if spec.full_metrics else spec.chunk_runs
+    return budget.sweep_estimate(runs, spec.duration_s, dt, chunk_runs=chunk, workers=workers,
+                                 full_metrics=spec.full_metrics)
+
+
 def run_sweep(path_or_spec: str | Path | Mapping[str, Any] | SweepSpec, out_path: str | Path, *,
-              scheduler: str | None = None, workers: int | None = None) -> SweepResult:
+              scheduler: str | None = None, workers: int | None = None, progress: bool = False) -> SweepResult:
     """Run a sweep into a tidy table, resuming from what ``out_path`` already holds.
 
     Args:
@@ -360,10 +372,16 @@ def run_sweep(path_or_spec: str | Path | Mapping[str, Any] | SweepSpec, out_path
         scheduler: ``None`` runs here (spawned processes); ``"tcp://host:8786"`` sends the chunks to
             that Dask scheduler (needs ``pip install "dask[distributed]"``).
         workers: Local worker processes (default: every core). Ignored with a scheduler.
+        progress: Print the size of a big sweep and draw a bar over its runs on stderr.
 
     Returns:
         The :class:`SweepResult`.
+
+    Raises:
+        ResourceError: The runs in memory at once would not fit (checked before any run starts).
     """
+    from morphwalk.progress import Progress
+
     spec = load_sweep(path_or_spec)
     out = Path(out_path)
     csv_path = out.with_suffix(".csv")
@@ -380,12 +398,16 @@ def run_sweep(path_or_spec: str | Path | Mapping[str, Any] | SweepSpec, out_path
             writer.writerow([r[c] for c in columns])
     os.replace(tmp, csv_path)
     todo = [t for t in spec.tasks() if t[0] not in done]
+    estimate = sweep_estimate(spec, len(todo), 1 if scheduler else (workers or available_cores())).check()
     chunk = max(1, min(spec.chunk_runs, math.ceil(len(todo) / max(1, (workers or available_cores())))))
     if spec.full_metrics:
         chunk = min(chunk, 8)
     wall0 = time.perf_counter()
     ran = 0
-    with open(csv_path, "a", newline="", encoding="utf-8") as fh:
+    bar = Progress(len(todo), desc=spec.name, unit="runs", enabled=progress)
+    if progress and todo and estimate.big:
+        bar.write(f"{estimate.describe()}; {len(done)} of {spec.n_runs} runs already in {csv_path}")
+    with bar, open(csv_path, "a", newline="", encoding="utf-8") as fh:
         writer = csv.writer(fh)
 
         def write(rows: list[dict[str, Any]]) -> None:
@@ -395,6 +417,7 @@ def run_sweep(path_or_spec: str | Path | Mapping[str, Any] | SweepSpec, out_path
             fh.flush()
             os.fsync(fh.fileno())
             ran += len(rows)
+            bar.update(len(rows))
 
         if todo:
             groups = list(_chunks(todo, chunk))

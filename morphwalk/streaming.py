@@ -1,0 +1,351 @@
+"""Logs streamed to disk in chunks, so a run's memory does not grow with its duration.
+
+A long run hands its logs over in chunks (``{channel: rows}``, the channels of
+:data:`morphwalk.results.CHANNELS`, each an array of the chunk's rows); a *sink* takes them:
+
+- :class:`TrajectoryWriter`: ``trajectory.csv`` (appended chunk by chunk, byte for byte what
+  :meth:`SimulationResult.to_csv_text` writes for the same samples) or ``trajectory.parquet`` (one
+  row group per chunk; the ``[data]`` extra). The file is written under a temporary name and renamed
+  when it is closed, so it appears whole; after Ctrl-C (``KeyboardInterrupt``) it is closed with the
+  completed chunks, as the run directory promises; after any other error the temporary file is
+  removed.
+- :class:`EveryNth` and :class:`MinMaxBuckets`: reducers that keep a figure-sized summary in memory
+  (every n-th sample, or the min and max of each bucket of n samples), so a day-long run's figures
+  can be drawn (:func:`reduced_result`, :func:`figure_decimation`).
+- :class:`StreamingLog`: all of them behind one callable sink.
+
+Example:
+    >>> with TrajectoryWriter("out/trajectory.csv") as writer:   # doctest: +SKIP
+    ...     for chunk in chunks:
+    ...         writer(chunk)
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import tempfile
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+
+from morphwalk.errors import ParameterError, require_extra
+from morphwalk.results import _DTYPES, CHANNELS, SimulationResult, _csv_columns
+
+Chunk = Mapping[str, np.ndarray]
+#: A sink: called with every chunk of logged rows.
+Sink = Callable[[Chunk], None]
+
+FORMATS = ("csv", "parquet")
+
+#: Most samples a figure draws per curve; longer logs are decimated to this (a 10 cm wide figure at
+#: 300 dpi has about 1,200 pixel columns, so this is far below visible).
+FIGURE_MAX_SAMPLES = 200_000
+
+
+def csv_columns() -> list[str]:
+    """The trajectory columns, in the order of ``trajectory.csv``."""
+    cols: list[str] = []
+    for name, ncols in CHANNELS.items():
+        cols += _csv_columns(name, ncols)
+    return cols
+
+
+def chunk_rows(chunk: Chunk) -> int:
+    """Rows of a chunk; every channel of :data:`CHANNELS` must be there with the same number of rows."""
+    missing = [name for name in CHANNELS if name not in chunk]
+    if missing:
+        raise ParameterError(f"a log chunk lacks the channels {', '.join(missing)}")
+    rows = {name: len(chunk[name]) for name in CHANNELS}
+    if len(set(rows.values())) != 1:
+        raise ParameterError(f"the channels of a log chunk have different row counts: {rows}")
+    return next(iter(rows.values()))
+
+
+def chunk_table(chunk: Chunk) -> np.ndarray:
+    """A chunk as an ``(rows, columns)`` float array, columns as :func:`csv_columns`."""
+    n = chunk_rows(chunk)
+    parts = [np.asarray(chunk[name], dtype=float).reshape(n, ncols) for name, ncols in CHANNELS.items()]
+    return np.hstack(parts)
+
+
+def result_chunks(result: SimulationResult, rows: int) -> list[dict[str, np.ndarray]]:
+    """An in-memory result cut into chunks of ``rows`` samples (as a streaming run would hand them over)."""
+    return [{name: getattr(result, name)[lo: lo + rows] for name in CHANNELS} for lo in range(0, result.n, rows)]
+
+
+class TrajectoryWriter:
+    """Writes chunks of logged rows to ``trajectory.csv`` or ``trajectory.parquet``, atomically.
+
+    Args:
+        path: The final file; its suffix (``.csv`` or ``.parquet``) picks the format unless given.
+        fmt: ``"csv"`` or ``"parquet"`` (``None``: from the suffix).
+
+    Attributes:
+        rows: Rows written so far.
+        chunks: Chunks written so far.
+    """
+
+    def __init__(self, path: str | Path, fmt: str | None = None) -> None:
+        self.path = Path(path)
+        self.fmt = fmt or self.path.suffix.lstrip(".").lower()
+        if self.fmt not in FORMATS:
+            raise ParameterError(f"trajectory format {self.fmt!r} is not known; choose one of {', '.join(FORMATS)}")
+        self.rows = 0
+        self.chunks = 0
+        self.closed = False
+        self._columns = csv_columns()
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
+        self._tmp = Path(tmp)
+        self._pq: Any = None
+        self._pa: Any = None
+        if self.fmt == "csv":
+            self._fh: Any = os.fdopen(fd, "w", encoding="utf-8", newline="\n")
+            self._fh.write(",".join(self._columns) + "\n")
+        else:
+            os.close(fd)
+            self._pa = require_extra("pyarrow", "data")
+            self._pq = require_extra("pyarrow.parquet", "data")
+            schema = self._pa.schema([(c, self._pa.float64()) for c in self._columns])
+            self._fh = self._pq.ParquetWriter(str(self._tmp), schema)
+
+    def __repr__(self) -> str:
+        return f"TrajectoryWriter({str(self.path)!r}, {self.fmt}, {self.rows} rows in {self.chunks} chunks)"
+
+    def __enter__(self) -> TrajectoryWriter:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if exc_type is None or issubclass(exc_type, KeyboardInterrupt):
+            self.close()                     # interrupted: keep the completed chunks
+        else:
+            self.discard()
+
+    def __call__(self, chunk: Chunk) -> None:
+        """Append a chunk (the sink interface)."""
+        self.write(chunk)
+
+    def write(self, chunk: Chunk) -> None:
+        """Append a chunk of rows (every channel of :data:`CHANNELS`)."""
+        if self.closed:
+            raise ParameterError(f"{self.path}: the trajectory writer is closed")
+        table = chunk_table(chunk)
+        if len(table) == 0:
+            return
+        if self.fmt == "csv":
+            buf = io.StringIO()
+            np.savetxt(buf, table, delimiter=",", fmt="%.17g")
+            self._fh.write(buf.getvalue())
+            self._fh.flush()
+        else:
+            arrays = [self._pa.array(table[:, j]) for j in range(table.shape[1])]
+            self._fh.write_table(self._pa.Table.from_arrays(arrays, names=self._columns))
+        self.rows += len(table)
+        self.chunks += 1
+
+    def close(self) -> Path:
+        """Finish the file and rename it into place; returns its path."""
+        if self.closed:
+            return self.path
+        self.closed = True
+        self._fh.close()
+        if self.fmt == "csv":
+            with open(self._tmp, "rb") as fh:
+                os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self._tmp, 0o666 & ~umask)
+        os.replace(self._tmp, self.path)
+        return self.path
+
+    def discard(self) -> None:
+        """Stop without writing the file (the temporary file is removed)."""
+        if not self.closed:
+            self.closed = True
+            try:
+                self._fh.close()
+            finally:
+                self._tmp.unlink(missing_ok=True)
+
+
+def read_trajectory(path: str | Path) -> dict[str, np.ndarray]:
+    """Read ``trajectory.csv`` or ``trajectory.parquet`` back into ``{channel: array}`` (all samples).
+
+    Args:
+        path: The file.
+
+    Returns:
+        Per channel of :data:`CHANNELS`, its rows with the channel's dtype (as in :class:`SimulationResult`).
+    """
+    path = Path(path)
+    if path.suffix == ".parquet":
+        pq = require_extra("pyarrow.parquet", "data")
+        table = pq.read_table(path)
+        columns = table.column_names
+        data = np.column_stack([table.column(c).to_numpy() for c in columns]) if table.num_rows else \
+            np.zeros((0, len(columns)))
+    else:
+        with open(path, encoding="utf-8") as fh:
+            columns = fh.readline().strip().split(",")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        if data.size == 0:
+            data = np.zeros((0, len(columns)))
+    if columns != csv_columns():
+        raise ParameterError(f"{path}: not a morphwalk trajectory (its columns differ from trajectory.csv's)")
+    out: dict[str, np.ndarray] = {}
+    col = 0
+    for name, ncols in CHANNELS.items():
+        block = data[:, col: col + ncols]
+        out[name] = (block[:, 0] if ncols == 1 else block).astype(_DTYPES.get(name, float))
+        col += ncols
+    return out
+
+
+# -- reducers for figures -------------------------------------------------------------------------
+
+
+def figure_decimation(samples: int, max_samples: int = FIGURE_MAX_SAMPLES) -> int:
+    """Keep every this many samples so that ``samples`` become at most ``max_samples``."""
+    return max(1, -(-int(samples) // int(max_samples)))
+
+
+class EveryNth:
+    """Keeps every ``every``-th row over all chunks (row 0, every, 2·every, … of the whole log).
+
+    Memory: ``total rows / every`` rows. The kept rows are exactly ``log[::every]`` of the whole log,
+    whatever the chunk boundaries.
+    """
+
+    def __init__(self, every: int) -> None:
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ParameterError(f"every = {every!r} must be a whole number >= 1")
+        self.every = every
+        self.seen = 0
+        self._parts: dict[str, list[np.ndarray]] = {name: [] for name in CHANNELS}
+
+    def __call__(self, chunk: Chunk) -> None:
+        """Take a chunk (the sink interface)."""
+        n = chunk_rows(chunk)
+        first = (-self.seen) % self.every               # index in this chunk of the next kept row
+        for name in CHANNELS:
+            self._parts[name].append(np.array(chunk[name][first::self.every]))
+        self.seen += n
+
+    def result(self) -> dict[str, np.ndarray]:
+        """The kept rows per channel."""
+        out = {}
+        for name, ncols in CHANNELS.items():
+            parts = self._parts[name]
+            empty = np.zeros((0,) if ncols == 1 else (0, ncols), dtype=_DTYPES.get(name, float))
+            out[name] = np.concatenate(parts) if parts else empty
+        return out
+
+
+class MinMaxBuckets:
+    """The minimum and maximum of every column over each bucket of ``bucket`` consecutive rows.
+
+    A figure drawing ``fill_between(time, low, high)`` then shows every excursion of a long log, which
+    keeping every n-th sample may miss. Buckets run across chunk boundaries; the last, shorter bucket
+    is included by :meth:`result`. NaN samples (an undefined ZMP phase) are skipped; a bucket of NaN
+    only stays NaN.
+    """
+
+    def __init__(self, bucket: int) -> None:
+        if isinstance(bucket, bool) or not isinstance(bucket, int) or bucket < 1:
+            raise ParameterError(f"bucket = {bucket!r} must be a whole number >= 1")
+        self.bucket = bucket
+        self._carry: np.ndarray | None = None
+        self._low: list[np.ndarray] = []
+        self._high: list[np.ndarray] = []
+
+    def __call__(self, chunk: Chunk) -> None:
+        """Take a chunk (the sink interface)."""
+        table = chunk_table(chunk)
+        if self._carry is not None:
+            table = np.vstack([self._carry, table])
+        whole = len(table) // self.bucket * self.bucket
+        if whole:
+            blocks = table[:whole].reshape(-1, self.bucket, table.shape[1])
+            self._low.append(np.fmin.reduce(blocks, axis=1))      # NaN (an undefined phase) is skipped
+            self._high.append(np.fmax.reduce(blocks, axis=1))
+        self._carry = table[whole:] if whole < len(table) else None
+
+    def result(self) -> tuple[np.ndarray, np.ndarray, list[str]]:
+        """``(low, high, columns)``: per bucket the column minima and maxima ``(buckets, columns)``.
+
+        ``low[:, 0]`` (the ``time_s`` column) is each bucket's start time.
+        """
+        low, high = list(self._low), list(self._high)
+        if self._carry is not None and len(self._carry):
+            low.append(np.fmin.reduce(self._carry, axis=0, keepdims=True))
+            high.append(np.fmax.reduce(self._carry, axis=0, keepdims=True))
+        ncols = len(csv_columns())
+        return (np.vstack(low) if low else np.zeros((0, ncols)), np.vstack(high) if high else np.zeros((0, ncols)),
+                csv_columns())
+
+
+def reduced_result(parameters: Any, logs: Mapping[str, np.ndarray], template: SimulationResult | None = None
+                   ) -> SimulationResult:
+    """A :class:`SimulationResult` holding reduced logs (e.g. :meth:`EveryNth.result`), for the figures.
+
+    Args:
+        parameters: The run's parameters.
+        logs: Per channel, the kept rows.
+        template: A result whose events, footprints, fall and path are copied (its logs are not).
+
+    Returns:
+        The result; its metrics that integrate over samples use the reduced sample spacing.
+    """
+    n = chunk_rows(logs)
+    res = SimulationResult(parameters, 0)
+    for name in CHANNELS:
+        setattr(res, name, np.asarray(logs[name]).astype(_DTYPES.get(name, float)))
+    res.n = res._capacity = n
+    if template is not None:
+        for attr in ("events", "footprints", "fell", "fall_time_s", "fall_reason", "interrupted", "wall_time_s",
+                     "simulated_s", "path_points"):
+            setattr(res, attr, getattr(template, attr))
+    return res
+
+
+class StreamingLog:
+    """One sink for a streamed run: trajectory files plus a figure-sized :class:`EveryNth` summary.
+
+    Args:
+        directory: The run (staging) directory.
+        formats: Which of ``trajectory.csv`` / ``trajectory.parquet`` to write.
+        figure_every: Keep every this many samples in memory for the figures (``None``: none).
+
+    Use as a context manager: leaving it closes the files (after Ctrl-C too, keeping the completed
+    chunks); an error discards them.
+    """
+
+    def __init__(self, directory: str | Path, formats: Sequence[str] = ("csv",), figure_every: int | None = None
+                 ) -> None:
+        directory = Path(directory)
+        self.writers = [TrajectoryWriter(directory / f"trajectory.{fmt}", fmt) for fmt in formats]
+        self.figures = EveryNth(figure_every) if figure_every is not None else None
+
+    def __call__(self, chunk: Chunk) -> None:
+        for w in self.writers:
+            w(chunk)
+        if self.figures is not None:
+            self.figures(chunk)
+
+    def __enter__(self) -> StreamingLog:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        for w in self.writers:
+            w.__exit__(exc_type, exc, tb)
+
+    @property
+    def rows(self) -> int:
+        """Rows streamed so far."""
+        return self.writers[0].rows if self.writers else (self.figures.seen if self.figures else 0)
