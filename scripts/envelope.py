@@ -1,6 +1,6 @@
 """Fall rate over a (v, κ) grid beyond the tested envelope, with no command limiting.
 
-Run: nice -n 10 python scripts/envelope.py [--reps 4] [--hold 10] [--out docs/images/envelope.png]
+Run: nice -n 10 python scripts/envelope.py [--reps 4] [--hold 10] [--out docs/images/envelope.png] [--quiet]
 
 The speed bound and the turn-rate bound |κ v| <= ω_max of the command filter are lifted
 (``limits.max_speed_m_s = 5``, ``limits.max_turn_rate_rad_s = 20``); the acceleration and curvature
@@ -18,7 +18,9 @@ from pathlib import Path
 import numpy as np
 
 import morphwalk as mw
-from morphwalk.batch import BatchSimulator, RobotSpec
+from morphwalk.batch import RobotSpec
+from morphwalk.batch.chunked import run_in_chunks
+from morphwalk.progress import progress_enabled
 
 ROOT = Path(__file__).resolve().parent.parent
 SPEEDS_M_S = np.round(np.arange(-0.6, 0.601, 0.1), 3) + 0.0   # + 0.0: no −0.0
@@ -51,10 +53,13 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=4)
     ap.add_argument("--hold", type=float, default=10.0, help="time the cell's command is held [s]")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "images" / "envelope.png")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     args = ap.parse_args()
     robots, cells = specs(args.reps, args.hold)
     t0 = time.perf_counter()
-    result = BatchSimulator(robots).run(3.0 + args.hold)
+    result = run_in_chunks(robots, 3.0 + args.hold, desc="envelope",
+                           progress=progress_enabled(quiet=args.quiet, force=args.progress))
     print(f"# {len(robots)} robots, {result.robot_steps:,} robot-steps in {time.perf_counter() - t0:.1f} s")
     rate = np.zeros((len(SPEEDS_M_S), len(CURVATURES_1_M)))
     fell = result.fell

@@ -1,6 +1,6 @@
 """Fall rate over random command sequences inside the envelope, from the batch engine.
 
-Run: nice -n 10 python scripts/fall_rate.py [--sequences 1000] [--duration 60] [--seed0 0] [--reflex]
+Run: nice -n 10 python scripts/fall_rate.py [--sequences 1000] [--duration 60] [--seed0 0] [--reflex] [--quiet]
 
 Each sequence: speed v ∈ [−0.3, 0.3] m/s and curvature |κ| ≤ 3 1/m, a new command every 0.5–3 s,
 then a stop 4 s before the end (``morphwalk.batch.robustness.sequence``). Prints the fall rate and,
@@ -15,9 +15,10 @@ from __future__ import annotations
 import argparse
 import time
 
-from morphwalk.batch import BatchSimulator
+from morphwalk.batch.chunked import run_in_chunks
 from morphwalk.batch.robustness import check_invariants, sequence_specs
 from morphwalk.parameters import Parameters
+from morphwalk.progress import progress_enabled
 
 
 def main() -> None:
@@ -28,12 +29,15 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--monitor-every", type=int, default=5, help="invariant checks every this many steps")
     ap.add_argument("--reflex", action="store_true", help="with simulation.stepping_reflex on (beyond the paper)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     args = ap.parse_args()
     seeds = list(range(args.seed0, args.seed0 + args.sequences))
     params = Parameters().with_overrides({"simulation.stepping_reflex": True}) if args.reflex else Parameters()
     specs = sequence_specs(seeds, args.duration, params)
     t0 = time.perf_counter()
-    result = BatchSimulator(specs, workers=args.workers).run(args.duration, monitor_every=args.monitor_every)
+    result = run_in_chunks(specs, args.duration, workers=args.workers, monitor_every=args.monitor_every,
+                           progress=progress_enabled(quiet=args.quiet, force=args.progress), desc="fall rate")
     wall = time.perf_counter() - t0
     report = check_invariants(result)
     print(f"# {args.sequences} sequences × {args.duration:g} s (seeds {seeds[0]}–{seeds[-1]}), "

@@ -24,7 +24,9 @@ import numpy as np
 from matplotlib.patches import Rectangle
 
 from morphwalk import Command, CommandSchedule, Parameters, SimulationResult
-from morphwalk.batch import BatchSimulator, RobotSpec
+from morphwalk.batch import RobotSpec
+from morphwalk.batch.chunked import run_in_chunks
+from morphwalk.progress import progress_enabled
 
 ROOT = Path(__file__).resolve().parent.parent
 IMAGES = ROOT / "docs" / "images"
@@ -226,13 +228,16 @@ def main(argv: list[str] | None = None) -> int:
     """Run the batch, write the two figures, print the numbers."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=IMAGES, help="folder of the PNGs")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     parameters = Parameters()
     grid = grid_specs(parameters)
     steps = step_specs(parameters)
     n_v, n_k = len(SPEEDS_M_S), len(CURVATURES_1_M)
-    batch = BatchSimulator(grid + steps).run(GRID_DURATION_S, log_every=LOG_EVERY)
+    batch = run_in_chunks(grid + steps, GRID_DURATION_S, log_every=LOG_EVERY, desc="tracking grid",
+                          progress=progress_enabled(quiet=args.quiet, force=args.progress))
     print(f"{len(grid) + len(steps)} robots × {GRID_DURATION_S:g} s in {batch.wall_time_s:.1f} s wall")
     g = grid_metrics(batch, n_v, n_k, GRID_SETTLE_S)
     responses = [step_response(batch.result(len(grid) + j), b, a) for j, (b, a) in enumerate(STEPS)]
