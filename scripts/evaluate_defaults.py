@@ -34,6 +34,21 @@ def with_(base: mw.Parameters, **overrides: float) -> mw.Parameters:
     return base.with_overrides(overrides)
 
 
+#: The scenario's log rate, documented beside the parameters (it sets simulation.log_every).
+OUTPUTS_SECTION = """### `outputs.log_rate_hz` (scenario files)
+
+The log rate is a scenario output option, not a parameter of the controller: `[outputs] log_rate_hz`
+[Hz], > 0 and at most the control rate 1/`simulation.dt_s`. The run logs one sample every
+round(control rate / log rate) control steps (the decimation, `Scenario.log_decimation`), so the rate
+actually logged is the control rate over a whole number (300 Hz at 1 kHz logs every 3rd step,
+333.3 Hz). Not given, it is the control rate for runs up to an hour (every step, as before: the
+figures, the tests and the byte-exact reproduction of `trajectory.csv` are unchanged) and 100 Hz
+beyond (about 34 samples per 0.34 s swing, the fastest motion the figures draw). The resolved
+`scenario.toml` writes the rate used. `simulation.log_every` is the same decimation for the Python
+API; in a scenario, set one of the two (they must agree if both are given). See docs/long-runs.md.
+"""
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", default="docs/parameters.md")
@@ -84,6 +99,7 @@ def main() -> None:
         for row in rows:
             lines.append(f"| `{row['name']}` | {row['default']} | {row['unit']} | {row['range']} | {row['doc']} |")
         lines.append("")
+    lines += OUTPUTS_SECTION.splitlines()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, "\n".join(lines) + "\n")
