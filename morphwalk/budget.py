@@ -35,6 +35,12 @@ SINGLE_STEPS_PER_S = 23_000.0
 #: robot-steps in 64 s, docs/pushmap.md; rounded down).
 BATCH_ROBOT_STEPS_PER_S = 400_000.0
 
+#: Extra memory per logged sample while a run directory is written from memory [B]: ``trajectory.csv``
+#: is formatted as one string and ``trajectory.parquet`` goes through a DataFrame copy (tracemalloc
+#: peaks on a 60,000-sample result: 981 B per sample for ``save``, 1,157 B for the Parquet file).
+#: Writing in chunks (:class:`morphwalk.streaming.TrajectoryWriter`) bounds this by the chunk.
+SAVE_BYTES_PER_SAMPLE = 1_200
+
 #: Events and footprints per simulated second while walking (lift-off, touch-down and a footprint for
 #: about 2.4 steps/s at the default gains; measured on a 20 s walk at 0.2 m/s: 145 items).
 ITEMS_PER_SIMULATED_S = 7.5
@@ -124,7 +130,7 @@ class Estimate:
 
 
 def run_estimate(duration_s: float, dt_s: float, log_every: int = 1, *, log: bool = True,
-                 streaming_rows: int | None = None, what: str = "run") -> Estimate:
+                 streaming_rows: int | None = None, saving: bool = False, what: str = "run") -> Estimate:
     """One run of the single simulator.
 
     Args:
@@ -134,6 +140,8 @@ def run_estimate(duration_s: float, dt_s: float, log_every: int = 1, *, log: boo
         log: ``False``: no logs (events and footprints only).
         streaming_rows: Rows held in memory at once when the logs are streamed to disk in chunks
             (``None``: the whole log is preallocated).
+        saving: Add the peak of writing the run directory (:data:`SAVE_BYTES_PER_SAMPLE` per sample in
+            memory), as ``morphwalk run`` does at the end.
         what: Name of the job in messages.
 
     Returns:
@@ -143,7 +151,8 @@ def run_estimate(duration_s: float, dt_s: float, log_every: int = 1, *, log: boo
     samples = logged_samples(duration_s, dt_s, log_every) if log else 0
     if streaming_rows is not None:
         samples = min(samples, int(streaming_rows))
-    memory = samples * log_bytes_per_sample() + events_bytes(duration_s)
+    per_sample = log_bytes_per_sample() + (SAVE_BYTES_PER_SAMPLE if saving else 0)
+    memory = samples * per_sample + events_bytes(duration_s)
     return Estimate(what, 1, float(duration_s), steps, int(memory), steps / SINGLE_STEPS_PER_S,
                     "outputs.log_rate_hz (scenarios) or parameters.simulation.log_every (a lower log rate), a shorter "
                     "duration_s or a larger parameters.simulation.dt_s")

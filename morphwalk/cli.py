@@ -219,7 +219,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.body or args.physics:                 # fail before anything is written
         require_extra("mujoco", "mujoco")
     estimate = budget.run_estimate(scenario.duration_s, scenario.parameters.simulation.dt_s,
-                                   scenario.log_decimation, what=f"run '{scenario.name}'")
+                                   scenario.log_decimation, saving=True, what=f"run '{scenario.name}'")
     if compare:                                   # the unpushed run is held beside the pushed one
         estimate = dataclasses.replace(estimate, memory_bytes=2 * estimate.memory_bytes)
     estimate.check()                              # before anything is allocated or written

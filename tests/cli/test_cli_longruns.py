@@ -36,7 +36,7 @@ def test_a_run_that_does_not_fit_exits_2_before_writing(tmp_path: Path, monkeypa
     out = tmp_path / "out"
     assert cli.main(["run", "straight", "--duration", "2", "--no-video", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: run 'straight' needs about 602.8 kB of memory") and "Traceback" not in err
+    assert err.startswith("error: run 'straight' needs about 3.0 MB of memory") and "Traceback" not in err
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 

@@ -79,3 +79,10 @@ def test_available_memory_reads_proc_meminfo(monkeypatch):
     if "MemAvailable" in text:
         kb = int(next(line for line in text.splitlines() if line.startswith("MemAvailable")).split()[1])
         assert value == pytest.approx(kb * 1024, rel=0.2)          # memory moves a little between the reads
+
+
+def test_writing_the_run_directory_is_counted_for_the_cli():
+    """morphwalk run also holds the CSV text and the Parquet copy while it writes: 1,200 B more per sample."""
+    plain = budget.run_estimate(60.0, 0.001)
+    saving = budget.run_estimate(60.0, 0.001, saving=True)
+    assert saving.memory_bytes - plain.memory_bytes == 60_001 * budget.SAVE_BYTES_PER_SAMPLE
