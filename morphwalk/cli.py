@@ -464,7 +464,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     out = args.out or str(Path(DEFAULT_ROOT) / f"{Path(args.sweep).stem}-sweep.csv")
     try:
         result = run_sweep(args.sweep, out, scheduler=args.scheduler, workers=args.workers,
-                           progress=_progress_enabled(args))
+                           progress=_progress_enabled(args), show_size=not args.quiet)
     except KeyboardInterrupt:
         print(f"interrupted: the finished rows are kept in {Path(out).with_suffix('.csv')}: run the same command "
               "again to continue", file=sys.stderr)

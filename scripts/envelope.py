@@ -58,7 +58,7 @@ def main() -> None:
     args = ap.parse_args()
     robots, cells = specs(args.reps, args.hold)
     t0 = time.perf_counter()
-    result = run_in_chunks(robots, 3.0 + args.hold, desc="envelope",
+    result = run_in_chunks(robots, 3.0 + args.hold, desc="envelope", show_size=not args.quiet,
                            progress=progress_enabled(quiet=args.quiet, force=args.progress))
     print(f"# {len(robots)} robots, {result.robot_steps:,} robot-steps in {time.perf_counter() - t0:.1f} s")
     rate = np.zeros((len(SPEEDS_M_S), len(CURVATURES_1_M)))

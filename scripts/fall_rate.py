@@ -37,7 +37,8 @@ def main() -> None:
     specs = sequence_specs(seeds, args.duration, params)
     t0 = time.perf_counter()
     result = run_in_chunks(specs, args.duration, workers=args.workers, monitor_every=args.monitor_every,
-                           progress=progress_enabled(quiet=args.quiet, force=args.progress), desc="fall rate")
+                           progress=progress_enabled(quiet=args.quiet, force=args.progress), desc="fall rate",
+                           show_size=not args.quiet)
     wall = time.perf_counter() - t0
     report = check_invariants(result)
     print(f"# {args.sequences} sequences × {args.duration:g} s (seeds {seeds[0]}–{seeds[-1]}), "

@@ -237,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     steps = step_specs(parameters)
     n_v, n_k = len(SPEEDS_M_S), len(CURVATURES_1_M)
     batch = run_in_chunks(grid + steps, GRID_DURATION_S, log_every=LOG_EVERY, desc="tracking grid",
-                          progress=progress_enabled(quiet=args.quiet, force=args.progress))
+                          show_size=not args.quiet, progress=progress_enabled(quiet=args.quiet, force=args.progress))
     print(f"{len(grid) + len(steps)} robots × {GRID_DURATION_S:g} s in {batch.wall_time_s:.1f} s wall")
     g = grid_metrics(batch, n_v, n_k, GRID_SETTLE_S)
     responses = [step_response(batch.result(len(grid) + j), b, a) for j, (b, a) in enumerate(STEPS)]

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 from morphwalk import budget
 from morphwalk.errors import ParameterError
-from morphwalk.progress import Progress
+from morphwalk.progress import Progress, print_job_size
 
 from .result import BatchResult, _Part
 from .simulator import BatchSimulator
@@ -47,7 +47,7 @@ def merge_results(specs: Sequence[RobotSpec], results: Sequence[BatchResult]) ->
 
 def run_in_chunks(specs: Sequence[RobotSpec], duration_s: float, *, chunk_robots: int | None = None,
                   workers: int | None = None, progress: bool = False, desc: str = "batch",
-                  log_every: int | None = None, monitor_every: int = 0) -> BatchResult:
+                  log_every: int | None = None, monitor_every: int = 0, show_size: bool | None = None) -> BatchResult:
     """Run ``specs`` for ``duration_s`` seconds a chunk at a time, with a progress bar over the robots.
 
     Args:
@@ -55,10 +55,11 @@ def run_in_chunks(specs: Sequence[RobotSpec], duration_s: float, *, chunk_robots
         duration_s: Simulated time per robot [s].
         chunk_robots: Robots per :class:`BatchSimulator` call (default :func:`default_chunk_robots`).
         workers: Worker processes per call (default: every core).
-        progress: Print the size of a big job and draw the bar on stderr.
+        progress: Draw the bar on stderr.
         desc: Name of the job on the bar.
         log_every: As :meth:`BatchSimulator.run`.
         monitor_every: As :meth:`BatchSimulator.run`.
+        show_size: Print the size of a big job first on stderr (``None``: when ``progress`` is on).
 
     Returns:
         The joined :class:`BatchResult` (the same as ``BatchSimulator(specs).run(...)``).
@@ -74,8 +75,8 @@ def run_in_chunks(specs: Sequence[RobotSpec], duration_s: float, *, chunk_robots
     estimate = budget.batch_estimate(len(specs), duration_s, dt, log_every, what=desc).check()   # all held
     results: list[BatchResult] = []
     with Progress(len(specs), desc=desc, unit="robots", enabled=progress) as bar:
-        if progress and estimate.big:
-            bar.write(f"{estimate.describe()}; {math.ceil(len(specs) / size)} chunks of {size} robots")
+        if (progress if show_size is None else show_size) and estimate.big:
+            print_job_size(f"{estimate.describe()}; {math.ceil(len(specs) / size)} chunks of {size} robots")
         for lo in range(0, len(specs), size):
             chunk = specs[lo: lo + size]
             results.append(BatchSimulator(chunk, workers=workers).run(duration_s, log_every=log_every,

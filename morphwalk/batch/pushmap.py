@@ -312,7 +312,7 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
              parameters: Parameters | None = None, workers: int | None = None,
              reflex: bool | None = None, chunk_size: int = DEFAULT_CHUNK_CELLS,
              chunk_dir: str | Path | None = None, progress: bool | Progress = False,
-             on_chunk: Callable[[int, int], None] | None = None) -> PushMapResult:
+             on_chunk: Callable[[int, int], None] | None = None, show_size: bool | None = None) -> PushMapResult:
     """Survival of single pushes over direction × Δv × phase for each gait, run in chunks.
 
     Args:
@@ -334,6 +334,8 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
             same folder and grid resumes: chunks already there are loaded, not run.
         progress: Draw a bar over the chunks on stderr (``True``), or report to this :class:`Progress`.
         on_chunk: Called as ``on_chunk(k, n_chunks)`` after chunk ``k`` is done (and on disk).
+        show_size: Print the size of a big map first on stderr (robots, simulated seconds, estimated
+            wall time and memory); ``None``: when ``progress`` is on.
 
     Returns:
         The :class:`PushMapResult` (``meta`` has ``robots``, ``robot_steps``, ``chunks`` and
@@ -344,6 +346,7 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
     """
     from morphwalk import budget
     from morphwalk.progress import Progress as _Progress
+    from morphwalk.progress import print_job_size
 
     params = parameters if parameters is not None else Parameters()
     if reflex is not None:
@@ -389,8 +392,8 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
     wall = 0.0
     bar = progress if isinstance(progress, _Progress) else _Progress(
         n_chunks, desc="push map", unit="chunks", enabled=bool(progress))
-    if bool(progress) and estimate.big:
-        bar.write(f"{estimate.describe()}; {n_chunks} chunks of {chunk_size} robots")
+    if (bool(progress) if show_size is None else show_size) and estimate.big:
+        print_job_size(f"{estimate.describe()}; {n_chunks} chunks of {chunk_size} robots")
     with bar:
         for k in range(n_chunks):
             lo, hi = k * chunk_size, min(grid.cells, (k + 1) * chunk_size)
@@ -526,7 +529,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"# {name}", file=sys.stderr)
         return push_map(gaits=gaits, speed_m_s=args.speed, curvature_1_m=args.curvature,
                         directions=args.directions, phases=args.phases, delta_v_m_s=dvs, reflex=reflex,
-                        workers=args.workers, chunk_size=args.chunk_size, chunk_dir=chunks, progress=show)
+                        workers=args.workers, chunk_size=args.chunk_size, chunk_dir=chunks, progress=show,
+                        show_size=not args.quiet)
 
     try:
         if args.compare_reflex:

@@ -362,7 +362,8 @@ def sweep_estimate(spec: SweepSpec, runs: int, workers: int) -> Any:
 
 
 def run_sweep(path_or_spec: str | Path | Mapping[str, Any] | SweepSpec, out_path: str | Path, *,
-              scheduler: str | None = None, workers: int | None = None, progress: bool = False) -> SweepResult:
+              scheduler: str | None = None, workers: int | None = None, progress: bool = False,
+              show_size: bool | None = None) -> SweepResult:
     """Run a sweep into a tidy table, resuming from what ``out_path`` already holds.
 
     Args:
@@ -372,7 +373,8 @@ def run_sweep(path_or_spec: str | Path | Mapping[str, Any] | SweepSpec, out_path
         scheduler: ``None`` runs here (spawned processes); ``"tcp://host:8786"`` sends the chunks to
             that Dask scheduler (needs ``pip install "dask[distributed]"``).
         workers: Local worker processes (default: every core). Ignored with a scheduler.
-        progress: Print the size of a big sweep and draw a bar over its runs on stderr.
+        progress: Draw a bar over the runs on stderr.
+        show_size: Print the size of a big sweep first on stderr (``None``: when ``progress`` is on).
 
     Returns:
         The :class:`SweepResult`.
@@ -380,7 +382,7 @@ def run_sweep(path_or_spec: str | Path | Mapping[str, Any] | SweepSpec, out_path
     Raises:
         ResourceError: The runs in memory at once would not fit (checked before any run starts).
     """
-    from morphwalk.progress import Progress
+    from morphwalk.progress import Progress, print_job_size
 
     spec = load_sweep(path_or_spec)
     out = Path(out_path)
@@ -405,8 +407,8 @@ def run_sweep(path_or_spec: str | Path | Mapping[str, Any] | SweepSpec, out_path
     wall0 = time.perf_counter()
     ran = 0
     bar = Progress(len(todo), desc=spec.name, unit="runs", enabled=progress)
-    if progress and todo and estimate.big:
-        bar.write(f"{estimate.describe()}; {len(done)} of {spec.n_runs} runs already in {csv_path}")
+    if (progress if show_size is None else show_size) and todo and estimate.big:
+        print_job_size(f"{estimate.describe()}; {len(done)} of {spec.n_runs} runs already in {csv_path}")
     with bar, open(csv_path, "a", newline="", encoding="utf-8") as fh:
         writer = csv.writer(fh)
 
