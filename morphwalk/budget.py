@@ -52,6 +52,13 @@ BYTES_PER_ITEM = 300
 #: each, of which about 4.5 kB are events and footprints).
 BATCH_STATE_BYTES_PER_ROBOT = 8_000
 
+#: Memory of one :class:`~morphwalk.batch.RobotSpec` with its push and command schedule [B] (rounded up).
+SPEC_BYTES = 2_000
+
+#: Memory per cell of a push map [B]: the fall flags and the survival arrays (a byte each), and the
+#: int64 running product the summary takes over the Δv axis.
+PUSHMAP_BYTES_PER_CELL = 10
+
 #: Share of the available memory a job may plan to use: the rest is left to Python, numpy temporaries,
 #: figures and the other programs of the machine.
 USABLE_FRACTION = 0.8
@@ -186,8 +193,8 @@ def batch_estimate(robots: int, duration_s: float, dt_s: float, log_every: int |
 def pushmap_estimate(cells: int, duration_s: float, dt_s: float, *, chunk_size: int) -> Estimate:
     """A push map of ``cells`` robots run ``chunk_size`` at a time.
 
-    The finished part is a boolean per cell; a chunk's robots (their specs, state, events) are the
-    memory that counts.
+    A chunk's robots (their specs, state, events) and :data:`PUSHMAP_BYTES_PER_CELL` for the whole
+    map are the memory that counts.
 
     Args:
         cells: Robots of the map (gaits × directions × Δv × phases).
@@ -199,8 +206,7 @@ def pushmap_estimate(cells: int, duration_s: float, dt_s: float, *, chunk_size: 
         The :class:`Estimate`.
     """
     base = batch_estimate(cells, duration_s, dt_s, None, chunk_robots=chunk_size, what="push map")
-    spec_bytes = 2_000                     # a RobotSpec with its push and command schedule
-    memory = base.memory_bytes + min(cells, chunk_size) * spec_bytes + cells * 1
+    memory = base.memory_bytes + min(cells, chunk_size) * SPEC_BYTES + cells * PUSHMAP_BYTES_PER_CELL
     return Estimate("push map", cells, base.simulated_s, base.robot_steps, int(memory), base.wall_s,
                     "--chunk-size (robots per chunk), fewer --phases, --directions or a larger --dv-step")
 

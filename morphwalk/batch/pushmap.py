@@ -35,6 +35,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import textwrap
 import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -438,7 +439,7 @@ def _polar_panels(result: PushMapResult) -> tuple[Any, Any, np.ndarray, np.ndarr
     import matplotlib.pyplot as plt
 
     n = len(result.gaits)
-    fig, axes = plt.subplots(1, n, subplot_kw={"projection": "polar"}, figsize=(4.2 * n, 5.0), dpi=110)
+    fig, axes = plt.subplots(1, n, subplot_kw={"projection": "polar"}, figsize=(max(4.2 * n, 8.0), 5.4), dpi=110)
     axes = np.atleast_1d(axes)
     closed = np.append(result.directions_rad, result.directions_rad[0])
     fine = np.linspace(-math.pi, math.pi, 361)
@@ -462,7 +463,8 @@ def _finish_panels(plt: Any, fig: Any, axes: np.ndarray, result: PushMapResult, 
         ax.set_title(titles[g], fontsize=10, pad=14)
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 3), fontsize=8, frameon=False)
-    fig.suptitle(title + "; radius: Δv [m/s]", fontsize=10)
+    width_chars = int(fig.get_figwidth() * 13)                 # about 13 characters per inch at 10 pt
+    fig.suptitle(textwrap.fill(title + "; radius: Δv [m/s]", width_chars), fontsize=10)
     fig.tight_layout(rect=(0, 0.1, 1, 0.95))
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")

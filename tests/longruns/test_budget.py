@@ -52,7 +52,7 @@ def test_batch_push_map_and_sweep_estimates():
     assert est.memory_bytes == 100 * per_robot and est.robot_steps == 1_000_000
     chunked = budget.pushmap_estimate(10_000, 8.0, 0.001, chunk_size=2048)
     bigger = budget.pushmap_estimate(1_000_000, 8.0, 0.001, chunk_size=2048)
-    assert bigger.memory_bytes - chunked.memory_bytes == 990_000                # one byte per cell of the map
+    assert bigger.memory_bytes - chunked.memory_bytes == 990_000 * budget.PUSHMAP_BYTES_PER_CELL
     assert bigger.wall_s == pytest.approx(100 * chunked.wall_s)
     sweep = budget.sweep_estimate(1000, 10.0, 0.001, chunk_runs=64, workers=2, full_metrics=False)
     assert sweep.memory_bytes == 128 * (budget.BATCH_STATE_BYTES_PER_ROBOT + budget.events_bytes(10.0))
