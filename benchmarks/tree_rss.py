@@ -15,6 +15,7 @@ import contextlib
 import subprocess
 import sys
 import time
+from typing import Any
 
 
 def main(argv: list[str]) -> int:
@@ -30,16 +31,26 @@ def main(argv: list[str]) -> int:
     root = psutil.Process(proc.pid)
     peak = 0
     while proc.poll() is None:
-        total = 0
-        with contextlib.suppress(psutil.Error):
-            for p in [root, *root.children(recursive=True)]:
-                with contextlib.suppress(psutil.Error):
-                    total += p.memory_info().rss
-        peak = max(peak, total)
-        time.sleep(0.5)
+        try:
+            peak = max(peak, _tree_rss(root))
+            time.sleep(0.5)
+        except KeyboardInterrupt:          # Ctrl-C reaches the whole process group: keep measuring the
+            continue                       # command until it has handled it and exited
     wall = time.perf_counter() - start
     print(f"peak tree RSS {peak / 1e6:.0f} MB, wall {wall:.1f} s, exit {proc.returncode}", file=sys.stderr)
     return proc.returncode
+
+
+def _tree_rss(root: Any) -> int:
+    """Summed RSS of ``root`` and its descendants [B]."""
+    import psutil
+
+    total = 0
+    with contextlib.suppress(psutil.Error):
+        for p in [root, *root.children(recursive=True)]:
+            with contextlib.suppress(psutil.Error):
+                total += p.memory_info().rss
+    return total
 
 
 if __name__ == "__main__":
