@@ -37,19 +37,21 @@ BATCH_ROBOT_STEPS_PER_S = 400_000.0
 
 #: Extra memory per logged sample while a run directory is written from memory [B]: ``trajectory.csv``
 #: is formatted as one string and ``trajectory.parquet`` goes through a DataFrame copy (tracemalloc
-#: peaks on a 60,000-sample result: 981 B per sample for ``save``, 1,157 B for the Parquet file).
+#: peaks on a 60,000-sample result: 981 B per sample for ``save``, 1,125 B for the Parquet file;
+#: benchmarks/bench_memory.py).
 #: Writing in chunks (:class:`morphwalk.streaming.TrajectoryWriter`) bounds this by the chunk.
 SAVE_BYTES_PER_SAMPLE = 1_200
 
 #: Events and footprints per simulated second while walking (lift-off, touch-down and a footprint for
-#: about 2.4 steps/s at the default gains; measured on a 20 s walk at 0.2 m/s: 145 items).
+#: about 2.4 steps/s at the default gains; a 20 s walk at 0.2 m/s makes 145, benchmarks/bench_memory.py).
 ITEMS_PER_SIMULATED_S = 7.5
 
-#: Python memory of one event or footprint [B] (tracemalloc on the same walk: 294 B per item).
-BYTES_PER_ITEM = 300
+#: Python memory of one event or footprint [B], as the simulator and its result both hold them
+#: (tracemalloc on the same walk: 432 B per item; rounded up).
+BYTES_PER_ITEM = 450
 
-#: Batch engine state per robot without logs [B] (tracemalloc peak of 500 robots walking 2 s: 11.2 kB
-#: each, of which about 4.5 kB are events and footprints).
+#: Batch engine state per robot without logs [B] (tracemalloc peak of 500 robots walking 2 s: 9.4 kB
+#: each, events and footprints included; benchmarks/bench_memory.py).
 BATCH_STATE_BYTES_PER_ROBOT = 8_000
 
 #: Memory of one :class:`~morphwalk.batch.RobotSpec` with its push and command schedule [B] (rounded up).

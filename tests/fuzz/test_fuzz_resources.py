@@ -57,12 +57,12 @@ def test_corpus_exits_2_with_the_estimate_and_writes_nothing(name: str, monkeypa
 
 
 def test_corpus_long_duration_runs_with_a_lower_log_rate(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The long run fits once it logs less: 900,000 s at 1 Hz is 0.27 GB of logs (plus its events)."""
+    """The long run fits once it logs less: 900,000 s at 1 Hz is 0.27 GB of logs (plus its events, 3 GB)."""
     monkeypatch.setenv(budget.MEMORY_ENV, str(LIMIT_BYTES * 2))
     scenario = loads_scenario(CORPUS["long-duration"] + "[outputs]\nlog_rate_hz = 1.0\n")
     assert scenario.log_decimation == 1000
     est = budget.run_estimate(scenario.duration_s, scenario.parameters.simulation.dt_s, scenario.log_decimation)
-    assert est.memory_bytes == pytest.approx(900_001 * 299 + 900_000 * 7.5 * 300, rel=1e-6)
+    assert est.memory_bytes == pytest.approx(900_001 * 299 + 900_000 * 7.5 * budget.BYTES_PER_ITEM, rel=1e-6)
     est.check()
 
 

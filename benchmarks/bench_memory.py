@@ -1,0 +1,82 @@
+"""Memory constants of morphwalk.budget, measured with tracemalloc.
+
+Run: nice -n 10 python benchmarks/bench_memory.py
+
+Prints what ``morphwalk/budget.py`` quotes: the bytes of an event or footprint and how many a walk
+makes per simulated second; the batch engine's memory per robot; the extra memory per sample of
+writing a run directory from memory (``SimulationResult.save`` and the Parquet copy); and the peak of
+the chunked :class:`morphwalk.streaming.TrajectoryWriter` for the same samples.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import tracemalloc
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+import morphwalk as mw
+from morphwalk.batch import BatchSimulator, RobotSpec
+from morphwalk.results import CHANNELS, SimulationResult
+from morphwalk.streaming import TrajectoryWriter, result_chunks
+
+
+def traced(action: Callable[[], object]) -> tuple[object, int, int]:
+    """``(result, bytes still held, peak bytes)`` of ``action`` under tracemalloc."""
+    tracemalloc.start()
+    try:
+        out = action()
+        current, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    return out, current, peak
+
+
+def tiled(result: SimulationResult, n: int) -> SimulationResult:
+    """A result of ``n`` samples made of copies of ``result``'s logs (fast, the same kind of values)."""
+    big = SimulationResult(result.parameters, 0)
+    for name in CHANNELS:
+        arr = getattr(result, name)
+        setattr(big, name, np.concatenate([arr] * (-(-n // len(arr))))[:n])
+    big.n = big._capacity = n
+    big.events, big.footprints = list(result.events), list(result.footprints)
+    return big
+
+
+def main() -> None:
+    simulator = mw.Simulator(None, mw.Command(speed=0.2))
+    walk, held, _ = traced(lambda: simulator.run(20.0, log=False))
+    assert isinstance(walk, SimulationResult)
+    items = len(walk.events) + len(walk.footprints)
+    print(f"events + footprints of a 20 s walk at 0.2 m/s: {items} ({items / 20:.2f} per simulated second), "
+          f"{held / items:.0f} B each")
+
+    specs = [RobotSpec(commands=mw.Command(speed=0.2)) for _ in range(500)]
+    _, held, peak = traced(lambda: BatchSimulator(specs, backend="serial").run(2.0))
+    print(f"batch of 500 robots walking 2 s, no logs: {held / 500:.0f} B held, {peak / 500:.0f} B peak per robot")
+
+    n = 60_000
+    big = tiled(mw.Simulator(None, mw.Command(speed=0.2)).run(2.0), n)
+    with tempfile.TemporaryDirectory() as tmp:
+        _, _, peak = traced(lambda: big.save(tmp))
+        print(f"SimulationResult.save of {n:,} samples: peak {peak / n:.0f} B per sample "
+              f"(the logs themselves: {sum(getattr(big, k).nbytes for k in CHANNELS) / n:.0f} B)")
+        try:
+            _, _, peak = traced(lambda: big.to_dataframe().to_parquet(Path(tmp) / "t.parquet", index=False))
+            print(f"to_dataframe().to_parquet: peak {peak / n:.0f} B per sample")
+        except mw.MissingExtraError as exc:
+            print(f"to_parquet skipped: {exc}")
+
+        def chunked() -> None:
+            with TrajectoryWriter(Path(tmp) / "chunked.csv") as writer:
+                for chunk in result_chunks(big, 8192):
+                    writer(chunk)
+
+        _, _, peak = traced(chunked)
+        print(f"TrajectoryWriter in chunks of 8,192 rows: peak {peak / 1e6:.1f} MB")
+
+
+if __name__ == "__main__":
+    main()
