@@ -58,7 +58,7 @@ def test_corpus_exits_2_with_the_estimate_and_writes_nothing(name: str, monkeypa
 
 def test_corpus_long_duration_runs_with_a_lower_log_rate(monkeypatch: pytest.MonkeyPatch) -> None:
     """The long run fits once it logs less: 900,000 s at 1 Hz is 0.27 GB of logs (plus its events, 3 GB)."""
-    monkeypatch.setenv(budget.MEMORY_ENV, str(LIMIT_BYTES * 2))
+    monkeypatch.setenv(budget.MEMORY_ENV, str(LIMIT_BYTES * 3))
     scenario = loads_scenario(CORPUS["long-duration"] + "[outputs]\nlog_rate_hz = 1.0\n")
     assert scenario.log_decimation == 1000
     est = budget.run_estimate(scenario.duration_s, scenario.parameters.simulation.dt_s, scenario.log_decimation)
@@ -106,6 +106,6 @@ def test_batch_refuses_logs_it_cannot_hold(duration_s: float, log_every: int,
 
 def test_simulate_checks_before_allocating(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv(budget.MEMORY_ENV, str(LIMIT_BYTES))
-    with pytest.raises(mw.ResourceError, match=r"needs about 271\.1 GB"):
+    with pytest.raises(mw.ResourceError, match=r"needs about 272\.1 GB"):   # 269.1 GB of logs, 3.0 GB events
         mw.simulate(900_000.0)
-    assert math.isclose(budget.run_estimate(900_000.0, 0.001).memory_bytes / 1e9, 271.1, rel_tol=1e-3)
+    assert math.isclose(budget.run_estimate(900_000.0, 0.001).memory_bytes / 1e9, 272.1, rel_tol=1e-3)
