@@ -77,7 +77,8 @@ def build(values: dict[str, Any]) -> Parameters | MorphwalkError:
 def short_run(p: Parameters) -> None:
     """A walk of up to 1 s (at most :data:`MAX_RUN_STEPS` steps): it ends normally or with a fall."""
     duration = min(1.0, MAX_RUN_STEPS * p.simulation.dt_s)
-    result = Simulator(p, Command(speed=0.2, curvature=1.0)).run(duration, log=True)
+    curvature = min(1.0, 0.5 * p.max_curvature_1_m)      # a command the geometry accepts (margins up to 0.99)
+    result = Simulator(p, Command(speed=0.2, curvature=curvature)).run(duration, log=True)
     assert not result.interrupted
     assert result.fell or result.simulated_s == pytest.approx(duration, abs=2 * p.simulation.dt_s)
     if result.fell:
