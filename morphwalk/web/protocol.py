@@ -12,19 +12,22 @@ Every message is one JSON object in a WebSocket text frame, with a ``type``. A c
 
 The server answers a message it cannot accept with ``{"type": "error", "code": ..., "message": ...}``
 and one whose numbers it had to clamp to the limits with ``{"type": "warning", "code": "clamped", ...}``;
-it never lets a message reach the simulator unchecked. The server sends ``hello`` (once, with the
-limits and the robot's dimensions), ``state`` (at display rate, see :func:`state_frame`),
+a command whose yaw rate or lateral speed the joint limits of the command filter lower gets
+``{"type": "warning", "code": "jointly-limited", ...}`` (see :func:`joint_limit_cuts`).
+It never lets a message reach the simulator unchecked. The server sends ``hello`` (once, with the
+limits, the joint limits and the robot's dimensions), ``state`` (at display rate, see :func:`state_frame`),
 ``control`` (who controls), ``notice`` (push, fall, reset) and ``pong``.
 """
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from morphwalk.commands import Command
+from morphwalk.commands import Command, lateral_speed_bound, yaw_rate_bounds
 from morphwalk.errors import MorphwalkError
 from morphwalk.parameters import Parameters
 
@@ -80,6 +83,9 @@ class Limits:
         push_duration_range_s: ``(shortest, longest)`` push [s].
         default_push_delta_v_m_s: Velocity change of a push that gives none [m/s].
         default_push_duration_s: Duration of a push that gives none [s].
+        joint_limits: The joint limits the command filter holds on the applied command, as plain data
+            (:meth:`~morphwalk.parameters.CommandLimits.joint_limits`): each field may reach its bound
+            alone, not all together (e.g. the whole lateral speed only at rest).
     """
 
     max_speed_m_s: float
@@ -91,19 +97,22 @@ class Limits:
     push_duration_range_s: tuple[float, float] = (0.02, 0.5)
     default_push_delta_v_m_s: float = 0.2
     default_push_duration_s: float = 0.1
+    joint_limits: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
 
     @classmethod
     def from_parameters(cls, parameters: Parameters) -> Limits:
         """The command limits of ``parameters``."""
         lim = parameters.limits
         return cls(max_speed_m_s=lim.max_speed_m_s, max_curvature_1_m=parameters.max_curvature_1_m,
-                   max_yaw_rate_rad_s=lim.max_yaw_rate_rad_s, max_lateral_speed_m_s=lim.max_lateral_speed_m_s)
+                   max_yaw_rate_rad_s=lim.max_yaw_rate_rad_s, max_lateral_speed_m_s=lim.max_lateral_speed_m_s,
+                   joint_limits=lim.joint_limits())
 
     def to_dict(self) -> dict[str, Any]:
         return {"max_speed_m_s": self.max_speed_m_s, "max_curvature_1_m": self.max_curvature_1_m,
                 "max_yaw_rate_rad_s": self.max_yaw_rate_rad_s, "max_lateral_speed_m_s": self.max_lateral_speed_m_s,
                 "max_push_delta_v_m_s": self.max_push_delta_v_m_s, "min_push_delta_v_m_s": self.min_push_delta_v_m_s,
-                "default_push_delta_v_m_s": self.default_push_delta_v_m_s}
+                "default_push_delta_v_m_s": self.default_push_delta_v_m_s,
+                "joint_limits": copy.deepcopy(self.joint_limits)}
 
 
 @dataclass(frozen=True)
@@ -148,6 +157,88 @@ class ClientMessage:
         parts = [f"{name} = {sent:g} clamped to {used:g}" for name, (sent, used) in self.clamped.items()]
         return {"type": "warning", "code": "clamped", "message": "; ".join(parts),
                 "fields": {name: used for name, (_, used) in self.clamped.items()}}
+
+
+#: Smallest cut [same unit as the field] the joint limits must make to be reported (rounding is not a cut).
+JOINT_CUT_TOLERANCE = 1e-9
+
+
+def settled_command(command: Command, parameters: Parameters, delta_w_m: float = 0.0
+                    ) -> tuple[float, float, float, float]:
+    """The applied ``(speed, curvature, yaw_rate, lateral_speed)`` the command filter settles on for ``command``.
+
+    The same bounds as :meth:`~morphwalk.commands.CommandFilter.update` once the rate limits have
+    caught up (applied values equal to their targets): speed bound; turn rate ``|κ v| <= ω_max`` and
+    the geometric bound ``|κ| max(|Δw|, l) <= 1 − margin``; the heading-rate joint limit on the yaw
+    rate (:func:`~morphwalk.commands.yaw_rate_bounds`) and the lateral ellipsoid on the lateral speed
+    (:func:`~morphwalk.commands.lateral_speed_bound`).
+
+    Args:
+        command: The target (its fields already within their own bounds, as :func:`parse_message` leaves them).
+        parameters: The run's parameters.
+        delta_w_m: Lateral offset Δw of the COM from the reference [m] (only the geometric bound on κ uses it).
+
+    Returns:
+        Speed [m/s], curvature [1/m], yaw rate [rad/s], lateral speed [m/s].
+    """
+    lim = parameters.limits
+    vmax, turn_max = lim.max_speed_m_s, lim.max_turn_rate_rad_s
+    speed = min(max(command.speed, -vmax), vmax)
+    kappa = command.curvature
+    if abs(speed) * abs(kappa) > turn_max:
+        kappa = math.copysign(turn_max / abs(speed), kappa)
+    kgeo = (1.0 - lim.curvature_margin) / max(abs(delta_w_m), parameters.robot.foot_distance_m)
+    if abs(kappa) > kgeo:
+        kappa = math.copysign(kgeo, kappa)
+    turn = kappa * speed
+    ylo, yhi = yaw_rate_bounds(turn, max_turn_rate=turn_max, max_yaw_rate=lim.max_yaw_rate_rad_s)
+    yaw_rate = min(max(command.yaw_rate, ylo), yhi)
+    lmax = lateral_speed_bound(speed, turn + yaw_rate, max_speed=vmax, max_lateral_speed=lim.max_lateral_speed_m_s,
+                               max_turn_rate=turn_max)
+    lateral = min(max(command.lateral_speed, -lmax), lmax)
+    return speed, kappa, yaw_rate, lateral
+
+
+def joint_limit_cuts(command: Command, parameters: Parameters, delta_w_m: float = 0.0
+                     ) -> dict[str, tuple[float, float]]:
+    """Fields the joint limits lower below their own bounds: ``{field: (requested, applied)}``.
+
+    Only ``yaw_rate`` (heading rate ``|κ v + yaw_rate| <= ω_max``) and ``lateral_speed`` (the
+    ellipsoid) can be cut; a field is listed when its settled value (:func:`settled_command`) is
+    smaller in magnitude than the one requested, by more than :data:`JOINT_CUT_TOLERANCE`.
+
+    Args:
+        command: The target, within the per-field bounds (see :func:`parse_message`).
+        parameters: The run's parameters.
+        delta_w_m: Lateral offset Δw [m] (see :func:`settled_command`).
+    """
+    _, _, yaw_rate, lateral = settled_command(command, parameters, delta_w_m)
+    cuts: dict[str, tuple[float, float]] = {}
+    for name, applied in (("yaw_rate", yaw_rate), ("lateral_speed", lateral)):
+        requested = getattr(command, name)
+        if abs(requested) - abs(applied) > JOINT_CUT_TOLERANCE:
+            cuts[name] = (requested, applied)
+    return cuts
+
+
+#: Which joint limit (a key of :meth:`~morphwalk.parameters.CommandLimits.joint_limits`) lowers each field.
+JOINT_LIMIT_OF_FIELD = {"yaw_rate": "heading_rate", "lateral_speed": "lateral_ellipsoid"}
+
+
+def joint_limit_warning(cuts: dict[str, tuple[float, float]]) -> dict[str, Any] | None:
+    """The ``jointly-limited`` warning for :func:`joint_limit_cuts`, or ``None`` if nothing was cut.
+
+    ``fields`` holds the applied values, ``requested`` the values asked for and ``limits`` the joint
+    limit that lowered each field (a key of ``hello.limits.joint_limits``).
+    """
+    if not cuts:
+        return None
+    parts = [f"{name} = {sent:g} lowered to {used:.4g} by the joint limit {JOINT_LIMIT_OF_FIELD[name]}"
+             for name, (sent, used) in cuts.items()]
+    return {"type": "warning", "code": "jointly-limited", "message": "; ".join(parts),
+            "fields": {name: used for name, (_, used) in cuts.items()},
+            "requested": {name: sent for name, (sent, _) in cuts.items()},
+            "limits": {name: JOINT_LIMIT_OF_FIELD[name] for name in cuts}}
 
 
 def _reject_constant(name: str) -> Any:

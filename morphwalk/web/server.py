@@ -440,6 +440,10 @@ class LiveSession:
     def handle(self, client_id: int, message: ClientMessage) -> list[dict[str, Any]]:
         """Carry out a validated message from a client; returns the replies for that client.
 
+        A command that differs from the current target and whose yaw rate or lateral speed the
+        joint limits lower (:func:`~morphwalk.web.protocol.joint_limit_cuts`, with the current Δw)
+        is answered with a ``jointly-limited`` warning.
+
         Raises:
             ProtocolError: The client may not do this (not the controller), or the command is refused.
         """
@@ -459,10 +463,16 @@ class LiveSession:
         replies: list[dict[str, Any]] = []
         if kind in ("command", "stop"):
             assert message.command is not None
+            previous = self._target
             used = self.set_command(message.command)
             if used is not message.command:
                 replies.append({"type": "warning", "code": "given-path",
                                 "message": "the scenario's path sets the curvature: only the speed is used"})
+            if used != previous:                    # once per change of the command, not per repeat
+                warning = protocol.joint_limit_warning(
+                    protocol.joint_limit_cuts(used, self.parameters, self.simulator.state.delta_w))
+                if warning is not None:
+                    replies.append(warning)
         elif kind == "push":
             assert message.push is not None
             if self.simulator.fell:

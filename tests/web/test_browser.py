@@ -246,3 +246,21 @@ def test_the_page_passes_its_token_to_the_websocket(browser_page: Any) -> None:
         page.keyboard.press("ArrowUp")
         wait_for(lambda: live.state()["commanded"]["speed"] == pytest.approx(0.05), WAIT_S, "the command")
         assert page.evaluate("window.morphwalk.youControl") is True
+
+
+def test_the_page_shows_a_jointly_limited_warning(browser_page: Any) -> None:
+    """The page has the joint limits from hello and shows the jointly-limited warning like the others (a toast)."""
+    page = browser_page
+    session = LiveSession(None)
+    with ServerThread(session) as live:
+        page.goto(live.url)
+        page.wait_for_function("window.morphwalk && window.morphwalk.hello && window.morphwalk.state", timeout=15000)
+        joint = page.evaluate("window.morphwalk.hello.limits.joint_limits")
+        assert joint == session.parameters.limits.joint_limits()
+        page.evaluate("window.morphwalk.send({type: 'command', yaw_rate: 0.6, lateral_speed: 0.1})")
+        page.wait_for_function("document.getElementById('toast').textContent.includes('lateral_speed = 0.1 lowered')",
+                               timeout=15000)
+        warning = page.evaluate("window.morphwalk.stats.lastWarning")
+        assert warning["code"] == "jointly-limited"
+        assert warning["fields"]["lateral_speed"] == pytest.approx(0.1 * (1.0 - (0.6 / 0.8) ** 2) ** 0.5, rel=1e-12)
+        page.evaluate("window.morphwalk.send({type: 'stop'})")

@@ -391,6 +391,31 @@ def test_a_given_path_keeps_its_own_curvature() -> None:
     asyncio.run(scenario())
 
 
+def test_the_joint_limits_are_advertised_and_reported_over_the_websocket() -> None:
+    """hello carries the joint limits; yaw 0.6 + lateral 0.1 at rest gets one jointly-limited warning whose
+    lateral speed the state frames then show applied."""
+    async def scenario() -> None:
+        session = still_session()
+        async with live(session) as server, aiohttp.ClientSession() as http, http.ws_connect(ws_url(server)) as ws:
+            hello = await receive(ws, of_type("hello"))
+            assert hello["limits"]["joint_limits"] == session.parameters.limits.joint_limits()
+            await ws.send_str('{"type": "command", "yaw_rate": 0.6, "lateral_speed": 0.1}')
+            warn = await receive(ws, of_type("warning"))
+            assert warn["code"] == "jointly-limited" and warn["requested"] == {"lateral_speed": 0.1}
+            lateral = warn["fields"]["lateral_speed"]
+            assert lateral == pytest.approx(0.1 * math.sqrt(1.0 - (0.6 / 0.8) ** 2), rel=1e-12)
+            await ws.send_str('{"type": "command", "yaw_rate": 0.6, "lateral_speed": 0.1}')   # the same again
+            await ws.send_str('{"type": "ping", "id": "after-repeat"}')
+            seen: list[dict[str, Any]] = []
+            await receive(ws, lambda m: seen.append(m) or (m["type"] == "pong" and m["id"] == "after-repeat"))
+            assert not [m for m in seen if m["type"] == "warning"]           # answered in order: no second warning
+            await simulate(session, 2.0)
+            state = await state_after(ws, 2.0)
+            assert not state["fell"]
+            assert state["applied"]["lateral_speed"] == pytest.approx(lateral, abs=1e-5)   # rounded for the wire
+    asyncio.run(scenario())
+
+
 def test_the_recording_through_the_websocket_replays(tmp_path: Any) -> None:
     """Commands sent over a real WebSocket between uneven stretches of simulation replay exactly."""
     out = tmp_path / "rec"

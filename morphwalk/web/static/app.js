@@ -19,7 +19,7 @@ const app = {
   target: { speed: 0, curvature: 0 },
   pushArmedUntil: 0,
   retryMs: 500,
-  stats: { fps: 0, frames: 0, states: 0, sent: 0, errors: 0, warnings: 0, lastError: null },
+  stats: { fps: 0, frames: 0, states: 0, sent: 0, errors: 0, warnings: 0, lastError: null, lastWarning: null },
   gamepad: { active: false, lastSend: 0, buttons: [] },
 };
 window.morphwalk = app;         // for tests and the curious: window.morphwalk.state, .stats, .send()
@@ -95,7 +95,10 @@ function receive(msg) {
       toast(msg.message, false);
       break;
     case "warning":
+      // clamped, given-path, jointly-limited (a joint limit of hello.limits.joint_limits lowered
+      // msg.requested[field] to msg.fields[field]): all shown the same way
       app.stats.warnings++;
+      app.stats.lastWarning = msg;
       toast(msg.message, false);
       break;
     case "error":
