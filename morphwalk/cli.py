@@ -203,7 +203,24 @@ def _report(summary: dict[str, Any], stream: TextIO) -> None:
         details.append(f"{s['pushes']} pushes")
     if details:
         stream.write("  " + ", ".join(details) + "\n")
+    if s.get("physics"):
+        stream.write(_physics_line(s["physics"]) + "\n")
     stream.write(f"  wrote {s['run_dir']}/ ({', '.join(s['files'])})\n")
+
+
+def _physics_line(p: dict[str, Any]) -> str:
+    """The report line of a ``--physics`` run (``summary["physics"]``)."""
+    state = f"FELL at {p['fall_time_s']:.2f} s ({p['fall_reason']})" if p["fell"] else "no fall"
+
+    def mm(value: Any) -> str:
+        return f"{value * 1e3:.1f}" if isinstance(value, (int, float)) else "n/a"
+
+    rtf = p["real_time_factor"]
+    rtf_text = f"{rtf:.1f}x" if isinstance(rtf, (int, float)) else "n/a"
+
+    return (f"  physics ({p['robot']}): {p.get('simulated_s', 0.0):.1f} s, {p['steps']} steps, {state}; "
+            f"ZMP RMS {mm(p['zmp_rms_m'])} mm ({mm(p['zmp_rms_excluding_impacts_m'])} mm outside impacts), "
+            f"COM RMS {mm(p['com_rms_m'])} mm, {rtf_text} real time")
 
 
 # -- run -----------------------------------------------------------------------------------------
@@ -368,6 +385,9 @@ def _run(args: argparse.Namespace) -> int:
         print(f"interrupted at t = {result.duration_s:.2f} s: kept the completed part in {final}", file=sys.stderr)
     elif result.fell:
         print(f"the robot fell at t = {result.fall_time_s:.2f} s: {result.fall_reason}", file=sys.stderr)
+    elif physics is not None and physics.fell:
+        print(f"the {physics.robot} fell in physics at t = {physics.fall_time_s:.2f} s: {physics.fall_reason}",
+              file=sys.stderr)
     return code
 
 

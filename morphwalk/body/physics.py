@@ -127,6 +127,10 @@ _BOOL_CHANNELS = {"left_contact_measured", "right_contact_measured", "left_conta
                   "right_contact_planned"}
 
 
+#: Time after a touch-down left out of :attr:`PhysicsResult.zmp_rms_excluding_impacts_m`, in [s].
+IMPACT_WINDOW_S = 0.03
+
+
 def _rms(a: np.ndarray, b: np.ndarray) -> float:
     """RMS of the horizontal distance between two (N, 2) tracks, ignoring NaN rows, in [m]."""
     d = np.linalg.norm(np.asarray(a)[:, :2] - np.asarray(b)[:, :2], axis=1)
@@ -140,6 +144,7 @@ class PhysicsResult:
     Attributes:
         parameters: The controller's parameters.
         settings: The :class:`PhysicsSettings`.
+        robot: Name of the robot that walked.
         events: The point-mass controller's events (lift-off, touch-down, walk, stop, ...) and falls.
         footprints: Planned footprints (initial stance and every touch-down).
         fell: Whether the robot fell.
@@ -159,6 +164,7 @@ class PhysicsResult:
     def __init__(self, parameters: Parameters, settings: PhysicsSettings, capacity: int) -> None:
         self.parameters = parameters
         self.settings = settings
+        self.robot = "humanoid"
         self.n = 0
         for name, columns in PHYSICS_CHANNELS.items():
             shape = (capacity,) if not columns else (capacity, len(columns))
@@ -215,6 +221,40 @@ class PhysicsResult:
         """RMS distance between the measured ZMP and the controller's raw desired ZMP in [m]."""
         return _rms(self.zmp_measured_in_world, self.zmp_desired_in_world)
 
+    def touch_down_times_s(self) -> np.ndarray:
+        """Impact times in [s]: the planned touch-downs and every time a sole's touch sensor starts to read."""
+        planned = [e.time_s for e in self.events if e.kind == "touch-down"]
+        measured: list[float] = []
+        for contact in (self.left_contact_measured, self.right_contact_measured):
+            c = np.asarray(contact, dtype=bool)
+            onsets = np.flatnonzero(c[1:] & ~c[:-1]) + 1
+            measured.extend(self.time_s[onsets].tolist())
+        return np.array(sorted(planned + measured))
+
+    def impact_mask(self, window_s: float = IMPACT_WINDOW_S) -> np.ndarray:
+        """Samples within ``window_s`` [s] after a touch-down (:meth:`touch_down_times_s`), shape (N,)."""
+        t = self.time_s
+        mask = np.zeros(t.shape, dtype=bool)
+        for t0 in self.touch_down_times_s():
+            mask |= (t >= t0) & (t < t0 + window_s)
+        return mask
+
+    @property
+    def zmp_rms_excluding_impacts_m(self) -> float:
+        """As :attr:`zmp_rms_difference_m`, leaving out the :data:`IMPACT_WINDOW_S` after each touch-down, in [m]."""
+        keep = ~self.impact_mask()
+        return _rms(self.zmp_measured_in_world[keep], self.zmp_applied_in_world[keep])
+
+    def outcome(self) -> dict[str, Any]:
+        """The physics run in a few numbers (``summary.json["physics"]`` of ``morphwalk run --physics``)."""
+        return {
+            "robot": self.robot, "fell": self.fell, "fall_time_s": self.fall_time_s, "fall_reason": self.fall_reason,
+            "steps": self.steps, "zmp_rms_m": self.zmp_rms_difference_m,
+            "zmp_rms_excluding_impacts_m": self.zmp_rms_excluding_impacts_m,
+            "com_rms_m": self.com_rms_difference_m, "real_time_factor": self.real_time_factor,
+            "max_speed_m_s": self.parameters.limits.max_speed_m_s,
+        }
+
     @property
     def max_ik_com_residual_m(self) -> float:
         """Largest horizontal COM residual of the whole-body IK in [m]."""
@@ -229,6 +269,7 @@ class PhysicsResult:
     def summary(self) -> dict[str, Any]:
         """The run's numbers as a plain dict (for JSON)."""
         return {
+            **self.outcome(),
             "simulated_s": self.simulated_s, "wall_time_s": self.wall_time_s,
             "real_time_factor": self.real_time_factor, "cpu_time_s": self.cpu_time_s,
             "real_time_factor_cpu": self.real_time_factor_cpu, "fell": self.fell, "fall_time_s": self.fall_time_s,
