@@ -529,6 +529,61 @@ def _cmd_pushmap(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# -- robots ----------------------------------------------------------------------------------------
+
+
+def _cmd_robots(args: argparse.Namespace) -> int:
+    """``morphwalk robots``: the built-in robot files."""
+    from morphwalk.robots import builtin_robot_names, load_robot_file
+
+    rows = []
+    for name in builtin_robot_names():
+        robot = load_robot_file(name)
+        try:
+            where = "built in" if robot.is_own_humanoid else str(robot.resolve_mjcf())
+        except MorphwalkError as exc:
+            where = f"not available: {str(exc).split(': ', 2)[-1]}"
+        rows.append({"name": name, "description": robot.description, "mjcf": robot.mjcf, "model": where})
+    if args.json:
+        sys.stdout.write(json.dumps(rows, indent=2, ensure_ascii=False) + "\n")
+        return EXIT_OK
+    width = max(len(r["name"]) for r in rows)
+    for r in rows:
+        sys.stdout.write(f"{r['name']:<{width}}  {r['description']}\n{'':<{width}}  model: {r['model']}\n")
+    return EXIT_OK
+
+
+def _cmd_robot_show(args: argparse.Namespace) -> int:
+    """``morphwalk robot show NAME|FILE``: what is derived from the model."""
+    from morphwalk.robots import load_robot
+
+    info = load_robot(args.robot).describe()
+    if args.json:
+        sys.stdout.write(json.dumps(_clean(info), indent=2, ensure_ascii=False) + "\n")
+        return EXIT_OK
+    out = sys.stdout
+    out.write(f"{info['name']}: {info['description']}\n  model  {info['mjcf']}\n")
+    out.write(f"  base {info['base']}, torso {info['torso']}\n")
+    out.write(f"  mass {info['mass_kg']:.3f} kg; stance: COM height {info['com_height_m']:.4f} m, knee bend "
+              f"{info['knee_bend_rad']:.3f} rad, hip height {info['hip_height_m']:.4f} m "
+              f"(IK residuals: COM {info['stance_ik_com_residual_m']:.1e} m, soles "
+              f"{info['stance_ik_sole_residual_m']:.1e} m)\n")
+    out.write(f"  soles {info['sole_length_m'] * 1e3:.1f} x {info['sole_width_m'] * 1e3:.1f} mm, foot distance "
+              f"{info['foot_distance_m'] * 1e3:.1f} mm, leg length {info['leg_length_m'] * 1e3:.1f} mm, reach "
+              f"{info['reach_m'] * 1e3:.1f} mm\n")
+    out.write("  leg joints (range [rad], torque limit [N m], kp [N m/rad], kv, damping, armature, friction loss, "
+              "stance [rad]):\n")
+    for j in info["leg_joints"]:
+        rng = "unlimited" if j["range_rad"] is None else f"[{j['range_rad'][0]:+.2f}, {j['range_rad'][1]:+.2f}]"
+        out.write(f"    {j['name']:<20} {rng:<16} {j['torque_limit_n_m']:>6.2f} {j['kp_n_m_rad']:>7.2f} "
+                  f"{j['kv_n_m_s_rad']:>5.2f} {j['damping_n_m_s_rad']:>6.3f} {j['armature_kg_m2']:>6.3f} "
+                  f"{j['frictionloss_n_m']:>5.2f} {j['stance_rad']:+.3f}\n")
+    out.write("  controller parameters derived:\n")
+    for key, value in info["controller"].items():
+        out.write(f"    {key} = {value:g}\n")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``morphwalk`` with its subcommands."""
     parser = argparse.ArgumentParser(
@@ -606,6 +661,16 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://host:8786 (extra [dask])")
     sweep.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     sweep.set_defaults(func=_cmd_sweep)
+
+    robots = sub.add_parser("robots", help="list the built-in robot files (--robot NAME)")
+    robots.add_argument("--json", action="store_true", help="as JSON")
+    robots.set_defaults(func=_cmd_robots)
+    robot = sub.add_parser("robot", help="inspect a robot file: `robot show NAME|FILE`")
+    robot_sub = robot.add_subparsers(dest="robot_command", metavar="ACTION", required=True)
+    robot_show = robot_sub.add_parser("show", help="print what is derived from the robot's model")
+    robot_show.add_argument("robot", metavar="NAME|FILE", help="built-in robot (see `morphwalk robots`) or robot TOML")
+    robot_show.add_argument("--json", action="store_true", help="as JSON")
+    robot_show.set_defaults(func=_cmd_robot_show)
 
     pushmap = sub.add_parser("pushmap", add_help=False, help="push-recovery map: survival over direction × Δv × phase",
                              description="Push-recovery map; `morphwalk pushmap --help` lists its options.")
