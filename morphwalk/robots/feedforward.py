@@ -1,0 +1,89 @@
+"""Servo feedforward: the deflection a position servo will have under the expected joint torques.
+
+A position servo of stiffness ``kp`` that carries a torque ``τ`` settles ``τ / kp`` short of its
+target (about 3° at the OP3's knee in single support, where ``kp = 21.1 N m/rad``). The controller
+knows the posture it asks for and the contact forces it plans, so it can predict ``τ`` and add
+``τ / kp`` to the target (the usual gravity compensation of position-controlled humanoids; the
+servo, its gain and its torque limit are unchanged). Quasi-statically, for the planned posture
+``q`` and planned contact forces ``F_f`` at the feet's desired centres of pressure ``p_f``,
+
+    τ = M(q) q̈ + c(q, q̇) + g(q) + D q̇ − Σ_f J_f(q)ᵀ F_f          (joint rows)
+
+the inverse dynamics of the planned motion (``mj_inverse`` on a copy of the model without
+contacts and constraints; the joint damping ``D`` of the model is included, which is what makes the
+OP3's servos lag by ``D / kp ≈ 51 ms`` when nothing compensates it), minus the planned contact forces
+``F_f = share_f · m (a_x, a_y, g)`` at the feet's desired centres of pressure (the LIPM's horizontal
+acceleration ``ζ² (c − p)``, split like the weight). ``q̇`` and ``q̈`` are the finite differences of
+the IK's configurations, the acceleration low-passed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+
+class ServoFeedforward:
+    """Expected servo deflections ``τ / kp`` of a model's position actuators.
+
+    Args:
+        mj_model: The compiled robot model (position actuators on hinge joints).
+        sole_sites: Names of the left and right sole sites (where the contact forces act).
+    """
+
+    def __init__(self, mj_model: Any, sole_sites: Sequence[str], acceleration_filter_s: float = 0.02) -> None:
+        import copy
+
+        import mujoco
+
+        self._mujoco = mujoco
+        self.model = copy.copy(mj_model)
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        self.data = mujoco.MjData(self.model)
+        self._previous_qpos: np.ndarray | None = None
+        self._qvel = np.zeros(mj_model.nv)
+        self._qacc = np.zeros(mj_model.nv)
+        self._filter_s = acceleration_filter_s
+        self._sole_bodies = [int(mj_model.site_bodyid[mj_model.site(s).id]) for s in sole_sites]
+        joints = mj_model.actuator_trnid[:, 0]
+        self._dof = np.array([mj_model.jnt_dofadr[j] for j in joints], dtype=int)
+        self._kp = np.array(mj_model.actuator_gainprm[:, 0], dtype=float)
+        self._jac = np.zeros((3, mj_model.nv))
+        self.torque_n_m = np.zeros(mj_model.nu)
+
+    def deflection(self, qpos: np.ndarray, dt: float, mass_kg: float, acceleration: tuple[float, float, float],
+                   shares: tuple[float, float], cops: Sequence[tuple[float, float]]) -> np.ndarray:
+        """Servo deflections [rad] (one per actuator) for the posture ``qpos``.
+
+        Args:
+            qpos: Planned configuration (``nq``).
+            dt: Time since the previous call in [s].
+            mass_kg: Robot mass in [kg].
+            acceleration: (a_x, a_y, g) of the COM in [m/s²]; the feet push with ``m`` times it.
+            shares: Fraction of the force on the left and on the right foot.
+            cops: Points (x, y) on the floor where each foot's force acts in [m].
+        """
+        mujoco, m, d = self._mujoco, self.model, self.data
+        if self._previous_qpos is not None:
+            qvel = np.zeros(m.nv)
+            mujoco.mj_differentiatePos(m, qvel, dt, self._previous_qpos, qpos)
+            alpha = min(1.0, dt / self._filter_s) if self._filter_s > 0.0 else 1.0
+            self._qacc += alpha * ((qvel - self._qvel) / dt - self._qacc)
+            self._qvel = qvel
+        self._previous_qpos = np.array(qpos)
+        d.qpos[:] = qpos
+        d.qvel[:] = self._qvel
+        d.qacc[:] = self._qacc
+        mujoco.mj_inverse(m, d)
+        tau = np.array(d.qfrc_inverse)
+        force = mass_kg * np.asarray(acceleration, dtype=float)
+        for body, share, cop in zip(self._sole_bodies, shares, cops, strict=True):
+            if share <= 0.0 or not np.isfinite(cop[0]):
+                continue
+            point = np.array([cop[0], cop[1], 0.0])
+            mujoco.mj_jac(m, d, self._jac, None, point, body)
+            tau -= self._jac.T @ (share * force)
+        self.torque_n_m = tau[self._dof]
+        return self.torque_n_m / self._kp
