@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from morphwalk import __version__
-from morphwalk.errors import MorphwalkError, require_extra
+from morphwalk.errors import MorphwalkError, ScenarioError, require_extra
 from morphwalk.results import SimulationResult, atomic_write_text
 from morphwalk.rundir import DEFAULT_ROOT, RunDirectory, default_run_dir, run_summary
 from morphwalk.scenarios.loader import (
@@ -274,6 +274,13 @@ def _run(args: argparse.Namespace) -> int:
     outputs = scenario.outputs
     if args.body or args.physics:                 # fail before anything is written
         require_extra("mujoco", "mujoco")
+    robot: Any = None
+    if args.robot is not None:
+        if not (args.body or args.physics):
+            raise ScenarioError("--robot", args.robot, "needs --physics or --body")
+        from morphwalk.robots import load_robot
+
+        robot = load_robot(args.robot)
 
     with run_dir as staging:
         atomic_write_text(staging / "scenario.toml", scenario.to_toml(_scenario_header(scenario)))
@@ -335,8 +342,13 @@ def _run(args: argparse.Namespace) -> int:
                 from morphwalk.body import render_body_video
 
                 if show_progress:
-                    sys.stderr.write("rendering the humanoid (kinematic mode) ...\n")
-                render_body_video(result, staging / "body.mp4", speedup=outputs.speedup)
+                    sys.stderr.write(f"rendering the {robot.name if robot else 'humanoid'} (kinematic mode) ...\n")
+                if robot is not None:
+                    from morphwalk.robots.render import render_robot_video
+
+                    render_robot_video(robot, result, staging / "body.mp4", speedup=outputs.speedup)
+                else:
+                    render_body_video(result, staging / "body.mp4", speedup=outputs.speedup)
             stage("body video", body_video)
         physics: Any = None
         if args.physics and not interrupted:
@@ -346,15 +358,28 @@ def _run(args: argparse.Namespace) -> int:
                 pbar = ProgressBar(f"{scenario.name} (MuJoCo)", scenario.duration_s, sys.stderr,
                                    enabled=show_progress)
                 try:
-                    res = run_physics(scenario.parameters, scenario.commands, path=scenario.build_path(),
-                                      pushes=scenario.pushes, duration_s=scenario.duration_s,
-                                      initial_pose=scenario.resolved_initial_pose(), progress=pbar)
+                    if robot is not None:
+                        from morphwalk.robots.physics import run_robot_physics
+
+                        res = run_robot_physics(robot, scenario.parameters, scenario.commands,
+                                                path=scenario.build_path(), pushes=scenario.pushes,
+                                                duration_s=scenario.duration_s,
+                                                initial_pose=scenario.resolved_initial_pose(), progress=pbar)
+                    else:
+                        res = run_physics(scenario.parameters, scenario.commands, path=scenario.build_path(),
+                                          pushes=scenario.pushes, duration_s=scenario.duration_s,
+                                          initial_pose=scenario.resolved_initial_pose(), progress=pbar)
                 finally:
                     pbar.close()
                 folder = res.save(staging / "physics")
                 plot_physics(res, folder / "physics.png", point_mass_run=result)
                 if outputs.video:
-                    render_body_video(res, folder / "physics.mp4", speedup=outputs.speedup)
+                    if robot is not None:
+                        from morphwalk.robots.render import render_robot_video
+
+                        render_robot_video(robot, res, folder / "physics.mp4", speedup=outputs.speedup)
+                    else:
+                        render_body_video(res, folder / "physics.mp4", speedup=outputs.speedup)
                 return res
             physics = stage("physics", run_in_physics)
 
@@ -609,6 +634,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="also render the humanoid playing the run through the IK (body.mp4; extra [mujoco])")
     run.add_argument("--physics", action="store_true",
                      help="also walk the humanoid in MuJoCo physics (physics/; extra [mujoco])")
+    run.add_argument("--robot", metavar="NAME|FILE",
+                     help="walk this robot in --physics / --body: a built-in (see `morphwalk robots`) or a robot "
+                          "TOML (extra [robots]); default: the humanoid of docs/physics.md")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no report")
     run.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     run.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")

@@ -305,7 +305,8 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
         if feedforward is not None and k % settings.ik_every == 0:
             zeta2 = parameters.controller.zeta ** 2
             ax, ay = zeta2 * (sim.com_x - sim.zmp[0]), zeta2 * (sim.com_y - sim.zmp[1])
-            deflection = feedforward.deflection(ik.qpos, dt * settings.ik_every, robot.mass_kg, (ax, ay, parameters.controller.gravity_m_s2),
+            acceleration = (ax, ay, parameters.controller.gravity_m_s2)
+            deflection = feedforward.deflection(ik.qpos, dt * settings.ik_every, robot.mass_kg, acceleration,
                                                 (alpha, 1.0 - alpha), (cop_l, cop_r))
         ctrl = joint_targets + deflection
         for side_index, (foot, cop_desired, cop_measured, force) in enumerate((

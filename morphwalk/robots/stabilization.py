@@ -40,7 +40,7 @@ class AnkleAdmittanceGains:
         max_offset_rad: Largest ankle offset in [rad].
     """
 
-    response_s: float = 0.03  # [s]
+    response_s: float = 0.0  # [s] (off: see docs/robots.md)
     leak_s: float = 0.5  # [s]
     max_offset_rad: float = 0.15  # [rad]
 

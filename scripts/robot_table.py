@@ -1,0 +1,151 @@
+"""The robot table of docs/robots.md: a robot from a robot file walking the standard cases in MuJoCo.
+
+Usage (from the repository root, in the README's venv)::
+
+    python scripts/robot_table.py --robot op3 --json runs/robot-table-op3.json
+    python scripts/robot_table.py --robot t1 --cases straight-0.3 arc+1 --json runs/robot-table-t1.json
+    python scripts/robot_table.py --robot op3 --cases push --push-levels 0.3 0.45 0.6
+
+Each case is a scenario run by :func:`morphwalk.robots.physics.run_robot_physics` with the robot's
+servos as published and the default settings (leg-odometry estimator). Printed per case: fall, steps,
+measured ZMP vs the applied desired ZMP (RMS over the whole run and outside 30 ms after each
+touch-down), measured COM vs the controller's point mass (RMS), the largest peak leg torque as a
+fraction of its limit (and which joint), the real-time factor (simulated over wall time, and over CPU
+time) and the mean speed of the measured COM.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from morphwalk.robots import load_robot
+from morphwalk.robots.physics import RobotPhysicsSettings, run_robot_physics
+from morphwalk.scenarios import load_scenario
+from morphwalk.scenarios.loader import Override, loads_scenario
+
+
+def _walk(name: str, duration: float, **command: float | bool) -> tuple[str, str]:
+    fields = ", ".join(f"{k} = {str(v).lower() if isinstance(v, bool) else v}" for k, v in command.items())
+    return name, f'name = "{name}"\nduration_s = {duration}\n[commands]\nentries = [{{ time_s = 0.0, {fields} }}]\n'
+
+
+def cases(duration: float, top_speed: float) -> dict[str, object]:
+    """Case name -> scenario (TOML text or (built-in name, overrides))."""
+    out: dict[str, object] = {}
+    for name, text in (
+            _walk("step-in-place", duration, step=True),
+            _walk("straight-0.1", duration, speed=0.1),
+            _walk("straight-0.2", duration, speed=0.2),
+            _walk("straight-0.3", duration, speed=0.3),
+            _walk("backward-0.1", duration, speed=-0.1),
+            _walk("arc+1", duration, speed=0.2, curvature=1.0),
+            _walk("arc-1", duration, speed=0.2, curvature=-1.0),
+            _walk("arc+2", duration, speed=0.2, curvature=2.0),
+            _walk("arc-2", duration, speed=0.2, curvature=-2.0),
+            _walk("side-step-0.05", duration, lateral_speed=0.05),
+            _walk("turn-0.4", duration, yaw_rate=0.4)):
+        out[name] = text
+    out["figure-eight"] = ("figure-eight", [])
+    for seed in (0, 1, 2):
+        out[f"sim-a-seed{seed}"] = ("sim-a", [Override("seed", seed, "--seed")])
+    out["stop-from-top"] = (f'name = "stop-from-top"\nduration_s = 12.0\n[commands]\nentries = [\n'
+                            f'  {{ time_s = 0.0, speed = {top_speed} }},\n  {{ time_s = 8.0, step = false }},\n]\n')
+    return out
+
+
+def push_case(direction_deg: float, delta_v: float) -> str:
+    """Walking at 0.15 m/s, one push of ``delta_v`` [m/s] for 0.1 s at 8 s."""
+    return (f'name = "push"\nduration_s = 15.0\n[commands]\nentries = [{{ time_s = 0.0, speed = 0.15 }}]\n'
+            f'[[pushes]]\nstart_s = 8.0\ndelta_v_m_s = {delta_v}\ndirection_deg = {direction_deg}\nduration_s = 0.1\n')
+
+
+def run_case(robot, spec: object, settings: RobotPhysicsSettings) -> dict:
+    if isinstance(spec, tuple):
+        scenario = load_scenario(spec[0], spec[1])
+    else:
+        scenario = loads_scenario(str(spec), file="<robot_table>")
+    result = run_robot_physics(robot, scenario.parameters, scenario.commands, path=scenario.build_path(),
+                               pushes=scenario.pushes, duration_s=scenario.duration_s,
+                               initial_pose=scenario.resolved_initial_pose(), settings=settings)
+    legs = set()
+    for joint in robot.legs:
+        j = robot.mj_model.joint(joint.name).id
+        legs.update(robot.mj_model.actuator(a).name for a in range(robot.mj_model.nu)
+                    if robot.mj_model.actuator_trnid[a, 0] == j)
+    ratios = {name: result.peak_joint_torque_n_m[name] / result.torque_limit_n_m[name] for name in legs
+              if math.isfinite(result.torque_limit_n_m[name])}
+    worst = max(ratios, key=ratios.get) if ratios else None
+    com = result.com_measured_in_world[:, :2]
+    distance = float(np.sum(np.linalg.norm(np.diff(com, axis=0), axis=1))) if result.n > 1 else 0.0
+    speeds = np.linalg.norm(result.com_velocity_point_mass_in_world, axis=1)
+    return {**result.outcome(), "simulated_s": result.simulated_s, "duration_s": scenario.duration_s,
+            "real_time_factor_cpu": result.real_time_factor_cpu,
+            "peak_torque_fraction": ratios[worst] if worst else math.nan, "peak_torque_joint": worst,
+            "mean_speed_m_s": distance / result.simulated_s if result.simulated_s > 0 else math.nan,
+            "max_planned_speed_m_s": float(np.max(speeds)) if speeds.size else math.nan,
+            "ik_solve_ms": result.ik_mean_solve_time_s * 1e3}
+
+
+def _row(name: str, r: dict) -> str:
+    state = f"fell at {r['fall_time_s']:.1f} s" if r["fell"] else "no"
+    joint = r["peak_torque_joint"] or "-"
+    return (f"| {name} | {state} | {r['steps']} | {r['zmp_rms_m'] * 1e3:.1f} | {r['zmp_rms_excluding_impacts_m'] * 1e3:.1f} "
+            f"| {r['com_rms_m'] * 1e3:.1f} | {r['peak_torque_fraction']:.2f} ({joint}) | "
+            f"{r['real_time_factor']:.1f}x / {r['real_time_factor_cpu']:.1f}x | {r['mean_speed_m_s']:.3f} |")
+
+
+HEADER = ("| case | fell | steps | ZMP RMS [mm] | ZMP RMS outside impacts [mm] | COM RMS to point mass [mm] | "
+          "peak leg torque / limit (joint) | real time (wall / CPU) | mean COM speed [m/s] |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="op3", help="built-in robot or robot TOML")
+    parser.add_argument("--cases", nargs="*", help="case names (default: all, and the pushes)")
+    parser.add_argument("--duration", type=float, default=30.0, help="simulated time of the walking cases [s]")
+    parser.add_argument("--push-levels", type=float, nargs="*", default=[0.3],
+                        help="Δv of the pushes [m/s], tried in order per direction until one falls")
+    parser.add_argument("--estimator", default="kinematic", choices=("kinematic", "ground-truth"))
+    parser.add_argument("--json", type=Path, help="write the numbers here")
+    args = parser.parse_args(argv)
+    robot = load_robot(args.robot)
+    settings = RobotPhysicsSettings(estimator=args.estimator, video_fps=0.0)
+    table = cases(args.duration, robot.max_speed_m_s)
+    chosen = args.cases if args.cases else [*table, "push"]
+    results: dict[str, dict] = {}
+    print(f"robot {robot.name}: {robot.mass_kg:.2f} kg, COM height {robot.com_height_m:.3f} m, top speed "
+          f"{robot.max_speed_m_s:g} m/s, estimator {args.estimator}", flush=True)
+    print(HEADER, flush=True)
+    t0 = time.perf_counter()
+    for name in chosen:
+        if name == "push":
+            for direction, label in ((90.0, "left"), (0.0, "forward"), (180.0, "backward"), (-90.0, "right")):
+                for dv in args.push_levels:
+                    key = f"push-{label}-{dv:g}"
+                    results[key] = run_case(robot, push_case(direction, dv), settings)
+                    print(_row(key, results[key]), flush=True)
+                    if results[key]["fell"]:
+                        break
+            continue
+        if name not in table:
+            parser.error(f"unknown case {name!r} (known: {', '.join(table)}, push)")
+        results[name] = run_case(robot, table[name], settings)
+        print(_row(name, results[name]), flush=True)
+    print(f"({time.perf_counter() - t0:.0f} s wall)", file=sys.stderr)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({"robot": robot.name, "estimator": args.estimator, "cases": results},
+                                        indent=2, default=float) + "\n", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
