@@ -96,8 +96,8 @@ def run_case(robot, spec: object, settings: RobotPhysicsSettings) -> dict:
 def _row(name: str, r: dict) -> str:
     state = f"fell at {r['fall_time_s']:.1f} s" if r["fell"] else "no"
     joint = r["peak_torque_joint"] or "-"
-    return (f"| {name} | {state} | {r['steps']} | {r['zmp_rms_m'] * 1e3:.1f} | {r['zmp_rms_excluding_impacts_m'] * 1e3:.1f} "
-            f"| {r['com_rms_m'] * 1e3:.1f} | {r['peak_torque_fraction']:.2f} ({joint}) | "
+    return (f"| {name} | {state} | {r['steps']} | {r['zmp_rms_m'] * 1e3:.1f} "
+            f"| {r['zmp_rms_excluding_impacts_m'] * 1e3:.1f} | {r['com_rms_m'] * 1e3:.1f} | {r['peak_torque_fraction']:.2f} ({joint}) | "
             f"{r['real_time_factor']:.1f}x / {r['real_time_factor_cpu']:.1f}x | {r['mean_speed_m_s']:.3f} |")
 
 

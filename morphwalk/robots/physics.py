@@ -209,8 +209,15 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     ik.posture_task.set_target(q)
     actuated = {int(m.actuator_trnid[a, 0]): a for a in range(m.nu)}
     ctrl_qpos = np.array([m.jnt_qposadr[int(m.actuator_trnid[a, 0])] for a in range(m.nu)])
+    feedforward = ServoFeedforward(m, SOLE_SITES) if settings.feedforward else None
+    deflection = np.zeros(m.nu)
+    if feedforward is not None:                  # the servos' deflection under the weight, on both feet
+        stance_cops = ((left.x, left.y), (right.x, right.y))
+        for _ in range(2):                      # twice: the second call has zero velocity and acceleration
+            deflection = feedforward.deflection(q, dt, robot.mass_kg, (0.0, 0.0, parameters.controller.gravity_m_s2),
+                                                (0.5, 0.5), stance_cops)
     data.qpos[:] = q
-    data.ctrl[:] = q[ctrl_qpos]
+    data.ctrl[:] = q[ctrl_qpos] + deflection
     mujoco.mj_forward(m, data)
     for _ in range(round(settings.settle_s / settings.timestep_s)):
         mujoco.mj_step(m, data)
@@ -264,6 +271,7 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     video_times: list[float] = []
     video_qpos: list[np.ndarray] = []
     peak_torque = np.zeros(m.nu)
+    actuator_dof = np.array([m.jnt_dofadr[int(m.actuator_trnid[a, 0])] for a in range(m.nu)], dtype=int)
     joint_targets = data.ctrl.copy()
     target = (sim.com_x, sim.com_y)
     wall0, cpu0 = _time.perf_counter(), _time.process_time()
@@ -331,7 +339,7 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
             mujoco.mj_step(m, data)
         forces = forces_sensor.read(data)
         measured = measure(forces)
-        np.maximum(peak_torque, np.abs(data.actuator_force), out=peak_torque)
+        np.maximum(peak_torque, np.abs(data.qfrc_actuator[actuator_dof]), out=peak_torque)   # after joint clamps
         if video_every and k % video_every == 0:
             video_times.append(sim.time_s)
             video_qpos.append(data.qpos.copy())
