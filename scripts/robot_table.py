@@ -82,13 +82,18 @@ def run_case(robot, spec: object, settings: RobotPhysicsSettings) -> dict:
     ratios = {name: result.peak_joint_torque_n_m[name] / result.torque_limit_n_m[name] for name in legs
               if math.isfinite(result.torque_limit_n_m[name])}
     worst = max(ratios, key=ratios.get) if ratios else None
-    com = result.com_measured_in_world[:, :2]
-    distance = float(np.sum(np.linalg.norm(np.diff(com, axis=0), axis=1))) if result.n > 1 else 0.0
+    # mean speed: the COM path sampled at the left foot's touch-downs (once per gait cycle: no sway)
+    touch = [e.time_s for e in result.events if e.kind == "touch-down" and e.foot == "left"]
+    index = np.searchsorted(result.time_s, touch) if touch else np.zeros(0, dtype=int)
+    index = index[index < result.n]
+    com = result.com_measured_in_world[index, :2]
+    distance = float(np.sum(np.linalg.norm(np.diff(com, axis=0), axis=1))) if len(index) > 1 else 0.0
+    span = float(result.time_s[index[-1]] - result.time_s[index[0]]) if len(index) > 1 else 0.0
     speeds = np.linalg.norm(result.com_velocity_point_mass_in_world, axis=1)
     return {**result.outcome(), "simulated_s": result.simulated_s, "duration_s": scenario.duration_s,
             "real_time_factor_cpu": result.real_time_factor_cpu,
             "peak_torque_fraction": ratios[worst] if worst else math.nan, "peak_torque_joint": worst,
-            "mean_speed_m_s": distance / result.simulated_s if result.simulated_s > 0 else math.nan,
+            "mean_speed_m_s": distance / span if span > 0 else 0.0,
             "max_planned_speed_m_s": float(np.max(speeds)) if speeds.size else math.nan,
             "ik_solve_ms": result.ik_mean_solve_time_s * 1e3}
 
@@ -97,7 +102,8 @@ def _row(name: str, r: dict) -> str:
     state = f"fell at {r['fall_time_s']:.1f} s" if r["fell"] else "no"
     joint = r["peak_torque_joint"] or "-"
     return (f"| {name} | {state} | {r['steps']} | {r['zmp_rms_m'] * 1e3:.1f} "
-            f"| {r['zmp_rms_excluding_impacts_m'] * 1e3:.1f} | {r['com_rms_m'] * 1e3:.1f} | {r['peak_torque_fraction']:.2f} ({joint}) | "
+            f"| {r['zmp_rms_excluding_impacts_m'] * 1e3:.1f} | {r['com_rms_m'] * 1e3:.1f} "
+            f"| {r['peak_torque_fraction']:.2f} ({joint}) | "
             f"{r['real_time_factor']:.1f}x / {r['real_time_factor_cpu']:.1f}x | {r['mean_speed_m_s']:.3f} |")
 
 
