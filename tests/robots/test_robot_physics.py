@@ -1,0 +1,113 @@
+"""Short physics runs of each built-in robot with its servos as published (a few seconds simulated)."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+
+import numpy as np
+import pytest
+
+import morphwalk as mw
+from morphwalk.robots.file import ASSET_PACKAGE
+
+pytest.importorskip("mujoco", reason="physics needs the [mujoco] extra")
+pytest.importorskip("mink", reason="the whole-body IK needs mink (extra [robots])")
+needs_assets = pytest.mark.skipif(importlib.util.find_spec(ASSET_PACKAGE) is None,
+                                  reason=f"the Menagerie models need {ASSET_PACKAGE} (extra [robots])")
+
+from morphwalk.robots import load_robot  # noqa: E402
+from morphwalk.robots.ik import WholeBodyIK  # noqa: E402
+from morphwalk.robots.physics import RobotPhysicsSettings, run_robot_physics  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def op3():
+    if importlib.util.find_spec(ASSET_PACKAGE) is None:
+        pytest.skip(f"the Menagerie models need {ASSET_PACKAGE} (extra [robots])")
+    return load_robot("op3")
+
+
+def _check_walk(result, *, min_steps: int) -> None:
+    assert not result.fell, result.fall_reason
+    assert result.steps >= min_steps
+    assert result.simulated_s == pytest.approx(result.n * result.parameters.simulation.dt_s, abs=1e-9)
+    assert math.isfinite(result.zmp_rms_difference_m)
+    assert result.zmp_rms_excluding_impacts_m <= result.zmp_rms_difference_m + 1e-12
+    # the soles the controller plans and the measured ones agree where the plan has the foot on the ground
+    planned = result.left_foot_pose_in_world[:, :2][result.left_contact_planned]
+    measured = result.left_sole_measured_in_world[:, :2][result.left_contact_planned]
+    assert float(np.sqrt(np.mean(np.sum((planned - measured) ** 2, axis=1)))) < 0.01
+
+
+@needs_assets
+def test_op3_steps_in_place_with_its_servos(op3) -> None:
+    result = run_robot_physics(op3, None, mw.Command(step=True), duration_s=3.0,
+                               settings=RobotPhysicsSettings(video_fps=0.0))
+    _check_walk(result, min_steps=5)
+    assert result.robot == "op3"
+    assert result.com_rms_difference_m < 0.006
+    # the servos are the published ones: no torque beyond ±5 N m ever
+    assert max(result.peak_joint_torque_n_m.values()) <= 5.0 + 1e-9
+    assert result.parameters.controller.com_height_m == pytest.approx(op3.com_height_m, abs=1e-4)
+
+
+@needs_assets
+def test_op3_walks_straight_and_the_leg_odometry_follows(op3) -> None:
+    import morphwalk.robots.estimation as estimation
+
+    truth_gap = []
+    original = estimation.KinematicEstimator.update
+
+    def update(self, quaternion, joints, forces):
+        com = original(self, quaternion, joints, forces)
+        truth_gap.append(com.copy())
+        return com
+
+    estimation.KinematicEstimator.update = update
+    try:
+        result = run_robot_physics(op3, None, mw.Command(speed=0.15), duration_s=3.0,
+                                   settings=RobotPhysicsSettings(video_fps=0.0))
+    finally:
+        estimation.KinematicEstimator.update = original
+    _check_walk(result, min_steps=5)
+    forward = result.com_measured_in_world[-1, 0] - result.com_measured_in_world[0, 0]
+    assert forward > 0.15          # accelerating from rest at 0.5 m/s² to 0.15 m/s, then 0.15 m/s
+    # the estimate (leg odometry: IMU, encoders, foot forces) against MuJoCo's COM: first estimate is at
+    # the settled state, the i-th logged sample is the state after step i (estimate i + 1)
+    estimates = np.array(truth_gap[1:result.n + 1])
+    gap = np.linalg.norm(estimates[:, :2] - result.com_measured_in_world[:, :2], axis=1)
+    assert float(np.max(gap)) < 0.01
+
+
+@needs_assets
+def test_t1_steps_in_place_with_its_servos() -> None:
+    robot = load_robot("t1")
+    result = run_robot_physics(robot, None, mw.Command(step=True), duration_s=2.5,
+                               settings=RobotPhysicsSettings(video_fps=0.0))
+    _check_walk(result, min_steps=3)
+    limits = result.torque_limit_n_m
+    assert all(result.peak_joint_torque_n_m[k] <= limits[k] + 1e-9 for k in limits)
+
+
+def test_own_humanoid_steps_in_place_with_its_default_servos() -> None:
+    robot = load_robot("humanoid")
+    result = run_robot_physics(robot, None, mw.Command(step=True), duration_s=2.5,
+                               settings=RobotPhysicsSettings(video_fps=0.0))
+    _check_walk(result, min_steps=3)
+
+
+@needs_assets
+def test_ik_tracks_a_moving_com_and_swing_foot(op3) -> None:
+    from morphwalk.robots.derive import SOLE_SITES
+
+    ik = WholeBodyIK(op3.mj_model, op3.file.torso, SOLE_SITES, op3.stance_qpos)
+    worst_com = worst_sole = 0.0
+    for k in range(200):                              # 0.2 s at 1 kHz: COM sways 1 cm, left foot lifts 2 cm
+        s = math.sin(2 * math.pi * k / 200)
+        ik.set_targets((0.0, 0.01 * s, op3.com_height_m), ((0.0, 0.0475, 0.02 * max(s, 0.0), 0.0),
+                                                          (0.0, -0.0475, 0.0, 0.0)), 0.0)
+        ik.step(0.001)
+        worst_com, worst_sole = max(worst_com, ik.com_residual_m), max(worst_sole, ik.sole_residual_m)
+    assert worst_com < 5e-4 and worst_sole < 5e-4     # one differential step per millisecond
+    assert ik.solves == 200 and ik.mean_solve_time_s > 0.0
