@@ -9,8 +9,7 @@ import pytest
 
 from morphwalk.errors import ParameterError
 from morphwalk.robots.sensing import centre_of_pressure
-from morphwalk.robots.stabilization import (AnkleAdmittance, AnkleAdmittanceGains, cop_error_in_foot,
-                                            distribute_zmp)
+from morphwalk.robots.stabilization import AnkleAdmittance, AnkleAdmittanceGains, cop_error_in_foot, distribute_zmp
 
 
 def test_centre_of_pressure_is_the_force_weighted_mean() -> None:
