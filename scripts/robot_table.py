@@ -2,9 +2,9 @@
 
 Usage (from the repository root, in the README's venv)::
 
-    python scripts/robot_table.py --robot op3 --json runs/robot-table-op3.json
-    python scripts/robot_table.py --robot t1 --cases straight-0.3 arc+1 --json runs/robot-table-t1.json
-    python scripts/robot_table.py --robot op3 --cases push --push-levels 0.3 0.45 0.6
+    .venv/bin/python scripts/robot_table.py --robot op3 --json runs/robot-table-op3.json
+    .venv/bin/python scripts/robot_table.py --robot t1 --cases straight-0.3 arc+1 --json runs/robot-table-t1.json
+    .venv/bin/python scripts/robot_table.py --robot op3 --cases push --push-levels 0.3 0.45 0.6
 
 Each case is a scenario run by :func:`morphwalk.robots.physics.run_robot_physics` with the robot's
 servos as published and the default settings (leg-odometry estimator). Printed per case: fall, steps,

@@ -61,6 +61,6 @@ def test_admittance_pitches_the_toes_down_to_move_the_cop_forward() -> None:
 
 
 def test_admittance_gains_are_validated() -> None:
-    with pytest.raises(ParameterError, match="ankle.leak_s"):
+    with pytest.raises(ParameterError, match=r"ankle\.leak_s"):
         AnkleAdmittanceGains(leak_s=0.0)
     assert AnkleAdmittance(AnkleAdmittanceGains(), 20.0, 0.001).update(0, 30.0, (0.01, 0.0)) == (0.0, 0.0)  # off
