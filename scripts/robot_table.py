@@ -138,6 +138,7 @@ def main(argv: list[str] | None = None) -> int:
                     key = f"push-{label}-{dv:g}"
                     results[key] = run_case(robot, push_case(direction, dv), settings)
                     print(_row(key, results[key]), flush=True)
+                    _save(args.json, robot.name, args.estimator, results)
                     if results[key]["fell"]:
                         break
             continue
@@ -145,12 +146,18 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"unknown case {name!r} (known: {', '.join(table)}, push)")
         results[name] = run_case(robot, table[name], settings)
         print(_row(name, results[name]), flush=True)
+        _save(args.json, robot.name, args.estimator, results)
     print(f"({time.perf_counter() - t0:.0f} s wall)", file=sys.stderr)
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"robot": robot.name, "estimator": args.estimator, "cases": results},
-                                        indent=2, default=float) + "\n", encoding="utf-8")
     return 0
+
+
+def _save(path: Path | None, robot_name: str, estimator: str, results: dict[str, dict]) -> None:
+    """Write the numbers so far (after every case: a long table that is stopped keeps what it has)."""
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"robot": robot_name, "estimator": estimator, "cases": results}, indent=2,
+                               default=float) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":

@@ -9,8 +9,8 @@ servo, its gain and its torque limit are unchanged). Quasi-statically, for the p
 
     τ = M(q) q̈ + c(q, q̇) + g(q) + D q̇ − Σ_f J_f(q)ᵀ F_f          (joint rows)
 
-the inverse dynamics of the planned motion (``mj_inverse`` on a copy of the model without
-contacts and constraints; the joint damping ``D`` of the model is included, which is what makes the
+the inverse dynamics of the planned motion (``mj_inverse`` with the model's contacts and
+constraints switched off for the call; the joint damping ``D`` of the model is included, which is what makes the
 OP3's servos lag by ``D / kp ≈ 51 ms`` when nothing compensates it), minus the planned contact forces
 ``F_f = share_f · m (a_x, a_y, g)`` at the feet's desired centres of pressure (the LIPM's horizontal
 acceleration ``ζ² (c − p)``, split like the weight). ``q̇`` and ``q̈`` are the finite differences of
@@ -34,14 +34,12 @@ class ServoFeedforward:
     """
 
     def __init__(self, mj_model: Any, sole_sites: Sequence[str], acceleration_filter_s: float = 0.02) -> None:
-        import copy
-
         import mujoco
 
         self._mujoco = mujoco
-        self.model = copy.copy(mj_model)
-        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
-        self.data = mujoco.MjData(self.model)
+        self.model = mj_model
+        self._no_constraints = int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        self.data = mujoco.MjData(mj_model)
         self._previous_qpos: np.ndarray | None = None
         self._qvel = np.zeros(mj_model.nv)
         self._qacc = np.zeros(mj_model.nv)
@@ -76,7 +74,12 @@ class ServoFeedforward:
         d.qpos[:] = qpos
         d.qvel[:] = self._qvel
         d.qacc[:] = self._qacc
-        mujoco.mj_inverse(m, d)
+        flags = m.opt.disableflags
+        m.opt.disableflags = flags | self._no_constraints   # no contacts, no friction loss: rigid-body dynamics
+        try:
+            mujoco.mj_inverse(m, d)
+        finally:
+            m.opt.disableflags = flags
         tau = np.array(d.qfrc_inverse)
         force = mass_kg * np.asarray(acceleration, dtype=float)
         for body, share, cop in zip(self._sole_bodies, shares, cops, strict=True):

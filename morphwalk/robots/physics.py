@@ -254,8 +254,6 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     ankles = _ankle_joints(robot, m)
     ankle_kp = float(np.mean([j.kp_n_m_rad for j in robot.legs]))
     admittance = AnkleAdmittance(settings.ankle, ankle_kp, dt)
-    feedforward = ServoFeedforward(m, SOLE_SITES) if settings.feedforward else None
-    deflection = np.zeros(m.nu)
     stance_base_height = float(data.qpos[2])
     fall_height = settings.fall_height_fraction * stance_base_height
     cos_limit = math.cos(settings.fall_tilt_rad)

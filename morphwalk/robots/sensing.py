@@ -5,7 +5,7 @@
 - **Encoders**: the joint angles (``qpos`` of the hinge joints, not the free joint).
 - **Foot force sensors**: for each foot, the total normal force of the floor on its geoms and the
   centre of pressure under it (what a 6-axis force/torque sensor in the ankle or pressure sensors
-  in the sole give), from MuJoCo's contact forces (``mj_contactForce``).
+  in the sole give), from MuJoCo's contact constraint forces.
 - **ZMP**: on a flat floor the centre of pressure of all the normal forces,
   ``p = Σ f_i p_i / Σ f_i`` (the friction forces lie in the floor plane and add no moment about it).
 """
@@ -61,7 +61,6 @@ class FootForceSensor:
     def __init__(self, mj_model: Any, foot_bodies: tuple[int, int]) -> None:
         import mujoco
 
-        self._mujoco = mujoco
         self.model = mj_model
         side = np.full(mj_model.ngeom, -1, dtype=int)
         for k, body in enumerate(foot_bodies):
@@ -73,35 +72,38 @@ class FootForceSensor:
                     side[g] = k
         self._side = side
         self._world_geom = mj_model.geom_bodyid == 0
-        self._force = np.zeros(6)
+        self._pyramidal = int(mj_model.opt.cone) == int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
 
     def read(self, data: Any) -> FootForces:
-        """The forces after ``mj_step`` / ``mj_forward``."""
+        """The forces after ``mj_step`` / ``mj_forward``.
+
+        The normal force of a contact is its first constraint force (elliptic cones and frictionless
+        contacts) or the sum of its pyramid's edge forces (pyramidal cones), as ``mj_contactForce``
+        computes it; contacts are on a horizontal floor, so it is vertical.
+        """
         n = data.ncon
+        nan = (math.nan, math.nan)
         if n == 0:
-            nan = (math.nan, math.nan)
             return FootForces(0.0, 0.0, nan, nan, nan)
-        forces = [[], []]
-        points = [[], []]
         contact = data.contact
-        for i in range(n):
-            g1, g2 = int(contact.geom1[i]), int(contact.geom2[i])
-            if self._world_geom[g1]:
-                k = self._side[g2]
-            elif self._world_geom[g2]:
-                k = self._side[g1]
-            else:
-                continue
-            if k < 0:
-                continue
-            self._mujoco.mj_contactForce(self.model, data, i, self._force)
-            normal = self._force[0] * abs(float(contact.frame[i][2]))  # vertical part of the normal force
-            if normal > 0.0:
-                forces[k].append(normal)
-                points[k].append(contact.pos[i][:2].copy())
-        arrays = [(np.array(f), np.array(p).reshape(-1, 2)) for f, p in zip(forces, points, strict=True)]
-        left = centre_of_pressure(*arrays[0])
-        right = centre_of_pressure(*arrays[1])
-        both = centre_of_pressure(np.concatenate([arrays[0][0], arrays[1][0]]),
-                                  np.concatenate([arrays[0][1], arrays[1][1]]))
-        return FootForces(float(np.sum(arrays[0][0])), float(np.sum(arrays[1][0])), left, right, both)
+        g1, g2 = contact.geom1[:n], contact.geom2[:n]
+        side = np.where(self._world_geom[g1], self._side[g2], np.where(self._world_geom[g2], self._side[g1], -1))
+        keep = np.flatnonzero((side >= 0) & (contact.efc_address[:n] >= 0))
+        if keep.size == 0:
+            return FootForces(0.0, 0.0, nan, nan, nan)
+        address = contact.efc_address[:n][keep]
+        dim = contact.dim[:n][keep]
+        efc = data.efc_force
+        if self._pyramidal:
+            normal = np.array([efc[a:a + 2 * (d - 1)].sum() if d > 1 else efc[a] for a, d in zip(address, dim,
+                                                                                                  strict=True)])
+        else:
+            normal = efc[address]
+        normal = np.maximum(normal, 0.0)
+        points = contact.pos[:n][keep, :2]
+        sides = side[keep]
+        left_mask, right_mask = sides == 0, sides == 1
+        left = centre_of_pressure(normal[left_mask], points[left_mask])
+        right = centre_of_pressure(normal[right_mask], points[right_mask])
+        return FootForces(float(normal[left_mask].sum()), float(normal[right_mask].sum()), left, right,
+                          centre_of_pressure(normal, points))

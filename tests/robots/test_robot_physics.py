@@ -111,3 +111,29 @@ def test_ik_tracks_a_moving_com_and_swing_foot(op3) -> None:
         worst_com, worst_sole = max(worst_com, ik.com_residual_m), max(worst_sole, ik.sole_residual_m)
     assert worst_com < 5e-4 and worst_sole < 5e-4     # one differential step per millisecond
     assert ik.solves == 200 and ik.mean_solve_time_s > 0.0
+
+
+@pytest.mark.parametrize("name", ["humanoid", pytest.param("op3", marks=needs_assets)])
+def test_foot_force_sensor_matches_mujoco_and_carries_the_weight(name: str) -> None:
+    import mujoco
+
+    from morphwalk.robots.sensing import FootForceSensor
+
+    robot = load_robot(name)
+    m = robot.mj_model
+    d = mujoco.MjData(m)
+    d.qpos[:] = robot.stance_qpos
+    d.ctrl[:] = robot.stance_qpos[[m.jnt_qposadr[m.actuator_trnid[a, 0]] for a in range(m.nu)]]
+    for _ in range(300):
+        mujoco.mj_step(m, d)
+    forces = FootForceSensor(m, (m.body(robot.file.left_foot.body).id, m.body(robot.file.right_foot.body).id)).read(d)
+    f, total, moment = np.zeros(6), 0.0, np.zeros(2)
+    for i in range(d.ncon):                          # MuJoCo's own contact forces (both feet, flat floor)
+        mujoco.mj_contactForce(m, d, i, f)
+        total += f[0]
+        moment += f[0] * d.contact[i].pos[:2]
+    assert forces.normal_force_n == pytest.approx(total, rel=1e-9)
+    assert forces.zmp_in_world == pytest.approx(tuple(moment / total), abs=1e-9)
+    # standing still: the floor carries the weight (within the servos' settling)
+    assert forces.normal_force_n == pytest.approx(robot.mass_kg * 9.80665, rel=0.02)
+    assert forces.left_force_n > 0.3 * total and forces.right_force_n > 0.3 * total
