@@ -355,6 +355,64 @@ def _pelvis_yaw(left_yaw: float, right_yaw: float) -> float:
     return math.atan2(math.sin(left_yaw) + math.sin(right_yaw), math.cos(left_yaw) + math.cos(right_yaw))
 
 
+def push_force(push_windows: Sequence[tuple[float, float, float, float]], t: float, dt: float) -> tuple[float, float]:
+    """Force (x, y) in [N] of the pushes ``(start_s, end_s, fx, fy)`` averaged over the period ``[t, t + dt]``."""
+    fx = fy = 0.0
+    for start_s, end_s, pfx, pfy in push_windows:
+        overlap = min(t + dt, end_s) - max(t, start_s)
+        if overlap > 0.0:
+            fx += pfx * overlap / dt
+            fy += pfy * overlap / dt
+    return fx, fy
+
+
+def fall_reason(base_height_m: float, up_z: float, *, min_height_m: float, max_tilt_rad: float) -> str | None:
+    """Why the body has fallen, or None: the base below ``min_height_m`` [m], the torso's up axis
+    (its world z component ``up_z``) tilted more than ``max_tilt_rad`` [rad], or diverged physics."""
+    if not math.isfinite(base_height_m):
+        return "the physics diverged"
+    if base_height_m < min_height_m:
+        return f"the base dropped to {base_height_m:.3f} m (< {min_height_m:.3f} m)"
+    if up_z < math.cos(max_tilt_rad):
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, up_z))))
+        return f"the torso tilted {tilt:.1f} deg (> {math.degrees(max_tilt_rad):g} deg)"
+    return None
+
+
+def _start_mujoco(model: HumanoidModel, tracker: WholeBodyTracker, sim: Any, settings: PhysicsSettings,
+                  configure_model: Callable[[Any], None] | None) -> tuple[Any, Any]:
+    """Compile the humanoid in the posture under the controller's feet and let it settle: (MjModel, MjData)."""
+    mujoco = require_extra("mujoco", "mujoco")
+    left, right = sim.feet.left, sim.feet.right
+    yaw0 = _pelvis_yaw(left.yaw, right.yaw)
+    angles = tracker.solve((sim.com_x, sim.com_y), (left.x, left.y, 0.0, left.yaw),
+                           (right.x, right.y, 0.0, right.yaw), yaw0)
+    start = walking_posture(model, (float(tracker.pelvis_position_in_world[0]),
+                                    float(tracker.pelvis_position_in_world[1])), yaw0)
+    start = Posture(start.pelvis_pose, np.array(angles[:6]), np.array(angles[6:]))
+    mj_model = load_mujoco_model(model, timestep=settings.timestep_s, initial_posture=start)
+    mj_model.opt.iterations = settings.solver_iterations
+    mj_model.opt.ls_iterations = settings.line_search_iterations
+    if configure_model is not None:
+        configure_model(mj_model)
+    data = mujoco.MjData(mj_model)
+    data.qpos[:] = mujoco_qpos(start)
+    data.ctrl[:] = angles
+    for _ in range(round(settings.settle_s / settings.timestep_s)):
+        mujoco.mj_step(mj_model, data)
+    mujoco.mj_forward(mj_model, data)
+    return mj_model, data
+
+
+def _blend_footholds(sim: Any, blend: float, sole_positions: Sequence[Any], touching: Sequence[bool]) -> None:
+    """Move each foot the controller has on the ground and that touches a fraction ``blend`` toward its sole."""
+    kick = sim.feet.kicking
+    for foot, position, touches in zip((sim.feet.left, sim.feet.right), sole_positions, touching, strict=True):
+        if foot is not kick and foot.z <= 0.0 and touches:
+            sim.set_foothold(foot.side, foot.x + blend * (float(position[0]) - foot.x),
+                             foot.y + blend * (float(position[1]) - foot.y))
+
+
 def run_physics(parameters: Parameters | None, commands: CommandSchedule | Command | Any, *,
                 path: Any = None, pushes: Sequence[Push] = (), duration_s: float,
                 initial_pose: tuple[float, float, float] | None = None, model: HumanoidModel | None = None,
@@ -400,25 +458,7 @@ def run_physics(parameters: Parameters | None, commands: CommandSchedule | Comma
     sim = Simulator(parameters, commands, path, (), initial_pose)
     tracker = WholeBodyTracker(model)
 
-    # The initial posture: COM at the point mass's, soles where the controller has them.
-    left, right = sim.feet.left, sim.feet.right
-    yaw0 = _pelvis_yaw(left.yaw, right.yaw)
-    angles = tracker.solve((sim.com_x, sim.com_y), (left.x, left.y, 0.0, left.yaw),
-                           (right.x, right.y, 0.0, right.yaw), yaw0)
-    start = walking_posture(model, (float(tracker.pelvis_position_in_world[0]),
-                                    float(tracker.pelvis_position_in_world[1])), yaw0)
-    start = Posture(start.pelvis_pose, np.array(angles[:6]), np.array(angles[6:]))
-    mj_model = load_mujoco_model(model, timestep=settings.timestep_s, initial_posture=start)
-    mj_model.opt.iterations = settings.solver_iterations
-    mj_model.opt.ls_iterations = settings.line_search_iterations
-    if configure_model is not None:
-        configure_model(mj_model)
-    data = mujoco.MjData(mj_model)
-    data.qpos[:] = mujoco_qpos(start)
-    data.ctrl[:] = angles
-    for _ in range(round(settings.settle_s / settings.timestep_s)):
-        mujoco.mj_step(mj_model, data)
-    mujoco.mj_forward(mj_model, data)
+    mj_model, data = _start_mujoco(model, tracker, sim, settings, configure_model)
 
     def sensor(name: str) -> slice:
         s = mj_model.sensor(name)
@@ -450,7 +490,6 @@ def run_physics(parameters: Parameters | None, commands: CommandSchedule | Comma
     row = 0
     push_windows = [(p.start_s, p.end_s, *p.force_in_world()) for p in pushes]
     report_every = max(1, n_steps // 100)
-    cos_limit = math.cos(settings.fall_tilt_rad)
     contact_n = settings.contact_force_n
     wall0, cpu0 = _time.perf_counter(), _time.process_time()
     fall: tuple[float, str] | None = None
@@ -465,13 +504,8 @@ def run_physics(parameters: Parameters | None, commands: CommandSchedule | Comma
         filtered = stabilizer.filter(measured)
         sim.set_estimated_state(*stabilizer.estimate(predicted, filtered))
         if foot_blend > 0.0:
-            kick = sim.feet.kicking
-            for foot, site, touch in ((sim.feet.left, left_site, left_touch),
-                                      (sim.feet.right, right_site, right_touch)):
-                if foot is not kick and foot.z <= 0.0 and sensordata[touch] > contact_n:
-                    position = data.site_xpos[site]
-                    sim.set_foothold(foot.side, foot.x + foot_blend * (float(position[0]) - foot.x),
-                                     foot.y + foot_blend * (float(position[1]) - foot.y))
+            _blend_footholds(sim, foot_blend, (data.site_xpos[left_site], data.site_xpos[right_site]),
+                             (sensordata[left_touch] > contact_n, sensordata[right_touch] > contact_n))
         sim.step()
         if sim.fell:
             fall = (t, f"point-mass controller: {sim.fall_reason}")
@@ -482,12 +516,7 @@ def run_physics(parameters: Parameters | None, commands: CommandSchedule | Comma
         right_foot = (right.x, right.y, right.z, right.yaw)
         data.ctrl[:] = tracker.solve(target, left_foot, right_foot, _pelvis_yaw(left.yaw, right.yaw))
         # pushes on the pelvis (averaged over the control period)
-        fx = fy = 0.0
-        for start_s, end_s, pfx, pfy in push_windows:
-            overlap = min(t + dt, end_s) - max(t, start_s)
-            if overlap > 0.0:
-                fx += pfx * overlap / dt
-                fy += pfy * overlap / dt
+        fx, fy = push_force(push_windows, t, dt)
         xfrc[pelvis, 0], xfrc[pelvis, 1] = fx, fy
         for _ in range(substeps):
             mujoco.mj_step(mj_model, data)
@@ -508,14 +537,10 @@ def run_physics(parameters: Parameters | None, commands: CommandSchedule | Comma
             row += 1
         # fall check
         if fall is None:
-            if data.qpos[2] < settings.fall_pelvis_height_m:
-                fall = (sim.time_s, f"the pelvis dropped to {data.qpos[2]:.3f} m "
-                                    f"(< {settings.fall_pelvis_height_m:g} m)")
-            elif data.xmat[pelvis, 8] < cos_limit:
-                tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(data.xmat[pelvis, 8])))))
-                fall = (sim.time_s, f"the torso tilted {tilt:.1f} deg (> {math.degrees(settings.fall_tilt_rad):g} deg)")
-            elif not math.isfinite(data.qpos[2]):
-                fall = (sim.time_s, "the physics diverged")
+            reason = fall_reason(float(data.qpos[2]), float(data.xmat[pelvis, 8]),
+                                 min_height_m=settings.fall_pelvis_height_m, max_tilt_rad=settings.fall_tilt_rad)
+            if reason is not None:
+                fall = (sim.time_s, reason.replace("the base", "the pelvis", 1))
         if fall is not None:
             break
         if progress is not None and k % report_every == 0:

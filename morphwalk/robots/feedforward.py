@@ -14,7 +14,9 @@ constraints switched off for the call; the joint damping ``D`` of the model is i
 OP3's servos lag by ``D / kp ≈ 51 ms`` when nothing compensates it), minus the planned contact forces
 ``F_f = share_f · m (a_x, a_y, g)`` at the feet's desired centres of pressure (the LIPM's horizontal
 acceleration ``ζ² (c − p)``, split like the weight). ``q̇`` and ``q̈`` are the finite differences of
-the IK's configurations, the acceleration low-passed.
+the IK's configurations, the acceleration low-passed. A servo with its own damping ``kv`` (the T1's
+``kv = 5``) pushes back ``kv q̇`` while the joint moves: that is added too,
+``target = q + (τ + kv q̇) / kp``.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ class ServoFeedforward:
         joints = mj_model.actuator_trnid[:, 0]
         self._dof = np.array([mj_model.jnt_dofadr[j] for j in joints], dtype=int)
         self._kp = np.array(mj_model.actuator_gainprm[:, 0], dtype=float)
+        self._kv = -np.array(mj_model.actuator_biasprm[:, 2], dtype=float)   # the servo's own damping
         self._jac = np.zeros((3, mj_model.nv))
         self.torque_n_m = np.zeros(mj_model.nu)
 
@@ -89,4 +92,4 @@ class ServoFeedforward:
             mujoco.mj_jac(m, d, self._jac, None, point, body)
             tau -= self._jac.T @ (share * force)
         self.torque_n_m = tau[self._dof]
-        return self.torque_n_m / self._kp
+        return (self.torque_n_m + self._kv * self._qvel[self._dof]) / self._kp

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from morphwalk.body.physics import PHYSICS_CHANNELS, PhysicsResult, PhysicsSettings
+from morphwalk.body.physics import PHYSICS_CHANNELS, PhysicsResult, PhysicsSettings, fall_reason, push_force
 from morphwalk.body.stabilizer import Stabilizer, StabilizerState
 from morphwalk.commands import Command, CommandSchedule
 from morphwalk.errors import ParameterError, require_extra
@@ -256,7 +256,6 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     admittance = AnkleAdmittance(settings.ankle, ankle_kp, dt)
     stance_base_height = float(data.qpos[2])
     fall_height = settings.fall_height_fraction * stance_base_height
-    cos_limit = math.cos(settings.fall_tilt_rad)
 
     n_steps = round(duration_s / dt)
     every = settings.log_every
@@ -326,12 +325,7 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
             ctrl[ra] += rs * roll
         data.ctrl[:] = ctrl
         # pushes on the base (averaged over the control period)
-        fx = fy = 0.0
-        for start_s, end_s, pfx, pfy in push_windows:
-            overlap = min(t + dt, end_s) - max(t, start_s)
-            if overlap > 0.0:
-                fx += pfx * overlap / dt
-                fy += pfy * overlap / dt
+        fx, fy = push_force(push_windows, t, dt)
         data.xfrc_applied[base, 0], data.xfrc_applied[base, 1] = fx, fy
         for _ in range(substeps):
             mujoco.mj_step(m, data)
@@ -352,13 +346,10 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
                 support[0], support[1], forces.normal_force_n, data.qpos[2], tilt, fx, fy, ik.com_residual_m)
             row += 1
         if fall is None:
-            if data.qpos[2] < fall_height:
-                fall = (sim.time_s, f"the base dropped to {data.qpos[2]:.3f} m (< {fall_height:.3f} m)")
-            elif data.xmat[torso, 8] < cos_limit:
-                tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(data.xmat[torso, 8])))))
-                fall = (sim.time_s, f"the torso tilted {tilt:.1f} deg (> {math.degrees(settings.fall_tilt_rad):g} deg)")
-            elif not math.isfinite(data.qpos[2]):
-                fall = (sim.time_s, "the physics diverged")
+            reason = fall_reason(float(data.qpos[2]), float(data.xmat[torso, 8]), min_height_m=fall_height,
+                                 max_tilt_rad=settings.fall_tilt_rad)
+            if reason is not None:
+                fall = (sim.time_s, reason)
         if fall is not None:
             break
         if progress is not None and k % report_every == 0:
