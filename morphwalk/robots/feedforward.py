@@ -16,7 +16,8 @@ OP3's servos lag by ``D / kp ≈ 51 ms`` when nothing compensates it), minus the
 acceleration ``ζ² (c − p)``, split like the weight). ``q̇`` and ``q̈`` are the finite differences of
 the IK's configurations, the acceleration low-passed. A servo with its own damping ``kv`` (the T1's
 ``kv = 5``) pushes back ``kv q̇`` while the joint moves: that is added too,
-``target = q + (τ + kv q̇) / kp``.
+``target = q + (τ + kv q̇) / kp``, with ``τ + kv q̇`` clipped to the servo's torque limit (it cannot
+give more; unclipped, a jump of the plan made the T1's targets run tens of radians off).
 """
 
 from __future__ import annotations
@@ -25,6 +26,16 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+
+
+def _torque_limit(mj_model: Any, actuator: int) -> float:
+    """Torque limit of an actuator in [N m]: its force range, else its joint's actuator force range, else inf."""
+    if mj_model.actuator_forcelimited[actuator]:
+        return float(np.max(np.abs(mj_model.actuator_forcerange[actuator])))
+    joint = int(mj_model.actuator_trnid[actuator, 0])
+    if mj_model.jnt_actfrclimited[joint]:
+        return float(np.max(np.abs(mj_model.jnt_actfrcrange[joint])))
+    return np.inf
 
 
 class ServoFeedforward:
@@ -51,6 +62,7 @@ class ServoFeedforward:
         self._dof = np.array([mj_model.jnt_dofadr[j] for j in joints], dtype=int)
         self._kp = np.array(mj_model.actuator_gainprm[:, 0], dtype=float)
         self._kv = -np.array(mj_model.actuator_biasprm[:, 2], dtype=float)   # the servo's own damping
+        self._limit = np.array([_torque_limit(mj_model, a) for a in range(mj_model.nu)])
         self._jac = np.zeros((3, mj_model.nv))
         self.torque_n_m = np.zeros(mj_model.nu)
 
@@ -91,5 +103,5 @@ class ServoFeedforward:
             point = np.array([cop[0], cop[1], 0.0])
             mujoco.mj_jac(m, d, self._jac, None, point, body)
             tau -= self._jac.T @ (share * force)
-        self.torque_n_m = tau[self._dof]
-        return (self.torque_n_m + self._kv * self._qvel[self._dof]) / self._kp
+        self.torque_n_m = np.clip(tau[self._dof] + self._kv * self._qvel[self._dof], -self._limit, self._limit)
+        return self.torque_n_m / self._kp

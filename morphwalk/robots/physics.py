@@ -42,6 +42,7 @@ from morphwalk.results import Event
 from .derive import IMU_GYRO, IMU_ORIENTATION, SOLE_SITES, TOUCH_SENSORS, Robot, load_robot
 from .estimation import GroundTruthEstimator, KinematicEstimator
 from .feedforward import ServoFeedforward
+from .feedforward import _torque_limit as actuator_torque_limit
 from .ik import WholeBodyIK
 from .sensing import FootForceSensor
 from .stabilization import AnkleAdmittance, AnkleAdmittanceGains, cop_error_in_foot, distribute_zmp
@@ -125,16 +126,6 @@ def _ankle_joints(robot: Robot, mj_model: Any) -> list[tuple[int, float, int, fl
         out.append((int(ctrl[mj_model.joint(p.name).id]), 1.0 if p.axis_in_world[1] > 0 else -1.0,
                     int(ctrl[mj_model.joint(r.name).id]), 1.0 if r.axis_in_world[0] > 0 else -1.0))
     return out
-
-
-def actuator_torque_limit(mj_model: Any, actuator: int) -> float:
-    """Torque limit of an actuator in [N m]: its force range, else its joint's actuator force range, else inf."""
-    if mj_model.actuator_forcelimited[actuator]:
-        return float(np.max(np.abs(mj_model.actuator_forcerange[actuator])))
-    joint = int(mj_model.actuator_trnid[actuator, 0])
-    if mj_model.jnt_actfrclimited[joint]:
-        return float(np.max(np.abs(mj_model.jnt_actfrcrange[joint])))
-    return math.inf
 
 
 def _robot_pushes(pushes: Sequence[Push], parameters: Parameters, robot: Robot) -> tuple[Push, ...]:
