@@ -63,3 +63,44 @@ def test_a_fall_in_physics_exits_1(tmp_path: Path, capsys: pytest.CaptureFixture
     assert code == cli.EXIT_FELL
     assert summary["exit_code"] == cli.EXIT_FELL
     assert any("physics (humanoid)" in line and "FELL" in line for line in text.splitlines()), text
+
+
+def test_run_with_a_robot_puts_its_outcome_in_the_summary(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("mink", reason="robots need mink (extra [robots])")
+    out = tmp_path / "run"
+    code = cli.main(["run", "step-in-place", "--duration", "1.5", "--physics", "--robot", "humanoid", "--no-video",
+                     "--json", "--out", str(out)])
+    printed = json.loads(capsys.readouterr().out)
+    physics = printed["physics"]
+    assert set(physics) >= PHYSICS_KEYS
+    assert physics["robot"] == "humanoid" and physics["fell"] is False and code == 0
+    assert physics["steps"] >= 2
+    assert json.loads((out / "summary.json").read_text(encoding="utf-8"))["physics"]["robot"] == "humanoid"
+    assert (out / "physics" / "physics.csv").is_file()
+
+
+def test_robot_needs_physics_or_body(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code = cli.main(["run", "straight", "--robot", "op3", "--out", str(tmp_path / "x")])
+    assert code == cli.EXIT_BAD_INPUT
+    assert "--robot: op3: needs --physics or --body" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+    code = cli.main(["run", "straight", "--physics", "--robot", "op4", "--out", str(tmp_path / "y")])
+    assert code == cli.EXIT_BAD_INPUT
+    assert "did you mean 'op3'" in capsys.readouterr().err
+    assert not (tmp_path / "y").exists()
+
+
+def test_robots_and_robot_show(capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("mink", reason="robots need mink (extra [robots])")
+    assert cli.main(["robots", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["name"] for r in rows] == ["humanoid", "op3", "t1"]
+    assert all(r["description"] for r in rows)
+    assert cli.main(["robot", "show", "humanoid", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["mass_kg"] == pytest.approx(6.0) and info["com_height_m"] == pytest.approx(0.26, abs=1e-5)
+    assert info["controller"]["robot.sole_length_m"] == pytest.approx(0.1)
+    assert len(info["leg_joints"]) == 12
+    assert cli.main(["robot", "show", "humanoid"]) == 0
+    text = capsys.readouterr().out
+    assert "soles 100.0 x 72.0 mm" in text and "controller.com_height_m = 0.26" in text

@@ -137,3 +137,32 @@ def test_foot_force_sensor_matches_mujoco_and_carries_the_weight(name: str) -> N
     # standing still: the floor carries the weight (within the servos' settling)
     assert forces.normal_force_n == pytest.approx(robot.mass_kg * 9.80665, rel=0.02)
     assert forces.left_force_n > 0.3 * total and forces.right_force_n > 0.3 * total
+
+
+@pytest.mark.parametrize("name", ["humanoid", pytest.param("op3", marks=needs_assets)])
+def test_feedforward_removes_the_servo_sag_standing(name: str) -> None:
+    import mujoco
+
+    from morphwalk.robots.derive import SOLE_SITES
+    from morphwalk.robots.feedforward import ServoFeedforward
+
+    robot = load_robot(name)
+    m = robot.mj_model
+    legs = [m.jnt_qposadr[m.joint(j.name).id] for j in robot.legs]
+    ctrl_q = [m.jnt_qposadr[m.actuator_trnid[a, 0]] for a in range(m.nu)]
+    feedforward = ServoFeedforward(m, SOLE_SITES)
+    errors = []
+    for use in (False, True):
+        d = mujoco.MjData(m)
+        d.qpos[:] = robot.stance_qpos
+        mujoco.mj_kinematics(m, d)
+        cops = [tuple(d.site_xpos[m.site(s).id][:2]) for s in SOLE_SITES]
+        offset = feedforward.deflection(robot.stance_qpos, 0.001, robot.mass_kg, (0.0, 0.0, 9.80665), (0.5, 0.5),
+                                        cops) if use else 0.0
+        d.ctrl[:] = robot.stance_qpos[ctrl_q] + offset
+        for _ in range(500):
+            mujoco.mj_step(m, d)
+        errors.append(float(np.max(np.abs(d.qpos[legs] - robot.stance_qpos[legs]))))
+    without, with_feedforward = errors
+    assert without > 0.01                       # the published servos sag by more than half a degree
+    assert with_feedforward < 0.3 * without

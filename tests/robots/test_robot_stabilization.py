@@ -64,3 +64,22 @@ def test_admittance_gains_are_validated() -> None:
     with pytest.raises(ParameterError, match=r"ankle\.leak_s"):
         AnkleAdmittanceGains(leak_s=0.0)
     assert AnkleAdmittance(AnkleAdmittanceGains(), 20.0, 0.001).update(0, 30.0, (0.01, 0.0)) == (0.0, 0.0)  # off
+
+
+def test_push_force_averages_over_the_period() -> None:
+    from morphwalk.body.physics import push_force
+
+    windows = [(1.0, 1.1, 10.0, -5.0)]
+    assert push_force(windows, 0.5, 0.001) == (0.0, 0.0)
+    assert push_force(windows, 1.05, 0.001) == pytest.approx((10.0, -5.0))
+    assert push_force(windows, 0.9995, 0.001) == pytest.approx((5.0, -2.5))      # half the period overlaps
+
+
+def test_fall_reasons() -> None:
+    from morphwalk.body.physics import fall_reason
+
+    kw = {"min_height_m": 0.15, "max_tilt_rad": math.radians(30.0)}
+    assert fall_reason(0.2, 1.0, **kw) is None
+    assert "dropped to 0.100 m" in fall_reason(0.1, 1.0, **kw)
+    assert "tilted 31.0 deg" in fall_reason(0.2, math.cos(math.radians(31.0)), **kw)
+    assert fall_reason(math.nan, 1.0, **kw) == "the physics diverged"
