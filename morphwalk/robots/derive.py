@@ -428,6 +428,11 @@ def load_robot(source: str | RobotFile, *, timestep: float = 0.001) -> Robot:
     com_height = float(data.subtree_com[1][2])
     hip_height = float(np.mean([data.xanchor[h][2] for h in hips]))
     reach = math.sqrt(max(0.0, (REACH_FRACTION * leg_length) ** 2 - hip_height ** 2))
+    if reach < 0.05 * leg_length:
+        key = "stance.com_height_m" if robot.com_height_m is not None else "stance.knee_bend_rad"
+        raise _fail(robot, key, f"the stance is too straight to step: the hips are {hip_height:.3f} m high and the "
+                                f"legs {leg_length:.3f} m long, so a sole reaches only {reach * 1e3:.0f} mm from "
+                                "below its hip; stand lower (more knee bend)")
     legs = tuple(_leg_joint(mj_model, data, n, q) for n in (*robot.left_leg, *robot.right_leg))
     (lc, ll, lw), (rc, rl, rw) = soles
     return Robot(file=robot, mjcf_path=path, mj_model=mj_model, mass_kg=mass, com_height_m=com_height,

@@ -7,8 +7,9 @@ MuJoCo's Jacobians; the ``daqp`` solver solves it):
 - **soles**: each sole frame (a site at the sole centre, added by :mod:`morphwalk.robots.derive`) at
   the controller's foot pose: position and a flat orientation with the foot's yaw;
 - **torso**: upright, with the heading between the feet (orientation only);
-- **posture**: a small pull to the stance posture (it fixes the joints the other tasks leave free:
-  arms, head, waist);
+- **posture**: a pull to the stance posture: small on the leg joints, ``upper_body_cost`` on every
+  other joint (arms, head, waist), so that the COM is placed by the legs and the base, not by waving
+  the arms (on the T1 the arms and waist moved and it fell on its second step);
 - **limits**: the model's joint ranges (``mink.ConfigurationLimit``).
 
 The IK keeps its own configuration (the planned posture, floating base included) and takes one
@@ -44,14 +45,17 @@ class WholeBodyIK:
         com_cost: Weight of the COM task [1/m].
         sole_cost: Weights of the sole tasks (position [1/m], orientation [1/rad]).
         torso_cost: Weight of the torso orientation task [1/rad].
-        posture_cost: Weight of the posture task [1/rad].
+        posture_cost: Weight of the posture task on the leg joints [1/rad].
+        leg_joints: Names of the leg joints; None: every joint gets ``posture_cost``.
+        upper_body_cost: Weight of the posture task on the joints that are not leg joints [1/rad].
         damping: Levenberg–Marquardt damping of the QP.
         solver: QP solver of ``qpsolvers`` (``daqp``).
     """
 
     def __init__(self, mj_model: Any, torso_body: str, sole_sites: tuple[str, str], posture_qpos: np.ndarray, *,
                  com_cost: float = 10.0, sole_cost: tuple[float, float] = (10.0, 5.0), torso_cost: float = 2.0,
-                 posture_cost: float = 1e-2, damping: float = 1e-4, solver: str = "daqp") -> None:
+                 posture_cost: float = 1e-2, damping: float = 1e-4, solver: str = "daqp",
+                 leg_joints: Sequence[str] | None = None, upper_body_cost: float = 10.0) -> None:
         mink = require_extra("mink", "robots")
         self._mink = mink
         self.model = mj_model
@@ -60,7 +64,15 @@ class WholeBodyIK:
         self.sole_tasks = tuple(mink.FrameTask(name, "site", position_cost=sole_cost[0], orientation_cost=sole_cost[1])
                                 for name in sole_sites)
         self.torso_task = mink.FrameTask(torso_body, "body", position_cost=0.0, orientation_cost=torso_cost)
-        self.posture_task = mink.PostureTask(mj_model, cost=posture_cost)
+        cost = np.full(mj_model.nv, posture_cost)
+        if leg_joints is not None:
+            import mujoco
+
+            legs = {mj_model.joint(name).id for name in leg_joints}
+            for j in range(mj_model.njnt):
+                if mj_model.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE and j not in legs:
+                    cost[mj_model.jnt_dofadr[j]] = upper_body_cost
+        self.posture_task = mink.PostureTask(mj_model, cost=cost)
         self.posture_task.set_target(np.array(posture_qpos, dtype=float))
         self.tasks = [self.com_task, *self.sole_tasks, self.torso_task, self.posture_task]
         self.limits = [mink.ConfigurationLimit(mj_model)]

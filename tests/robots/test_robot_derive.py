@@ -130,6 +130,7 @@ com_height_m = 0.26
     ('"left_knee"', '"left_kne"', "legs.left[3]", "no joint named 'left_kne'"),
     ('left = ["left_hip_yaw", ', 'left = ["root", ', "legs.left[0]", "must be a hinge"),
     ('body = "right_foot"', 'body = "torso"', "feet.right.sole", "has no collision geoms"),
+    ("com_height_m = 0.26", "com_height_m = 0.295", "stance.com_height_m", "the stance is too straight to step"),
 ])
 def test_names_are_checked_against_the_model(old: str, new: str, key: str, reason: str) -> None:
     robot = loads_robot_file(HUMANOID.replace(old, new, 1), file="mine.toml")
