@@ -120,15 +120,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--push-levels", type=float, nargs="*", default=[0.3],
                         help="Δv of the pushes [m/s], tried in order per direction until one falls")
     parser.add_argument("--estimator", default="kinematic", choices=("kinematic", "ground-truth"))
+    parser.add_argument("--max-speed", type=float, help="lift or lower the robot's top speed [m/s]")
     parser.add_argument("--json", type=Path, help="write the numbers here")
     args = parser.parse_args(argv)
     robot = load_robot(args.robot)
-    settings = RobotPhysicsSettings(estimator=args.estimator, video_fps=0.0)
+    settings = RobotPhysicsSettings(estimator=args.estimator, video_fps=0.0, max_speed_m_s=args.max_speed)
     table = cases(args.duration, robot.max_speed_m_s)
     chosen = args.cases if args.cases else [*table, "push"]
     results: dict[str, dict] = {}
+    top = robot.max_speed_m_s if args.max_speed is None else args.max_speed
     print(f"robot {robot.name}: {robot.mass_kg:.2f} kg, COM height {robot.com_height_m:.3f} m, top speed "
-          f"{robot.max_speed_m_s:g} m/s, estimator {args.estimator}", flush=True)
+          f"{top:g} m/s, estimator {args.estimator}", flush=True)
     print(HEADER, flush=True)
     t0 = time.perf_counter()
     for name in chosen:
