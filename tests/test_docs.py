@@ -22,10 +22,6 @@ THIS_FILE = Path(__file__).resolve().relative_to(REPO).as_posix()
 #: Not scanned: the project's history, and this file.
 EXEMPT = {"CHANGELOG.md", THIS_FILE}
 
-#: Files another branch is rewriting (they still hold a forbidden string here); the entry goes once
-#: that rewrite is merged, and :func:`test_pending_rewrites_are_still_pending` says when.
-PENDING_REWRITE = {"docs/physics.md"}
-
 #: What a file may not mention: the working notes outside the repository and machine paths.
 FORBIDDEN = {
     "../shared": re.compile(re.escape("../shared")),
@@ -114,14 +110,9 @@ def test_the_scan_sees_the_repository():
 
 def test_no_file_refers_outside_the_repository():
     """No file cites the working notes outside the repository or a machine-specific path."""
-    found = [o for name in repository_files() if name not in EXEMPT | PENDING_REWRITE for o in offences(name)]
+    found = [o for name in repository_files() if name not in EXEMPT for o in offences(name)]
     assert found == [], "\n".join(found)
 
-
-def test_pending_rewrites_are_still_pending():
-    """A file listed in PENDING_REWRITE still needs its rewrite; once clean, drop it from the list."""
-    clean = [name for name in sorted(PENDING_REWRITE) if (REPO / name).is_file() and not offences(name)]
-    assert clean == [], f"{clean} no longer refer outside the repository: remove them from PENDING_REWRITE"
 
 
 def test_spec_notes_has_the_numbered_sections():
