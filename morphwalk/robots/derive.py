@@ -37,7 +37,8 @@ from typing import Any
 import numpy as np
 
 from morphwalk.errors import require_extra
-from morphwalk.parameters import Parameters
+from morphwalk.feet.sidestep import max_sidestep_speed
+from morphwalk.parameters import CommandLimits, ControllerParameters, Parameters
 
 from .file import OWN_HUMANOID, RobotFile, RobotFileError, load_robot_file
 
@@ -139,7 +140,19 @@ class Robot:
             return self.file.max_speed_m_s
         return round(REFERENCE_MAX_SPEED_M_S * math.sqrt(self.com_height_m / REFERENCE_COM_HEIGHT_M), 3)
 
-    def controller_overrides(self) -> dict[str, float]:
+    def max_lateral_speed_m_s(self, controller: ControllerParameters | None = None) -> float:
+        """Side-step speed bound in [m/s]: the point mass's 0.1 m/s, or less where this robot's reach box
+        or ZMP swing cannot carry it (:func:`morphwalk.feet.sidestep.max_sidestep_speed`, 5 % margin)."""
+        ctrl = ControllerParameters() if controller is None else controller
+        zeta = math.sqrt(ctrl.gravity_m_s2 / self.com_height_m)                # [1/s] at this robot's COM height
+        period = 2.0 * math.pi / (zeta * math.sqrt(ctrl.q_w))                  # [s] lateral limit cycle
+        bound = max_sidestep_speed(foot_distance=round(self.foot_distance_m, 4),
+                                   max_step_width=round(self.foot_distance_m + self.reach_m, 4),
+                                   sole_width=round(self.sole_width_m, 4), dbar=round(0.5 * self.foot_distance_m, 4),
+                                   lateral_period_s=period)
+        return min(CommandLimits().max_lateral_speed_m_s, math.floor(950.0 * bound) / 1000.0)
+
+    def controller_overrides(self, controller: ControllerParameters | None = None) -> dict[str, float]:
         """The controller parameters derived from the model (dotted keys of :class:`Parameters`)."""
         min_width = self.sole_width_m + 0.01
         return {
@@ -155,12 +168,13 @@ class Robot:
             "robot.min_step_width_m": round(min(min_width, self.foot_distance_m), 4),
             "robot.max_step_width_m": round(self.foot_distance_m + self.reach_m, 4),
             "limits.max_speed_m_s": self.max_speed_m_s,
+            "limits.max_lateral_speed_m_s": self.max_lateral_speed_m_s(controller),
         }
 
     def parameters(self, base: Parameters | None = None) -> Parameters:
         """Controller parameters for this robot: ``base`` (None: defaults) with :meth:`controller_overrides`."""
         base = Parameters() if base is None else base
-        return base.with_overrides(self.controller_overrides())
+        return base.with_overrides(self.controller_overrides(base.controller))
 
     def describe(self) -> dict[str, Any]:
         """Everything derived, as plain data (``morphwalk robot show``)."""

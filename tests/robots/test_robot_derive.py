@@ -80,6 +80,18 @@ def test_op3_stance(op3) -> None:
 
 
 @needs_assets
+def test_op3_side_step_bound_fits_its_reach(op3) -> None:
+    """The derived side-step bound is one the side-step rule can carry with this robot's reach and soles."""
+    from morphwalk.feet.sidestep import max_sidestep_speed
+
+    params = op3.parameters()
+    robot, ctrl = params.robot, params.controller
+    bound = max_sidestep_speed(foot_distance=robot.foot_distance_m, max_step_width=robot.max_step_width_m,
+                               sole_width=robot.sole_width_m, dbar=ctrl.dbar_m, lateral_period_s=ctrl.lateral_period_s)
+    assert bound < 0.1                         # the OP3's reach box cannot carry the point mass's 0.1 m/s
+    assert params.limits.max_lateral_speed_m_s == pytest.approx(math.floor(950.0 * bound) / 1000.0)
+
+
 def test_t1_against_the_mjcf() -> None:
     t1 = load_robot("t1")
     # booster_t1/t1.xml: total mass about 31.6 kg (Menagerie's README); foot box size (0.1115, 0.05, 0.015)
