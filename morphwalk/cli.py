@@ -20,17 +20,15 @@ import datetime as _dt
 import importlib.util
 import json
 import math
-import os
 import signal
 import sys
 import threading
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
-from morphwalk import __version__
-from morphwalk.errors import MorphwalkError, require_extra
+from morphwalk import __version__, budget, progress
+from morphwalk.errors import MorphwalkError, ScenarioError, require_extra
 from morphwalk.results import SimulationResult, atomic_write_text
 from morphwalk.rundir import DEFAULT_ROOT, RunDirectory, default_run_dir, run_summary
 from morphwalk.scenarios.loader import (
@@ -50,15 +48,14 @@ SUMMARY_ORDER = ("scenario", "description", "fell", "fall_time_s", "fall_reason"
                  "max_zmp_outside_support_m", "pushes",
                  "wall_time_s", "seed", "duration_s", "morphwalk_version", "source", "run_dir", "created", "files")
 
-#: Environment variable that forces the progress bar on when stderr is not a terminal.
-PROGRESS_ENV = "MORPHWALK_PROGRESS"
+PROGRESS_ENV = progress.PROGRESS_ENV
 
 
 # -- progress ------------------------------------------------------------------------------------
 
 
-class ProgressBar:
-    """A plain-text progress bar on a stream, redrawn in place with ``\\r``.
+class ProgressBar(progress.Progress):
+    """The progress bar of a run over its simulated time (:class:`morphwalk.progress.Progress`, tqdm).
 
     Nothing is drawn during the first ``delay_s`` seconds of wall time, so short runs stay silent.
 
@@ -70,45 +67,13 @@ class ProgressBar:
         delay_s: Wall time before the first draw [s].
     """
 
-    def __init__(self, label: str, total_s: float, stream: TextIO, *, enabled: bool, delay_s: float = 1.0) -> None:
-        self.label = label
-        self.total_s = total_s
-        self.stream = stream
-        self.enabled = enabled
-        self.delay_s = delay_s
-        self.start = time.perf_counter()
-        self.last_draw = -math.inf
-        self.drawn = False
-        self.fraction = 0.0
-
-    def __repr__(self) -> str:
-        return f"ProgressBar({self.label!r}, {self.fraction:.0%})"
+    def __init__(self, label: str, total_s: float, stream: TextIO, *, enabled: bool,
+                 delay_s: float = progress.DEFAULT_DELAY_S) -> None:
+        super().__init__(total_s, desc=label, unit="s sim", enabled=enabled, delay_s=delay_s, stream=stream)
 
     def __call__(self, fraction: float) -> None:
-        """Report the fraction done (0 to 1); redraws at most ten times a second."""
-        self.fraction = fraction
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        elapsed = now - self.start
-        if elapsed < self.delay_s or (now - self.last_draw < 0.1 and fraction < 1.0):
-            return
-        self.last_draw = now
-        width = 30
-        filled = min(width, round(fraction * width))
-        eta = elapsed * (1.0 - fraction) / fraction if fraction > 0 else math.inf
-        eta_text = f"eta {eta:4.0f} s" if math.isfinite(eta) else "eta    ? s"
-        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {fraction:4.0%} "
-                          f"{fraction * self.total_s:6.1f}/{self.total_s:.1f} s sim  {eta_text}")
-        self.stream.flush()
-        self.drawn = True
-
-    def close(self) -> None:
-        """End the line if anything was drawn."""
-        if self.drawn:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.drawn = False
+        """Report the fraction done (0 to 1)."""
+        self.set_fraction(fraction)
 
 
 # -- helpers -------------------------------------------------------------------------------------
@@ -136,11 +101,7 @@ def _warn(message: str) -> None:
 
 
 def _progress_enabled(args: argparse.Namespace) -> bool:
-    if getattr(args, "quiet", False):
-        return False
-    if getattr(args, "progress", False) or os.environ.get(PROGRESS_ENV, "") not in ("", "0"):
-        return True
-    return sys.stderr.isatty()
+    return progress.progress_enabled(quiet=getattr(args, "quiet", False), force=getattr(args, "progress", False))
 
 
 def _format_value(value: Any) -> str:
@@ -203,7 +164,24 @@ def _report(summary: dict[str, Any], stream: TextIO) -> None:
         details.append(f"{s['pushes']} pushes")
     if details:
         stream.write("  " + ", ".join(details) + "\n")
+    if s.get("physics"):
+        stream.write(_physics_line(s["physics"]) + "\n")
     stream.write(f"  wrote {s['run_dir']}/ ({', '.join(s['files'])})\n")
+
+
+def _physics_line(p: dict[str, Any]) -> str:
+    """The report line of a ``--physics`` run (``summary["physics"]``)."""
+    state = f"FELL at {p['fall_time_s']:.2f} s ({p['fall_reason']})" if p["fell"] else "no fall"
+
+    def mm(value: Any) -> str:
+        return f"{value * 1e3:.1f}" if isinstance(value, (int, float)) else "n/a"
+
+    rtf = p["real_time_factor"]
+    rtf_text = f"{rtf:.1f}x" if isinstance(rtf, (int, float)) else "n/a"
+
+    return (f"  physics ({p['robot']}): {p.get('simulated_s', 0.0):.1f} s, {p['steps']} steps, {state}; "
+            f"ZMP RMS {mm(p['zmp_rms_m'])} mm ({mm(p['zmp_rms_excluding_impacts_m'])} mm outside impacts), "
+            f"COM RMS {mm(p['com_rms_m'])} mm, {rtf_text} real time")
 
 
 # -- run -----------------------------------------------------------------------------------------
@@ -257,6 +235,21 @@ def _run(args: argparse.Namespace) -> int:
     outputs = scenario.outputs
     if args.body or args.physics:                 # fail before anything is written
         require_extra("mujoco", "mujoco")
+    robot: Any = None
+    if args.robot is not None:
+        if not (args.body or args.physics):
+            raise ScenarioError("--robot", args.robot, "needs --physics or --body")
+        from morphwalk.robots import load_robot
+
+        robot = load_robot(args.robot)
+    estimate = budget.run_estimate(scenario.duration_s, scenario.parameters.simulation.dt_s,
+                                   scenario.log_decimation, saving=True, what=f"run '{scenario.name}'")
+    if compare:                                   # the unpushed run is held beside the pushed one
+        estimate = dataclasses.replace(estimate, memory_bytes=2 * estimate.memory_bytes)
+    estimate.check()                              # before anything is allocated or written
+    if estimate.big:
+        progress.print_job_size(f"{estimate.describe()}; log {scenario.log_rate_hz:g} Hz",
+                                enabled=not args.quiet)
 
     with run_dir as staging:
         atomic_write_text(staging / "scenario.toml", scenario.to_toml(_scenario_header(scenario)))
@@ -269,7 +262,8 @@ def _run(args: argparse.Namespace) -> int:
         if interrupted and result.n >= 1:   # the resolved scenario reproduces the completed part:
             dt = scenario.parameters.simulation.dt_s   # the last sample is logged at the start of its step
             steps = round(float(result.time_s[-1]) / dt) + 1
-            done = dataclasses.replace(scenario, duration_s=steps * dt)
+            pinned = dataclasses.replace(outputs, log_rate_hz=scenario.log_rate_hz)   # the rate of the long run
+            done = dataclasses.replace(scenario, duration_s=steps * dt, outputs=pinned)
             header = (f"{_scenario_header(scenario)}\nThe run was interrupted: duration_s is the completed part "
                       f"of the requested {scenario.duration_s:g} s.")
             atomic_write_text(staging / "scenario.toml", done.to_toml(header))
@@ -318,8 +312,13 @@ def _run(args: argparse.Namespace) -> int:
                 from morphwalk.body import render_body_video
 
                 if show_progress:
-                    sys.stderr.write("rendering the humanoid (kinematic mode) ...\n")
-                render_body_video(result, staging / "body.mp4", speedup=outputs.speedup)
+                    sys.stderr.write(f"rendering the {robot.name if robot else 'humanoid'} (kinematic mode) ...\n")
+                if robot is not None:
+                    from morphwalk.robots.render import render_robot_video
+
+                    render_robot_video(robot, result, staging / "body.mp4", speedup=outputs.speedup)
+                else:
+                    render_body_video(result, staging / "body.mp4", speedup=outputs.speedup)
             stage("body video", body_video)
         physics: Any = None
         if args.physics and not interrupted:
@@ -329,15 +328,28 @@ def _run(args: argparse.Namespace) -> int:
                 pbar = ProgressBar(f"{scenario.name} (MuJoCo)", scenario.duration_s, sys.stderr,
                                    enabled=show_progress)
                 try:
-                    res = run_physics(scenario.parameters, scenario.commands, path=scenario.build_path(),
-                                      pushes=scenario.pushes, duration_s=scenario.duration_s,
-                                      initial_pose=scenario.resolved_initial_pose(), progress=pbar)
+                    if robot is not None:
+                        from morphwalk.robots.physics import run_robot_physics
+
+                        res = run_robot_physics(robot, scenario.parameters, scenario.commands,
+                                                path=scenario.build_path(), pushes=scenario.pushes,
+                                                duration_s=scenario.duration_s,
+                                                initial_pose=scenario.resolved_initial_pose(), progress=pbar)
+                    else:
+                        res = run_physics(scenario.parameters, scenario.commands, path=scenario.build_path(),
+                                          pushes=scenario.pushes, duration_s=scenario.duration_s,
+                                          initial_pose=scenario.resolved_initial_pose(), progress=pbar)
                 finally:
                     pbar.close()
                 folder = res.save(staging / "physics")
                 plot_physics(res, folder / "physics.png", point_mass_run=result)
                 if outputs.video:
-                    render_body_video(res, folder / "physics.mp4", speedup=outputs.speedup)
+                    if robot is not None:
+                        from morphwalk.robots.render import render_robot_video
+
+                        render_robot_video(robot, res, folder / "physics.mp4", speedup=outputs.speedup)
+                    else:
+                        render_body_video(res, folder / "physics.mp4", speedup=outputs.speedup)
                 return res
             physics = stage("physics", run_in_physics)
 
@@ -368,6 +380,9 @@ def _run(args: argparse.Namespace) -> int:
         print(f"interrupted at t = {result.duration_s:.2f} s: kept the completed part in {final}", file=sys.stderr)
     elif result.fell:
         print(f"the robot fell at t = {result.fall_time_s:.2f} s: {result.fall_reason}", file=sys.stderr)
+    elif physics is not None and physics.fell:
+        print(f"the {physics.robot} fell in physics at t = {physics.fall_time_s:.2f} s: {physics.fall_reason}",
+              file=sys.stderr)
     return code
 
 
@@ -493,8 +508,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from morphwalk.batch.sweep import run_sweep
 
     out = args.out or str(Path(DEFAULT_ROOT) / f"{Path(args.sweep).stem}-sweep.csv")
-    result = run_sweep(args.sweep, out, scheduler=args.scheduler, workers=args.workers)
-    print(result)
+    try:
+        result = run_sweep(args.sweep, out, scheduler=args.scheduler, workers=args.workers,
+                           progress=_progress_enabled(args), show_size=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished rows are kept in {Path(out).with_suffix('.csv')}: run the same command "
+              "again to continue", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if not args.quiet:
+        print(result)
     return EXIT_OK
 
 
@@ -504,10 +526,12 @@ def _cmd_pushmap(args: argparse.Namespace) -> int:
 
     rest = list(args.options)
     if "--figure" not in rest and "-h" not in rest and "--help" not in rest:
-        folder = default_run_dir("pushmap", DEFAULT_ROOT)
-        rest += ["--figure", str(folder / "pushmap.png"), "--data", str(folder)]
-    pushmap_main(rest)
-    return EXIT_OK
+        given = [rest[i + 1] for i, a in enumerate(rest[:-1]) if a == "--data"]   # resume into a given folder
+        folder = Path(given[-1]) if given else default_run_dir("pushmap", DEFAULT_ROOT)
+        rest += ["--figure", str(folder / "pushmap.png")]
+        if not given:
+            rest += ["--data", str(folder)]
+    return pushmap_main(rest)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -537,6 +561,61 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# -- robots ----------------------------------------------------------------------------------------
+
+
+def _cmd_robots(args: argparse.Namespace) -> int:
+    """``morphwalk robots``: the built-in robot files."""
+    from morphwalk.robots import builtin_robot_names, load_robot_file
+
+    rows = []
+    for name in builtin_robot_names():
+        robot = load_robot_file(name)
+        try:
+            where = "built in" if robot.is_own_humanoid else str(robot.resolve_mjcf())
+        except MorphwalkError as exc:
+            where = f"not available: {str(exc).split(': ', 2)[-1]}"
+        rows.append({"name": name, "description": robot.description, "mjcf": robot.mjcf, "model": where})
+    if args.json:
+        sys.stdout.write(json.dumps(rows, indent=2, ensure_ascii=False) + "\n")
+        return EXIT_OK
+    width = max(len(r["name"]) for r in rows)
+    for r in rows:
+        sys.stdout.write(f"{r['name']:<{width}}  {r['description']}\n{'':<{width}}  model: {r['model']}\n")
+    return EXIT_OK
+
+
+def _cmd_robot_show(args: argparse.Namespace) -> int:
+    """``morphwalk robot show NAME|FILE``: what is derived from the model."""
+    from morphwalk.robots import load_robot
+
+    info = load_robot(args.robot).describe()
+    if args.json:
+        sys.stdout.write(json.dumps(_clean(info), indent=2, ensure_ascii=False) + "\n")
+        return EXIT_OK
+    out = sys.stdout
+    out.write(f"{info['name']}: {info['description']}\n  model  {info['mjcf']}\n")
+    out.write(f"  base {info['base']}, torso {info['torso']}\n")
+    out.write(f"  mass {info['mass_kg']:.3f} kg; stance: COM height {info['com_height_m']:.4f} m, knee bend "
+              f"{info['knee_bend_rad']:.3f} rad, hip height {info['hip_height_m']:.4f} m "
+              f"(IK residuals: COM {info['stance_ik_com_residual_m']:.1e} m, soles "
+              f"{info['stance_ik_sole_residual_m']:.1e} m)\n")
+    out.write(f"  soles {info['sole_length_m'] * 1e3:.1f} x {info['sole_width_m'] * 1e3:.1f} mm, foot distance "
+              f"{info['foot_distance_m'] * 1e3:.1f} mm, leg length {info['leg_length_m'] * 1e3:.1f} mm, reach "
+              f"{info['reach_m'] * 1e3:.1f} mm\n")
+    out.write("  leg joints (range [rad], torque limit [N m], kp [N m/rad], kv, damping, armature, friction loss, "
+              "stance [rad]):\n")
+    for j in info["leg_joints"]:
+        rng = "unlimited" if j["range_rad"] is None else f"[{j['range_rad'][0]:+.2f}, {j['range_rad'][1]:+.2f}]"
+        out.write(f"    {j['name']:<20} {rng:<16} {j['torque_limit_n_m']:>6.2f} {j['kp_n_m_rad']:>7.2f} "
+                  f"{j['kv_n_m_s_rad']:>5.2f} {j['damping_n_m_s_rad']:>6.3f} {j['armature_kg_m2']:>6.3f} "
+                  f"{j['frictionloss_n_m']:>5.2f} {j['stance_rad']:+.3f}\n")
+    out.write("  controller parameters derived:\n")
+    for key, value in info["controller"].items():
+        out.write(f"    {key} = {value:g}\n")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``morphwalk`` with its subcommands."""
     parser = argparse.ArgumentParser(
@@ -562,6 +641,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="also render the humanoid playing the run through the IK (body.mp4; extra [mujoco])")
     run.add_argument("--physics", action="store_true",
                      help="also walk the humanoid in MuJoCo physics (physics/; extra [mujoco])")
+    run.add_argument("--robot", metavar="NAME|FILE",
+                     help="walk this robot in --physics / --body: a built-in (see `morphwalk robots`) or a robot "
+                          "TOML (extra [robots]); default: the humanoid of docs/physics.md")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no report")
     run.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     run.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
@@ -619,7 +701,19 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--out", metavar="TABLE", help="the table (.csv; Parquet beside it with pyarrow)")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://host:8786 (extra [dask])")
     sweep.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar, no size and no summary line")
+    sweep.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     sweep.set_defaults(func=_cmd_sweep)
+
+    robots = sub.add_parser("robots", help="list the built-in robot files (--robot NAME)")
+    robots.add_argument("--json", action="store_true", help="as JSON")
+    robots.set_defaults(func=_cmd_robots)
+    robot = sub.add_parser("robot", help="inspect a robot file: `robot show NAME|FILE`")
+    robot_sub = robot.add_subparsers(dest="robot_command", metavar="ACTION", required=True)
+    robot_show = robot_sub.add_parser("show", help="print what is derived from the robot's model")
+    robot_show.add_argument("robot", metavar="NAME|FILE", help="built-in robot (see `morphwalk robots`) or robot TOML")
+    robot_show.add_argument("--json", action="store_true", help="as JSON")
+    robot_show.set_defaults(func=_cmd_robot_show)
 
     pushmap = sub.add_parser("pushmap", add_help=False, help="push-recovery map: survival over direction × Δv × phase",
                              description="Push-recovery map; `morphwalk pushmap --help` lists its options.")

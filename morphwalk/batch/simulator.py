@@ -17,6 +17,7 @@ from multiprocessing import get_context
 
 import numpy as np
 
+from morphwalk.budget import check_batch
 from morphwalk.engine.layout import LOG
 from morphwalk.engine.robots import LogChunk, RobotInputs, Robots
 from morphwalk.errors import CommandError, ParameterError
@@ -187,6 +188,7 @@ class BatchSimulator:
             raise ParameterError(f"log_every = {log_every!r} must be a whole number >= 1 or None")
         if isinstance(monitor_every, bool) or not isinstance(monitor_every, int) or monitor_every < 0:
             raise ParameterError(f"monitor_every = {monitor_every!r} must be a whole number >= 0")
+        check_batch(len(self.specs), duration_s, self.dt_s, log_every)       # before allocating
         check_schedules(self.specs)
         backend, workers = self._plan(round(duration_s / self.dt_s))
         wall0 = _time.perf_counter()
