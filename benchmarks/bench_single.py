@@ -49,6 +49,24 @@ def main() -> None:
     for name in CASES:
         a, b = with_log[name], without[name]
         print(f"{name:<22} {a:>22.1f} {b:>10.1f} {a * 1000:>14.0f} {b / a:>8.2f}x")
+    print(f"animation: {1000.0 * frame_time_s():.1f} ms per 720 x 720 top-view frame (60 frames of a 20 s walk)")
+
+
+def frame_time_s(frames: int = 60) -> float:
+    """Wall time [s] to draw one default-size animation frame (the figure artists are updated in place)."""
+    import time
+
+    import numpy as np
+
+    from morphwalk.plotting.animation import _TopViewScene
+
+    walk = mw.simulate(20.0, mw.Command(speed=0.2, curvature=0.3))
+    scene = _TopViewScene(walk, (720, 720), window_m=1.2, speedup=1.0)
+    start = time.perf_counter()
+    for t in np.linspace(0.0, 20.0, frames):
+        scene.update(t)
+        scene.render_rgba()
+    return (time.perf_counter() - start) / frames
 
 
 if __name__ == "__main__":

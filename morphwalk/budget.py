@@ -28,12 +28,13 @@ import numpy as np
 from morphwalk.errors import ResourceError
 
 #: Single simulator throughput, control steps per wall second with logs (docs/performance.md measures
-#: 22,698 to 24,386 steps/s for straight and arc walking; rounded).
-SINGLE_STEPS_PER_S = 23_000.0
+#: 1,983× real time at dt = 1 ms with the compiled engine; rounded down for a shared machine).
+SINGLE_STEPS_PER_S = 1_000_000.0
 
-#: Batch engine throughput on two cores, robot-steps per wall second (the default push map: 27.9 M
-#: robot-steps in 64 s, docs/pushmap.md; rounded down).
-BATCH_ROBOT_STEPS_PER_S = 400_000.0
+#: Batch engine throughput on two cores, robot-steps per wall second (docs/performance.md: 2.8 M at
+#: N = 10,000 on an idle machine; the default push map ran 27.9 M robot-steps in 31 s under load;
+#: rounded down).
+BATCH_ROBOT_STEPS_PER_S = 900_000.0
 
 #: Extra memory per logged sample while a run directory is written from memory [B]: ``trajectory.csv``
 #: is formatted as one string and ``trajectory.parquet`` goes through a DataFrame copy (tracemalloc

@@ -36,7 +36,7 @@ def test_the_two_inputs_of_issue_15():
     assert long_run.memory_bytes == 900_000_001 * 299 + budget.events_bytes(900_000.0)
     tiny = budget.run_estimate(5.0, 1e-9)
     assert tiny.memory_bytes == 5_000_000_001 * 299 + budget.events_bytes(5.0)
-    assert "1.5 TB memory" in tiny.describe() and "days wall time (rough)" in tiny.describe()
+    assert "1.5 TB memory" in tiny.describe() and "h wall time (rough)" in tiny.describe()
 
 
 def test_streaming_bounds_the_logs_by_the_chunk():

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-import time
 
 import numpy as np
 import pytest
@@ -164,18 +163,21 @@ def test_whole_walk_in_view_when_small(make_result):
     assert limits[0][1] > walk.com_position_in_world[:, 0].max()
 
 
-def test_frames_render_fast(make_result):
-    """A default-size frame (720 x 720) renders in well under 40 ms (so a 60 s run takes < 1 min)."""
+def test_frames_update_artists_in_place(make_result):
+    """Frames reuse the scene's artists (what keeps a frame cheap): 60 frames add no artist to the axes.
+
+    The frame rate itself is a machine figure, measured by benchmarks/bench_single.py, not asserted here.
+    """
     walk = make_result(duration_s=20.0, dt_s=0.001, curvature_1_m=0.3)
     scene = _TopViewScene(walk, (720, 720), window_m=1.2, speedup=1.0)
-    times = np.linspace(0.0, 20.0, 60)
-    start = time.perf_counter()
-    for frame_time_s in times:
+    scene.update(0.0)
+    scene.render_rgba()
+    counts = (len(scene.ax.get_children()), len(scene.figure.get_children()))
+    for frame_time_s in np.linspace(0.0, 20.0, 60):
         scene.update(frame_time_s)
         buffer = scene.render_rgba()
-    per_frame_s = (time.perf_counter() - start) / len(times)
     assert np.asarray(buffer).shape == (720, 720, 4)
-    assert per_frame_s < 0.04, f"{1000 * per_frame_s:.1f} ms per frame"
+    assert (len(scene.ax.get_children()), len(scene.figure.get_children())) == counts
 
 
 def test_long_gifs_are_shrunk_to_bound_memory():
