@@ -28,7 +28,7 @@ import time as _time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -42,6 +42,9 @@ from .mjcf import load_mujoco_model, mujoco_qpos
 from .model import HumanoidModel, default_humanoid
 from .stabilizer import Stabilizer, StabilizerState
 from .tracking import WholeBodyTracker
+
+if TYPE_CHECKING:
+    from morphwalk.simulator import Simulator
 from .whole_body import Posture, walking_posture
 from .zmp import contact_zmp
 
@@ -366,6 +369,23 @@ def push_force(push_windows: Sequence[tuple[float, float, float, float]], t: flo
     return fx, fy
 
 
+def record_outcome(result: PhysicsResult, sim: Simulator, fall: tuple[float, str] | None) -> None:
+    """Copy the controller's events and footprints into ``result``, with the body's fall if it fell.
+
+    Args:
+        result: The physics run's result, filled in place.
+        sim: The point-mass controller that drove the body.
+        fall: ``(time [s], reason)`` of the body's fall, or None.
+    """
+    result.events = list(sim.events)
+    result.footprints = list(sim.footprints)
+    if fall is not None:
+        result.fell = True
+        result.fall_time_s, result.fall_reason = fall
+        if not sim.fell:
+            result.events.append(Event(fall[0], "fall", None, {"reason": fall[1]}))
+
+
 def fall_reason(base_height_m: float, up_z: float, *, min_height_m: float, max_tilt_rad: float) -> str | None:
     """Why the body has fallen, or None: the base below ``min_height_m`` [m], the torso's up axis
     (its world z component ``up_z``) tilted more than ``max_tilt_rad`` [rad], or diverged physics."""
@@ -557,13 +577,7 @@ def run_physics(parameters: Parameters | None, commands: CommandSchedule | Comma
     result.simulated_s = sim.time_s
     result.peak_joint_torque_n_m = dict(zip((mj_model.actuator(i).name for i in range(mj_model.nu)),
                                             peak_torque.tolist(), strict=True))
-    result.events = list(sim.events)
-    result.footprints = list(sim.footprints)
-    if fall is not None:
-        result.fell = True
-        result.fall_time_s, result.fall_reason = fall
-        if not sim.fell:
-            result.events.append(Event(fall[0], "fall", None, {"reason": fall[1]}))
+    record_outcome(result, sim, fall)
     return result
 
 

@@ -31,13 +31,19 @@ from typing import Any
 
 import numpy as np
 
-from morphwalk.body.physics import PHYSICS_CHANNELS, PhysicsResult, PhysicsSettings, fall_reason, push_force
+from morphwalk.body.physics import (
+    PHYSICS_CHANNELS,
+    PhysicsResult,
+    PhysicsSettings,
+    fall_reason,
+    push_force,
+    record_outcome,
+)
 from morphwalk.body.stabilizer import Stabilizer, StabilizerState
 from morphwalk.commands import Command, CommandSchedule
 from morphwalk.errors import ParameterError, require_extra
 from morphwalk.parameters import Parameters
 from morphwalk.pushes import Push
-from morphwalk.results import Event
 
 from .derive import IMU_GYRO, IMU_ORIENTATION, SOLE_SITES, TOUCH_SENSORS, Robot, load_robot
 from .estimation import GroundTruthEstimator, KinematicEstimator
@@ -361,11 +367,5 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     result.peak_joint_torque_n_m = dict(zip((m.actuator(i).name for i in range(m.nu)), peak_torque.tolist(),
                                             strict=True))
     result.torque_limit_n_m = {m.actuator(i).name: actuator_torque_limit(m, i) for i in range(m.nu)}
-    result.events = list(sim.events)
-    result.footprints = list(sim.footprints)
-    if fall is not None:
-        result.fell = True
-        result.fall_time_s, result.fall_reason = fall
-        if not sim.fell:
-            result.events.append(Event(fall[0], "fall", None, {"reason": fall[1]}))
+    record_outcome(result, sim, fall)
     return result
