@@ -207,6 +207,55 @@ def _approach(current: float, target: float, max_step: float) -> float:
     return target
 
 
+def filter_step(speed_now: float, curvature_now: float, yaw_now: float, lateral_now: float, speed: float,
+                curvature: float, yaw_rate: float, lateral_speed: float, delta_w: float, *, max_speed: float,
+                max_turn_rate: float, max_yaw_rate: float, max_lateral_speed: float, curvature_margin: float,
+                foot_distance: float, dv: float, dk: float, dyaw: float, dlat: float
+                ) -> tuple[float, float, float, float]:
+    """One control step of the command filter (docs/spec-notes.md §6–§7): the applied command moved
+    toward the targets. The one rule of :class:`CommandFilter` and of the compiled engine.
+
+    Speed: bound, then acceleration. Curvature: rate, then the turn rate ``|κ v| <= ω_max`` and the
+    geometric bound ``|κ| max(|Δw|, l) <= 1 − margin``. Yaw rate: the heading-rate joint limit
+    ``|κ v + yaw| <= ω_max`` (:func:`yaw_rate_bounds`) on target and applied value. Lateral speed: inside
+    the ellipsoid of :func:`lateral_speed_bound`, with the target speed (so a side-step gives way as
+    soon as more speed is asked for, at its own acceleration limit), then with the applied values.
+
+    Args:
+        speed_now, curvature_now, yaw_now, lateral_now: Applied command [m/s, 1/m, rad/s, m/s].
+        speed, curvature, yaw_rate, lateral_speed: Targets [m/s, 1/m, rad/s, m/s].
+        delta_w: Lateral offset Δw of the path from the COM [m].
+        max_speed, max_turn_rate, max_yaw_rate, max_lateral_speed: Bounds [m/s, rad/s, rad/s, m/s].
+        curvature_margin: Margin of the geometric bound on ``1 + κΔw``.
+        foot_distance: Nominal distance l between the feet [m].
+        dv, dk, dyaw, dlat: Largest change per step of each field [m/s, 1/m, rad/s, m/s].
+
+    Returns:
+        The applied speed [m/s], curvature [1/m], yaw rate [rad/s] and lateral speed [m/s].
+    """
+    speed = max_speed if speed > max_speed else (-max_speed if speed < -max_speed else speed)
+    speed_now = _approach(speed_now, speed, dv)
+    kappa = _approach(curvature_now, curvature, dk)
+    v_abs = abs(speed_now)
+    if v_abs * abs(kappa) > max_turn_rate:
+        kappa = math.copysign(max_turn_rate / v_abs, kappa)
+    kgeo = (1.0 - curvature_margin) / max(abs(delta_w), foot_distance)
+    if abs(kappa) > kgeo:
+        kappa = math.copysign(kgeo, kappa)
+    ylo, yhi = yaw_rate_bounds(kappa * speed_now, max_turn_rate=max_turn_rate, max_yaw_rate=max_yaw_rate)
+    yaw_rate = yhi if yaw_rate > yhi else (ylo if yaw_rate < ylo else yaw_rate)
+    yaw_now = _approach(yaw_now, yaw_rate, dyaw)
+    yaw_now = yhi if yaw_now > yhi else (ylo if yaw_now < ylo else yaw_now)
+    lmax = lateral_speed_bound(speed, kappa * speed + yaw_rate, max_speed=max_speed,
+                               max_lateral_speed=max_lateral_speed, max_turn_rate=max_turn_rate)
+    lateral_speed = lmax if lateral_speed > lmax else (-lmax if lateral_speed < -lmax else lateral_speed)
+    lat_now = _approach(lateral_now, lateral_speed, dlat)
+    lmax = lateral_speed_bound(speed_now, kappa * speed_now + yaw_now, max_speed=max_speed,
+                               max_lateral_speed=max_lateral_speed, max_turn_rate=max_turn_rate)
+    lat_now = lmax if lat_now > lmax else (-lmax if lat_now < -lmax else lat_now)
+    return speed_now, kappa, yaw_now, lat_now
+
+
 class CommandFilter:
     """Rate and magnitude limits between the raw command and the controller (docs/spec-notes.md §6–§7).
 
@@ -252,33 +301,10 @@ class CommandFilter:
                delta_w: float) -> tuple[float, float, float, float]:
         """Move the applied command one control step toward the targets; returns the applied values."""
         lim = self.parameters.limits
-        vmax = lim.max_speed_m_s
-        speed = vmax if speed > vmax else (-vmax if speed < -vmax else speed)
-        self.speed = _approach(self.speed, speed, self._dv)
-        # curvature: rate limit, then turn rate |κ v| <= ω_max, then the geometric bound on 1 + κΔw
-        kappa = _approach(self.curvature, curvature, self._dk)
-        v_abs = abs(self.speed)
-        if v_abs * abs(kappa) > lim.max_turn_rate_rad_s:
-            kappa = math.copysign(lim.max_turn_rate_rad_s / v_abs, kappa)
-        reach = max(abs(delta_w), self.parameters.robot.foot_distance_m)
-        kgeo = (1.0 - lim.curvature_margin) / reach
-        if abs(kappa) > kgeo:
-            kappa = math.copysign(kgeo, kappa)
-        self.curvature = kappa
-        # yaw rate: the total heading rate |κ v + yaw_rate| <= ω_max (joint limit)
-        ylo, yhi = yaw_rate_bounds(kappa * self.speed, max_turn_rate=lim.max_turn_rate_rad_s,
-                                   max_yaw_rate=lim.max_yaw_rate_rad_s)
-        yaw_rate = yhi if yaw_rate > yhi else (ylo if yaw_rate < ylo else yaw_rate)
-        yaw_now = _approach(self.yaw_rate, yaw_rate, self._dyaw)
-        self.yaw_rate = yhi if yaw_now > yhi else (ylo if yaw_now < ylo else yaw_now)
-        # lateral speed: inside the ellipsoid with the target speed (so a side-step gives way as soon as
-        # more speed is asked for, at its own acceleration limit), then with the applied values
-        lat_max, turn_max = lim.max_lateral_speed_m_s, lim.max_turn_rate_rad_s
-        lmax = lateral_speed_bound(speed, kappa * speed + yaw_rate, max_speed=vmax, max_lateral_speed=lat_max,
-                                   max_turn_rate=turn_max)
-        lateral_speed = lmax if lateral_speed > lmax else (-lmax if lateral_speed < -lmax else lateral_speed)
-        lat_now = _approach(self.lateral_speed, lateral_speed, self._dlat)
-        lmax = lateral_speed_bound(self.speed, kappa * self.speed + self.yaw_rate, max_speed=vmax,
-                                   max_lateral_speed=lat_max, max_turn_rate=turn_max)
-        self.lateral_speed = lmax if lat_now > lmax else (-lmax if lat_now < -lmax else lat_now)
+        self.speed, self.curvature, self.yaw_rate, self.lateral_speed = filter_step(
+            self.speed, self.curvature, self.yaw_rate, self.lateral_speed, speed, curvature, yaw_rate,
+            lateral_speed, delta_w, max_speed=lim.max_speed_m_s, max_turn_rate=lim.max_turn_rate_rad_s,
+            max_yaw_rate=lim.max_yaw_rate_rad_s, max_lateral_speed=lim.max_lateral_speed_m_s,
+            curvature_margin=lim.curvature_margin, foot_distance=self.parameters.robot.foot_distance_m,
+            dv=self._dv, dk=self._dk, dyaw=self._dyaw, dlat=self._dlat)
         return self.speed, self.curvature, self.yaw_rate, self.lateral_speed

@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import get_thread_id, prange
 
-from morphwalk.commands import lateral_speed_bound, yaw_rate_bounds
+from morphwalk.commands import filter_step
 from morphwalk.control.morphing import desired_zmp
 from morphwalk.dynamics import LipmStep, lipm_advance
 from morphwalk.engine.jit import njit, twin
@@ -61,8 +61,7 @@ EVENTS_PER_STEP = 4
 BUFFER_FULL = 1 << 30
 
 _desired_zmp = twin(desired_zmp)
-_yaw_rate_bounds = twin(yaw_rate_bounds)
-_lateral_speed_bound = twin(lateral_speed_bound)
+_filter_step = twin(filter_step)
 _lipm_advance = twin(lipm_advance)
 _moving_frame = twin(moving_frame_coordinates)
 _singular = twin(singular_radius_ratio)
@@ -95,20 +94,6 @@ PUSH_START, PUSH_END, PUSH_FX, PUSH_FY = 0, 1, 2, 3
 
 
 # -- commands ----------------------------------------------------------------------------------------
-@njit
-def _approach(current: float, target: float, max_step: float) -> float:
-    if target > current + max_step:
-        return current + max_step
-    if target < current - max_step:
-        return current - max_step
-    return target
-
-
-@njit
-def _clip(value: float, bound: float) -> float:
-    return bound if value > bound else (-bound if value < -bound else value)
-
-
 @njit
 def read_schedule(s, p, schedules: np.ndarray, time_s: float) -> None:
     """The schedule entry in force at ``time_s`` becomes the raw command."""
@@ -164,34 +149,12 @@ def update_mode(s, p, ev, time_s: float) -> None:
 
 @njit
 def limit_command(s, p, speed: float, curvature: float, yaw_rate: float, lateral: float) -> None:
-    """Move the filtered command one step toward the targets (``CommandFilter.update``, spec-notes §6–§7):
-    speed bound and acceleration; curvature rate, turn rate ``|κ v| <= ω_max`` and the geometric bound
-    ``|κ| max(|Δw|, l) <= 1 − margin``; the joint limits: the heading rate ``|κ v + yaw_rate| <= ω_max``
-    (:func:`~morphwalk.commands.yaw_rate_bounds`) and the lateral speed inside the ellipsoid of
-    :func:`~morphwalk.commands.lateral_speed_bound` (with the target speed, then the applied values),
-    each with its acceleration limit."""
-    vmax = p.max_speed_m_s
-    speed = _clip(speed, vmax)
-    s.filter_speed = _approach(s.filter_speed, speed, p.dv)
-    kappa = _approach(s.filter_curvature, curvature, p.dk)
-    v_abs = abs(s.filter_speed)
-    if v_abs * abs(kappa) > p.max_turn_rate_rad_s:
-        kappa = math.copysign(p.max_turn_rate_rad_s / v_abs, kappa)
-    reach = max(abs(s.delta_w), p.foot_distance_m)
-    kgeo = (1.0 - p.curvature_margin) / reach
-    if abs(kappa) > kgeo:
-        kappa = math.copysign(kgeo, kappa)
-    s.filter_curvature = kappa
-    ylo, yhi = _yaw_rate_bounds(kappa * s.filter_speed, p.max_turn_rate_rad_s, p.max_yaw_rate_rad_s)
-    yaw_rate = yhi if yaw_rate > yhi else (ylo if yaw_rate < ylo else yaw_rate)
-    yaw_now = _approach(s.filter_yaw_rate, yaw_rate, p.dyaw)
-    s.filter_yaw_rate = yhi if yaw_now > yhi else (ylo if yaw_now < ylo else yaw_now)
-    lat_max, turn_max = p.max_lateral_speed_m_s, p.max_turn_rate_rad_s
-    lmax = _lateral_speed_bound(speed, kappa * speed + yaw_rate, vmax, lat_max, turn_max)
-    lateral = lmax if lateral > lmax else (-lmax if lateral < -lmax else lateral)
-    lat_now = _approach(s.filter_lateral, lateral, p.dlat)
-    lmax = _lateral_speed_bound(s.filter_speed, kappa * s.filter_speed + s.filter_yaw_rate, vmax, lat_max, turn_max)
-    s.filter_lateral = lmax if lat_now > lmax else (-lmax if lat_now < -lmax else lat_now)
+    """Move the filtered command one step toward the targets: :func:`~morphwalk.commands.filter_step`
+    (the rule of ``CommandFilter.update``, spec-notes §6–§7) on the robot's record."""
+    s.filter_speed, s.filter_curvature, s.filter_yaw_rate, s.filter_lateral = _filter_step(
+        s.filter_speed, s.filter_curvature, s.filter_yaw_rate, s.filter_lateral, speed, curvature, yaw_rate,
+        lateral, s.delta_w, p.max_speed_m_s, p.max_turn_rate_rad_s, p.max_yaw_rate_rad_s,
+        p.max_lateral_speed_m_s, p.curvature_margin, p.foot_distance_m, p.dv, p.dk, p.dyaw, p.dlat)
 
 
 @njit

@@ -27,7 +27,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from morphwalk.commands import Command, lateral_speed_bound, yaw_rate_bounds
+from morphwalk.commands import Command, filter_step
 from morphwalk.errors import MorphwalkError
 from morphwalk.parameters import Parameters
 
@@ -167,11 +167,11 @@ def settled_command(command: Command, parameters: Parameters, delta_w_m: float =
                     ) -> tuple[float, float, float, float]:
     """The applied ``(speed, curvature, yaw_rate, lateral_speed)`` the command filter settles on for ``command``.
 
-    The same bounds as :meth:`~morphwalk.commands.CommandFilter.update` once the rate limits have
-    caught up (applied values equal to their targets): speed bound; turn rate ``|κ v| <= ω_max`` and
-    the geometric bound ``|κ| max(|Δw|, l) <= 1 − margin``; the heading-rate joint limit on the yaw
-    rate (:func:`~morphwalk.commands.yaw_rate_bounds`) and the lateral ellipsoid on the lateral speed
-    (:func:`~morphwalk.commands.lateral_speed_bound`).
+    :func:`~morphwalk.commands.filter_step` with unbounded rates, i.e. the bounds of
+    :meth:`~morphwalk.commands.CommandFilter.update` once the rate limits have caught up: speed bound;
+    turn rate ``|κ v| <= ω_max`` and the geometric bound ``|κ| max(|Δw|, l) <= 1 − margin``; the
+    heading-rate joint limit on the yaw rate (:func:`~morphwalk.commands.yaw_rate_bounds`) and the
+    lateral ellipsoid on the lateral speed (:func:`~morphwalk.commands.lateral_speed_bound`).
 
     Args:
         command: The target (its fields already within their own bounds, as :func:`parse_message` leaves them).
@@ -181,22 +181,12 @@ def settled_command(command: Command, parameters: Parameters, delta_w_m: float =
     Returns:
         Speed [m/s], curvature [1/m], yaw rate [rad/s], lateral speed [m/s].
     """
-    lim = parameters.limits
-    vmax, turn_max = lim.max_speed_m_s, lim.max_turn_rate_rad_s
-    speed = min(max(command.speed, -vmax), vmax)
-    kappa = command.curvature
-    if abs(speed) * abs(kappa) > turn_max:
-        kappa = math.copysign(turn_max / abs(speed), kappa)
-    kgeo = (1.0 - lim.curvature_margin) / max(abs(delta_w_m), parameters.robot.foot_distance_m)
-    if abs(kappa) > kgeo:
-        kappa = math.copysign(kgeo, kappa)
-    turn = kappa * speed
-    ylo, yhi = yaw_rate_bounds(turn, max_turn_rate=turn_max, max_yaw_rate=lim.max_yaw_rate_rad_s)
-    yaw_rate = min(max(command.yaw_rate, ylo), yhi)
-    lmax = lateral_speed_bound(speed, turn + yaw_rate, max_speed=vmax, max_lateral_speed=lim.max_lateral_speed_m_s,
-                               max_turn_rate=turn_max)
-    lateral = min(max(command.lateral_speed, -lmax), lmax)
-    return speed, kappa, yaw_rate, lateral
+    lim, inf = parameters.limits, math.inf
+    return filter_step(0.0, 0.0, 0.0, 0.0, command.speed, command.curvature, command.yaw_rate,
+                       command.lateral_speed, delta_w_m, max_speed=lim.max_speed_m_s,
+                       max_turn_rate=lim.max_turn_rate_rad_s, max_yaw_rate=lim.max_yaw_rate_rad_s,
+                       max_lateral_speed=lim.max_lateral_speed_m_s, curvature_margin=lim.curvature_margin,
+                       foot_distance=parameters.robot.foot_distance_m, dv=inf, dk=inf, dyaw=inf, dlat=inf)
 
 
 def joint_limit_cuts(command: Command, parameters: Parameters, delta_w_m: float = 0.0
