@@ -369,6 +369,30 @@ def push_force(push_windows: Sequence[tuple[float, float, float, float]], t: flo
     return fx, fy
 
 
+def physics_log_buffer(duration_s: float, dt_s: float, log_every: int) -> tuple[int, int, np.ndarray]:
+    """The preallocated log of a physics run, after checking that it fits in memory.
+
+    Args:
+        duration_s: Simulated time [s].
+        dt_s: Physics and control period [s].
+        log_every: Log every n-th step.
+
+    Returns:
+        The number of steps, ``log_every`` and the zeroed buffer (one row per logged step).
+
+    Raises:
+        ResourceError: The buffer would not fit in the memory available.
+    """
+    from morphwalk import budget
+
+    n_steps = round(duration_s / dt_s)
+    width = sum(max(1, len(c)) for c in PHYSICS_CHANNELS.values())
+    capacity = n_steps // log_every + 1
+    budget.check_memory(8.0 * capacity * width, f"physics run of {duration_s:g} s",
+                        "a shorter duration_s or a larger physics log_every")
+    return n_steps, log_every, np.zeros((capacity, width))
+
+
 def record_outcome(result: PhysicsResult, sim: Simulator, fall: tuple[float, str] | None) -> None:
     """Copy the controller's events and footprints into ``result``, with the body's fall if it fell.
 
@@ -503,10 +527,7 @@ def run_physics(parameters: Parameters | None, commands: CommandSchedule | Comma
     video_times: list[float] = []
     video_qpos: list[np.ndarray] = []
 
-    n_steps = round(duration_s / dt)
-    every = settings.log_every
-    capacity = n_steps // every + 1
-    buffer = np.zeros((capacity, sum(max(1, len(c)) for c in PHYSICS_CHANNELS.values())))
+    n_steps, every, buffer = physics_log_buffer(duration_s, dt, settings.log_every)
     row = 0
     push_windows = [(p.start_s, p.end_s, *p.force_in_world()) for p in pushes]
     report_every = max(1, n_steps // 100)
@@ -546,7 +567,7 @@ def run_physics(parameters: Parameters | None, commands: CommandSchedule | Comma
             video_times.append(sim.time_s)
             video_qpos.append(data.qpos.copy())
         # log (one row of all channels, in PHYSICS_CHANNELS order)
-        if k % every == 0 and row < capacity:
+        if k % every == 0 and row < len(buffer):
             lz, rz = data.site_xpos[left_site], data.site_xpos[right_site]
             buffer[row] = (
                 t, com[0], com[1], com[2], measured[2], measured[3], *predicted, *target, *zmp.zmp_in_world,

@@ -32,10 +32,10 @@ from typing import Any
 import numpy as np
 
 from morphwalk.body.physics import (
-    PHYSICS_CHANNELS,
     PhysicsResult,
     PhysicsSettings,
     fall_reason,
+    physics_log_buffer,
     push_force,
     record_outcome,
 )
@@ -254,10 +254,7 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     stance_base_height = float(data.qpos[2])
     fall_height = settings.fall_height_fraction * stance_base_height
 
-    n_steps = round(duration_s / dt)
-    every = settings.log_every
-    capacity = n_steps // every + 1
-    buffer = np.zeros((capacity, sum(max(1, len(cc)) for cc in PHYSICS_CHANNELS.values())))
+    n_steps, every, buffer = physics_log_buffer(duration_s, dt, settings.log_every)
     row = 0
     push_windows = [(p.start_s, p.end_s, *p.force_in_world()) for p in pushes]
     report_every = max(1, n_steps // 100)
@@ -332,7 +329,7 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
         if video_every and k % video_every == 0:
             video_times.append(sim.time_s)
             video_qpos.append(data.qpos.copy())
-        if k % every == 0 and row < capacity:
+        if k % every == 0 and row < len(buffer):
             lz, rz = data.site_xpos[sole_ids[0]], data.site_xpos[sole_ids[1]]
             com = data.subtree_com[1]
             tilt = math.acos(max(-1.0, min(1.0, float(data.xmat[torso, 8]))))
