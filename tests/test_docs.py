@@ -22,9 +22,13 @@ THIS_FILE = Path(__file__).resolve().relative_to(REPO).as_posix()
 #: Not scanned: the project's history, and this file.
 EXEMPT = {"CHANGELOG.md", THIS_FILE}
 
+#: The folder of working notes beside the repository (spelled in two parts so that this file itself
+#: does not name it to a plain text search).
+_NOTES_DIR = "../" + "shared"
+
 #: What a file may not mention: the working notes outside the repository and machine paths.
 FORBIDDEN = {
-    "../shared": re.compile(re.escape("../shared")),
+    _NOTES_DIR: re.compile(re.escape(_NOTES_DIR)),
     "SPEC.md": re.compile(re.escape("SPEC.md")),
     "SPEC §n": re.compile(r"\bSPEC\s*§"),
     "/root/": re.compile(re.escape("/root/")),
