@@ -94,6 +94,16 @@ def gl_backend() -> str:
                          "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1 (EGL) or libosmesa6 (OSMesa)")
 
 
+def prepare_offscreen(mj_model: Any, width: int, height: int) -> None:
+    """Set a MuJoCo model up for offscreen frames of ``width`` × ``height`` pixels: a framebuffer at
+    least that large, a near clipping plane of 1 cm and the videos' headlight."""
+    mj_model.vis.global_.offwidth = max(width, int(mj_model.vis.global_.offwidth))
+    mj_model.vis.global_.offheight = max(height, int(mj_model.vis.global_.offheight))
+    mj_model.vis.map.znear = 0.01
+    mj_model.vis.headlight.ambient[:] = (0.45, 0.45, 0.45)
+    mj_model.vis.headlight.diffuse[:] = (0.6, 0.6, 0.6)
+
+
 def _gl_context(backend: str, width: int, height: int) -> Any:
     os.environ.setdefault("PYOPENGL_PLATFORM", backend)
     if backend == "egl":
@@ -295,11 +305,7 @@ def iter_body_frames(result: Any, *, speedup: float = 1.0, fps: int = 30, width:
     qpos, overlays, sole_length, sole_width = _frames_from(result, fps, speedup, model)
     backend = gl_backend()
     mj_model = load_mujoco_model(model)
-    mj_model.vis.global_.offwidth = max(width, int(mj_model.vis.global_.offwidth))
-    mj_model.vis.global_.offheight = max(height, int(mj_model.vis.global_.offheight))
-    mj_model.vis.map.znear = 0.01
-    mj_model.vis.headlight.ambient[:] = (0.45, 0.45, 0.45)
-    mj_model.vis.headlight.diffuse[:] = (0.6, 0.6, 0.6)
+    prepare_offscreen(mj_model, width, height)
     data = mujoco.MjData(mj_model)
     context = _gl_context(backend, width, height)
     context.make_current()

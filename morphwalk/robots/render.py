@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from morphwalk.body.physics import PhysicsResult
-from morphwalk.body.render import _add_geom, _frame_indices, _gl_context, gl_backend, write_mp4
+from morphwalk.body.render import _add_geom, _frame_indices, _gl_context, gl_backend, prepare_offscreen, write_mp4
 from morphwalk.errors import MorphwalkError, require_extra
 
 from .derive import SOLE_SITES, Robot
@@ -43,8 +43,10 @@ def robot_body_trajectory(robot: Robot, result: Any, *, fps: float = 30.0, speed
     out = []
     worst = 0.0
     for n, i in enumerate(index):
-        left = tuple(float(v) for v in result.left_foot_pose_in_world[i])
-        right = tuple(float(v) for v in result.right_foot_pose_in_world[i])
+        lx, ly, lyaw = (float(v) for v in result.left_foot_pose_in_world[i])     # logged as (x, y, yaw)
+        rx, ry, ryaw = (float(v) for v in result.right_foot_pose_in_world[i])
+        left = (lx, ly, float(result.left_foot_height_m[i]), lyaw)                # the IK wants (x, y, z, yaw)
+        right = (rx, ry, float(result.right_foot_height_m[i]), ryaw)
         com = result.com_position_in_world[i]
         ik.set_targets((float(com[0]), float(com[1]), robot.com_height_m), (left, right), _heading(left[3], right[3]))
         q = ik.converge(dt=0.05, max_iterations=200 if n == 0 else 30, tolerance_m=1e-6)
@@ -93,11 +95,7 @@ def render_robot_video(robot: Robot, result: Any, path: str | os.PathLike[str], 
     prints = sorted(result.footprints, key=lambda f: f.time_s)
     sole_l, sole_w = robot.sole_length_m, robot.sole_width_m
     m = robot.mj_model
-    m.vis.global_.offwidth = max(width, int(m.vis.global_.offwidth))
-    m.vis.global_.offheight = max(height, int(m.vis.global_.offheight))
-    m.vis.map.znear = 0.01
-    m.vis.headlight.ambient[:] = (0.45, 0.45, 0.45)
-    m.vis.headlight.diffuse[:] = (0.6, 0.6, 0.6)
+    prepare_offscreen(m, width, height)
     data = mujoco.MjData(m)
     context = _gl_context(gl_backend(), width, height)
     context.make_current()
