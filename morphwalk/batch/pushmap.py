@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from morphwalk.capturability import GaitState
 from morphwalk.commands import Command
 from morphwalk.errors import ParameterError
 from morphwalk.parameters import Parameters
@@ -212,9 +213,9 @@ class PushMapResult:
                               f"push {self.push_duration_s:g} s, {len(self.phases)} phases per step")
 
 
-def _reference_times(gait: str, command: Command, parameters: Parameters, phases: np.ndarray,
-                     settle_s: float) -> tuple[list[float], list[float]]:
-    """Push times (from a touch-down after ``settle_s``) and the heading there, from an unpushed run."""
+def _reference_run(gait: str, command: Command, parameters: Parameters, phases: np.ndarray,
+                   settle_s: float) -> tuple[list[float], list[float], Any]:
+    """Push times (from a touch-down after ``settle_s``), the heading there, and the unpushed run."""
     from morphwalk.simulator import Simulator
 
     period = parameters.controller.lateral_period_s / 2          # one step
@@ -227,7 +228,59 @@ def _reference_times(gait: str, command: Command, parameters: Parameters, phases
     for t in times:
         i = min(round(t / dt), run.n - 1)
         heading.append(float(run.reference_pose_in_world[i, 2]))
+    return times, heading, run
+
+
+def _reference_times(gait: str, command: Command, parameters: Parameters, phases: np.ndarray,
+                     settle_s: float) -> tuple[list[float], list[float]]:
+    """Push times (from a touch-down after ``settle_s``) and the heading there, from an unpushed run."""
+    times, heading, _ = _reference_run(gait, command, parameters, phases, settle_s)
     return times, heading
+
+
+def gait_states(gait: str, parameters: Parameters | None = None, phases: int | np.ndarray = 8, *,
+                speed_m_s: float = 0.15, curvature_1_m: float = 0.0,
+                settle_s: float = SETTLE_S) -> list[GaitState]:
+    """The robot at each push time of a push map (unpushed run), in its heading frame, COM at the origin.
+
+    Feeds :func:`morphwalk.capturability.capture_bounds`: COM position and velocity, both feet's poses,
+    which feet are down (the contact flags of the log) and how long the lifted foot has been swinging
+    (since its last lift-off event).
+
+    Args:
+        gait: ``"standing"``, ``"stepping"`` or ``"walking"``.
+        parameters: Robot and controller (defaults if ``None``).
+        phases: Phases per step (or the phase fractions); standing has one.
+        speed_m_s, curvature_1_m: The walking command.
+        settle_s: As :func:`push_map`.
+    """
+    params = parameters if parameters is not None else Parameters()
+    ph = np.arange(phases) / phases if np.ndim(phases) == 0 else np.asarray(phases, dtype=float)
+    if gait == "standing":
+        ph = ph[:1]
+    times, headings, run = _reference_run(gait, _gait_command(gait, speed_m_s, curvature_1_m), params, ph, settle_s)
+    dt = params.simulation.dt_s
+    out = []
+    for t, h in zip(times, headings, strict=True):
+        i = min(round(t / dt), run.n - 1)
+        c, s = math.cos(h), math.sin(h)
+        ox, oy = (float(v) for v in run.com_position_in_world[i])
+
+        vx, vy = (float(v) for v in run.com_velocity_in_world[i])
+        feet = []
+        for pose in (run.left_foot_pose_in_world[i], run.right_foot_pose_in_world[i]):
+            dx, dy = float(pose[0]) - ox, float(pose[1]) - oy
+            fx, fy = c * dx + s * dy, -s * dx + c * dy
+            feet.append((fx, fy, math.atan2(math.sin(float(pose[2]) - h), math.cos(float(pose[2]) - h))))
+        left_down, right_down = bool(run.left_contact[i]), bool(run.right_contact[i])
+        elapsed = 0.0
+        if not (left_down and right_down):
+            side = "right" if left_down else "left"
+            lifts = [e.time_s for e in run.events if e.kind == "lift-off" and e.foot == side and e.time_s <= t + 1e-9]
+            elapsed = float(t - lifts[-1]) if lifts else 0.0
+        out.append(GaitState(0.0, 0.0, c * vx + s * vy, -s * vx + c * vy, feet[0], feet[1], left_down, right_down,
+                             elapsed))
+    return out
 
 
 #: Robots per chunk of a push map: each chunk is one :class:`BatchSimulator` call whose result (a

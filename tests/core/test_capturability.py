@@ -1,0 +1,154 @@
+"""The time-aware N-step capturability bound: closed forms, properties, and a brute force over plans."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+import morphwalk as mw
+from morphwalk import capturability as cap
+
+LIMITS = cap.limits_from_parameters()
+OMEGA = LIMITS.omega
+STANDING = cap.standing_state(LIMITS, mw.RobotParameters().foot_distance_m)
+#: No swing time at all: infinite foot speed, no time floor.
+INSTANT = dataclasses.replace(LIMITS, min_swing_s=0.0, max_foot_speed_m_s=1e9)
+
+
+def _bisect(ok, hi: float = 3.0, tol: float = 1e-3) -> float:
+    lo = 0.0
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def test_limits_come_from_the_parameters():
+    """ω = ζ, the reach box of limit_to_reach, the foot speed bound, min swing = simulation.reflex_swing_s."""
+    p = mw.Parameters()
+    assert LIMITS.omega == pytest.approx(p.controller.zeta)
+    assert (LIMITS.max_step_forward_m, LIMITS.min_step_width_m, LIMITS.max_step_width_m) == (0.16, 0.08, 0.24)
+    assert LIMITS.min_swing_s == p.simulation.reflex_swing_s == 0.25
+    assert cap.limits_from_parameters(min_swing_s=0.1).min_swing_s == 0.1
+
+
+@pytest.mark.parametrize("deg", [0, 30, 45, 90, 120, 180, -60])
+def test_standing_zero_step_bound_is_the_sole_rectangle_formula(deg):
+    """Δv₀ = ζ g(ζT) d₀(θ), d₀ the ray distance to the rectangle ±L/2 × ±(l+W)/2 (docs/pushmap.md): 0.41 forward."""
+    th = math.radians(deg)
+    d0 = min(0.05 / abs(math.cos(th)) if math.cos(th) else math.inf,
+             0.086 / abs(math.sin(th)) if math.sin(th) else math.inf)
+    expected = OMEGA * cap.push_gain(OMEGA, 0.1) * d0
+    assert cap.capture_bound_m_s(STANDING, th, LIMITS, steps=0) == pytest.approx(expected, abs=0.003)
+    if deg == 0:
+        assert expected == pytest.approx(0.411, abs=0.001)
+
+
+def test_one_step_forward_bound_without_swing_time():
+    """No swing time: the foot lands at once as far ahead as the reach allows, so the support's front edge
+    is ``reach + L/2`` ahead of ξ₀: Δv₁ = ζ (r + L/2) for an impulse, ζ g(ζT) (r + L/2) for a push of T."""
+    edge = LIMITS.max_step_forward_m + 0.5 * LIMITS.sole_length_m
+    impulse = cap.capture_bound_m_s(STANDING, 0.0, INSTANT, steps=1, push_duration_s=0.0)
+    assert impulse == pytest.approx(OMEGA * edge, abs=0.003)                      # 1.29 m/s
+    pushed = cap.capture_bound_m_s(STANDING, 0.0, INSTANT, steps=1, push_duration_s=0.1)
+    assert pushed == pytest.approx(OMEGA * cap.push_gain(OMEGA, 0.1) * edge, abs=0.003)   # 1.73 m/s
+
+
+def test_one_step_forward_bound_with_the_swing_time():
+    """With the real swing (0.25 s, longer than the 0.1 s push) a foot lifts at once and lands at ξ's point
+    at touch-down: with ``e(t)`` the distance of ξ beyond the stance sole's front edge (the ZMP held there),
+    ``e(T) = −(L/2) e^{ζT} + Δv (e^{ζT} − 1)/(ζ²T)`` and ``e(T_s) = e(T) e^{ζ(T_s − T)} <= r`` (the landing sole
+    reaches ``r`` beyond that edge), so Δv₁ = ζ²T (r e^{−ζ(T_s − T)} + (L/2) e^{ζT}) / (e^{ζT} − 1) = 0.69 m/s."""
+    bound = cap.capture_bound_m_s(STANDING, 0.0, LIMITS, steps=1)
+    swing = LIMITS.min_swing_s
+    r = LIMITS.max_step_forward_m
+    # ZMP on the stance sole's front edge from t = 0: e(T) = −d₀ e^{ωT} + Δv (e^{ωT} − 1)/(ω²T), then e^{ω(T_s − T)}.
+    x = OMEGA * 0.1
+    closed = (r * math.exp(-OMEGA * (swing - 0.1)) + 0.05 * math.exp(x)) * OMEGA ** 2 * 0.1 / math.expm1(x)
+    assert bound == pytest.approx(closed, abs=0.01)
+    assert cap.capture_bound_m_s(STANDING, 0.0, LIMITS, steps=0) < bound < 1.0
+
+
+@functools.cache
+def _walking_states():
+    from morphwalk.batch.pushmap import gait_states
+
+    return gait_states("walking", phases=4)
+
+
+@pytest.mark.parametrize("deg", [0, 60, 90, 150, -90])
+def test_more_steps_never_capture_less(deg):
+    th = math.radians(deg)
+    for state in (STANDING, *_walking_states()):
+        b = cap.capture_bounds([state], [th], LIMITS)[:, 0, 0]
+        assert np.all(np.diff(b) >= -1e-9), b
+
+
+def test_mirrored_states_have_mirrored_bounds():
+    """A state mirrored left ↔ right has the bound of the mirrored direction (standing: left = right)."""
+    dirs = np.radians([0.0, 30.0, 75.0, 90.0, 135.0])
+    for state in (STANDING, _walking_states()[2]):
+        b = cap.capture_bounds([state], dirs, LIMITS)
+        m = cap.capture_bounds([state.mirrored()], -dirs, LIMITS)
+        assert b == pytest.approx(m, abs=0.003)
+    b = cap.capture_bounds([STANDING], [math.pi / 2, -math.pi / 2], LIMITS)
+    assert b[:, 0, 0] == pytest.approx(b[:, 1, 0], abs=0.003)
+
+
+def test_three_steps_are_as_good_as_more():
+    """The bound stops growing by the third step (∞ ≈ 3) on the standing and walking states."""
+    for state, deg in ((STANDING, 0), (STANDING, 45), (_walking_states()[1], 0), (_walking_states()[2], -90)):
+        b3 = cap.capture_bound_m_s(state, math.radians(deg), LIMITS, steps=3)
+        b5 = cap.capture_bound_m_s(state, math.radians(deg), LIMITS, steps=5, start_m_s=b3)
+        assert b5 - b3 < 0.03
+
+
+def _brute_force_one_step(state: cap.GaitState, th: float, limits: cap.CaptureLimits) -> float:
+    """Largest Δv for which some one-step plan on a grid (landing point × lift × touch-down time) captures."""
+    lifted = None if (state.left_down and state.right_down) else ("right" if state.left_down else "left")
+    sides = (lifted,) if lifted else ("left", "right")
+    plans = []
+    for side in sides:
+        stance = state.right if side == "left" else state.left
+        sign = 1.0 if side == "left" else -1.0
+        for fwd, width in itertools.product(np.linspace(-0.16, 0.16, 9), np.linspace(0.08, 0.24, 5)):
+            x, y = stance[0] + fwd, stance[1] + sign * width
+            for lift in ((0.0,) if lifted else (0.0, 0.05, 0.1)):
+                for td in np.arange(0.0, 0.6, 0.025):
+                    plans.append((side, lift, lift + td, x, y))
+
+    def ok(dv: float) -> bool:
+        return any(cap.plan_captures(state, dv, th, limits, [plan]) for plan in plans) or \
+            cap.plan_captures(state, dv, th, limits, [])
+
+    return _bisect(ok, hi=1.6, tol=0.01)
+
+
+@pytest.mark.parametrize("case", ["standing forward", "standing diagonal", "walking single support right",
+                                  "walking double support forward"])
+def test_the_greedy_search_is_close_to_a_brute_force(case):
+    """One step: the greedy landing (nearest ξ at touch-down, as early as allowed, or at the push end) reaches
+    the best plan of a grid of landing points and times to within the grid's resolution (0.03 m/s), and never
+    claims more than a feasible plan achieves beyond it."""
+    state, deg = {"standing forward": (STANDING, 0), "standing diagonal": (STANDING, 135),
+                  "walking single support right": (_walking_states()[2], -90),
+                  "walking double support forward": (_walking_states()[0], 15)}[case]
+    th = math.radians(deg)
+    greedy = cap.capture_bound_m_s(state, th, LIMITS, steps=1)
+    brute = _brute_force_one_step(state, th, LIMITS)
+    assert greedy >= brute - 0.03
+    assert greedy <= brute + 0.06
+
+
+def test_a_plan_out_of_reach_or_too_fast_is_refused():
+    """plan_captures checks reach (no crossing) and the swing time floor."""
+    fine = [("left", 0.0, 0.3, 0.10, 0.05)]
+    assert cap.plan_captures(STANDING, 0.5, 0.0, LIMITS, fine)
+    assert not cap.plan_captures(STANDING, 0.5, 0.0, LIMITS, [("left", 0.0, 0.2, 0.10, 0.05)])  # < 0.25 s swing
+    assert not cap.plan_captures(STANDING, 0.1, 0.0, LIMITS, [("left", 0.0, 0.3, 0.0, -0.10)])  # crosses the right foot
+    assert not cap.plan_captures(STANDING, 0.1, 0.0, LIMITS, [("left", 0.0, 0.3, 0.30, 0.05)])  # beyond the reach
