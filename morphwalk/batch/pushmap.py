@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from morphwalk import capturability
 from morphwalk.capturability import GaitState
 from morphwalk.commands import Command
 from morphwalk.errors import ParameterError
@@ -63,14 +64,40 @@ GAITS = ("standing", "stepping", "walking")
 SETTLE_S = 4.0
 
 
+def walking_gait(speed_m_s: float) -> str:
+    """The gait key of walking at ``speed_m_s`` in a map of several walking speeds: ``"walking-0.3"``."""
+    return f"walking-{speed_m_s:g}"
+
+
+def gait_speed_m_s(gait: str, speed_m_s: float) -> float:
+    """The walking speed of a gait key [m/s] (``"walking"``: ``speed_m_s``; ``"walking-0.3"``: 0.3)."""
+    if gait.startswith("walking-"):
+        try:
+            return float(gait.removeprefix("walking-"))
+        except ValueError:
+            pass
+        raise ParameterError(f"gait = {gait!r} is not known; walking at a given speed is written walking-0.3")
+    return speed_m_s
+
+
 def _gait_command(gait: str, speed_m_s: float, curvature_1_m: float) -> Command:
     if gait == "standing":
         return Command()
     if gait == "stepping":
         return Command(step=True)
-    if gait == "walking":
-        return Command(speed=speed_m_s, curvature=curvature_1_m)
-    raise ParameterError(f"gait = {gait!r} is not known; choose among {', '.join(GAITS)}")
+    if gait == "walking" or gait.startswith("walking-"):
+        return Command(speed=gait_speed_m_s(gait, speed_m_s), curvature=curvature_1_m)
+    raise ParameterError(f"gait = {gait!r} is not known; choose among {', '.join(GAITS)} (or walking-<speed>)")
+
+
+def gait_title(gait: str, speed_m_s: float, curvature_1_m: float) -> str:
+    """How a gait is named in figures and tables: ``"walking 0.15 m/s"`` (with κ when curved)."""
+    if gait == "standing":
+        return "standing"
+    if gait == "stepping":
+        return "stepping in place"
+    curve = f", κ = {curvature_1_m:g} 1/m" if curvature_1_m else ""
+    return f"walking {gait_speed_m_s(gait, speed_m_s):g} m/s{curve}"
 
 
 def one_step_capture_bound(directions_rad: np.ndarray, parameters: Parameters | None = None,
@@ -116,7 +143,12 @@ class PushMapResult:
         survived: Per gait, ``(D, V, P)`` booleans.
         speed_m_s: Walking speed [m/s]; curvature_1_m: walking curvature [1/m].
         push_duration_s: Duration of each push [s].
-        bound_zero_step_m_s, bound_one_step_m_s: LIPM capturability bounds per direction [m/s].
+        bound_zero_step_m_s, bound_one_step_m_s: LIPM capturability bounds per direction [m/s] (standing
+            posture, no swing time: the comparison line of earlier maps).
+        time_aware_bound_m_s: Per gait, ``(K, D, P)`` time-aware capturability bounds [m/s] for
+            ``bound_steps[k]`` steps (:mod:`morphwalk.capturability`); empty when not computed (maps saved
+            before it existed).
+        bound_steps: The step counts of ``time_aware_bound_m_s``.
     """
 
     gaits: tuple[str, ...]
@@ -132,6 +164,8 @@ class PushMapResult:
     wall_time_s: float = 0.0
     meta: dict[str, Any] = field(default_factory=dict)
     parameters: Parameters | None = None
+    time_aware_bound_m_s: dict[str, np.ndarray] = field(default_factory=dict)
+    bound_steps: tuple[int, ...] = ()
 
     def largest_survivable(self, gait: str) -> np.ndarray:
         """``(D, P)`` largest Δv [m/s] such that every tried Δv up to it survived (0 if the smallest fails)."""
@@ -152,6 +186,70 @@ class PushMapResult:
     def survived_fraction(self, gait: str) -> float:
         """Fraction of the (direction, Δv, phase) grid survived: the size of the survivable region."""
         return float(self.survived[gait].mean())
+
+    def time_aware_bound(self, gait: str, steps: int | None = None) -> np.ndarray:
+        """``(D, P)`` the time-aware ``steps``-step bound [m/s] (default: the most steps computed).
+
+        Raises:
+            ParameterError: The bound was not computed for this map or for that step count.
+        """
+        if gait not in self.time_aware_bound_m_s:
+            raise ParameterError(f"this push map has no time-aware bound for gait {gait!r} (run push_map with "
+                                 f"bound_steps, e.g. (0, 1, 2, 3))")
+        n = max(self.bound_steps) if steps is None else steps
+        if n not in self.bound_steps:
+            raise ParameterError(f"steps = {n} is not among the bound's step counts {list(self.bound_steps)}")
+        return self.time_aware_bound_m_s[gait][self.bound_steps.index(n)]
+
+    def bound_ratio(self, gait: str, steps: int | None = None) -> np.ndarray:
+        """``(D, P)`` largest Δv survived over the time-aware bound, per direction and phase (1 where the
+        bound is 0)."""
+        bound = self.time_aware_bound(gait, steps)
+        lv = self.largest_survivable(gait)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(bound > 0, lv / np.where(bound > 0, bound, 1.0), 1.0)
+
+    def report(self, steps: int | None = None) -> dict[str, Any]:
+        """The map as plain data (what ``pushmap --json`` prints): grid, parameters, and per gait and
+        direction the Δv survived at every phase, the mean over phases and the time-aware bound."""
+        degrees = [round(math.degrees(float(d)), 3) for d in self.directions_rad]
+        n = (max(self.bound_steps) if self.bound_steps else None) if steps is None else steps
+        p = self.parameters if self.parameters is not None else Parameters()
+        out: dict[str, Any] = {
+            "grid": {"directions_deg": degrees, "phases": [round(float(x), 6) for x in self.phases],
+                     "delta_v_m_s": [round(float(x), 6) for x in self.delta_v_m_s]},
+            "parameters": {"push_duration_s": self.push_duration_s, "after_s": self.meta.get("after_s"),
+                           "speed_m_s": self.speed_m_s, "curvature_1_m": self.curvature_1_m,
+                           "stepping_reflex": p.simulation.stepping_reflex, "zeta_1_s": p.controller.zeta,
+                           "max_foot_speed_m_s": p.robot.max_foot_speed_m_s,
+                           "min_swing_s": self.meta.get("min_swing_s", p.simulation.reflex_swing_s),
+                           "max_step_forward_m": p.robot.max_step_forward_m,
+                           "max_step_backward_m": p.robot.max_step_backward_m,
+                           "min_step_width_m": p.robot.min_step_width_m, "max_step_width_m": p.robot.max_step_width_m,
+                           "bound_steps": list(self.bound_steps), "ratio_steps": n,
+                           "overrides": self.meta.get("overrides", {})},
+            "gaits": {}}
+        for g in self.gaits:
+            lv = self.largest_survivable(g)
+            rows = {}
+            for di, deg in enumerate(degrees):
+                row: dict[str, Any] = {"every_phase_m_s": float(lv[di].min()),
+                                       "mean_m_s": round(float(lv[di].mean()), 4),
+                                       "per_phase_m_s": [float(v) for v in lv[di]]}
+                if n is not None and g in self.time_aware_bound_m_s:
+                    bound = self.time_aware_bound(g, n)[di]
+                    ratio = self.bound_ratio(g, n)[di]
+                    row["bound_m_s"] = {str(k): round(float(self.time_aware_bound(g, k)[di].min()), 4)
+                                        for k in self.bound_steps}
+                    row["bound_per_phase_m_s"] = [round(float(v), 4) for v in bound]
+                    row["ratio_every_phase"] = round(float(lv[di].min() / bound.min()), 4) if bound.min() > 0 \
+                        else None
+                    row["ratio_worst_phase"] = round(float(ratio.min()), 4)
+                rows[f"{deg:g}"] = row
+            out["gaits"][g] = {"title": gait_title(g, self.speed_m_s, self.curvature_1_m),
+                               "every_direction_m_s": float(lv.min()),
+                               "survived_fraction": round(self.survived_fraction(g), 4), "directions": rows}
+        return out
 
     def summary(self) -> dict[str, Any]:
         """Per gait: the Δv survived in every direction and phase, and per direction (degrees)."""
@@ -174,10 +272,13 @@ class PushMapResult:
         meta = json.loads((d / "pushmap.json").read_text(encoding="utf-8"))
         gaits = tuple(k.removeprefix("survived_") for k in data.files if k.startswith("survived_"))
         extra = {k: v for k, v in meta.items() if k not in ("speed_m_s", "curvature_1_m", "push_duration_s",
-                                                            "largest_survivable")}
+                                                            "largest_survivable", "report")}
+        steps = tuple(int(k) for k in data["time_aware_steps"]) if "time_aware_steps" in data.files else ()
+        bounds = {g: data[f"time_aware_bound_{g}"] for g in gaits if f"time_aware_bound_{g}" in data.files}
         return cls(gaits, data["directions_rad"], data["delta_v_m_s"], data["phases"],
                    {g: data[f"survived_{g}"] for g in gaits}, meta["speed_m_s"], meta["curvature_1_m"],
-                   meta["push_duration_s"], data["bound_zero_step_m_s"], data["bound_one_step_m_s"], meta=extra)
+                   meta["push_duration_s"], data["bound_zero_step_m_s"], data["bound_one_step_m_s"], meta=extra,
+                   time_aware_bound_m_s=bounds, bound_steps=steps)
 
     def save(self, directory: str | Path, *, figure: bool = True) -> list[Path]:
         """Write ``pushmap.npz``, ``pushmap.json`` (summary) and ``pushmap.png`` into ``directory``."""
@@ -187,11 +288,15 @@ class PushMapResult:
         tmp = out / ".pushmap.npz.tmp.npz"                 # each file appears whole or not at all
         np.savez_compressed(tmp, directions_rad=self.directions_rad, delta_v_m_s=self.delta_v_m_s,
                             phases=self.phases, **{f"survived_{g}": v for g, v in self.survived.items()},
-                            bound_zero_step_m_s=self.bound_zero_step_m_s, bound_one_step_m_s=self.bound_one_step_m_s)
+                            bound_zero_step_m_s=self.bound_zero_step_m_s, bound_one_step_m_s=self.bound_one_step_m_s,
+                            **({"time_aware_steps": np.asarray(self.bound_steps, dtype=int)}
+                               if self.bound_steps else {}),
+                            **{f"time_aware_bound_{g}": v for g, v in self.time_aware_bound_m_s.items()})
         os.replace(tmp, written[0])
         atomic_write_text(written[1], json.dumps({"speed_m_s": self.speed_m_s, "curvature_1_m": self.curvature_1_m,
                                                   "push_duration_s": self.push_duration_s, **self.meta,
-                                                  "largest_survivable": self.summary()}, indent=1))
+                                                  "largest_survivable": self.summary(), "report": self.report()},
+                                                 indent=1))
         if figure:
             written.append(self.figure(out / "pushmap.png"))
         return written
@@ -206,8 +311,9 @@ class PushMapResult:
                             alpha=0.3, label="survived at some phase")
             ax.plot(closed, np.append(worst, worst[0]), color="tab:red", lw=2, marker="o", ms=3,
                     label="survived at every phase")
-            ax.plot(fine, b1, color="k", lw=1.2, ls="--", label="LIPM 1-step bound (same reach)")
-            ax.plot(fine, b0, color="0.5", lw=1.0, ls=":", label="LIPM 0-step bound")
+            ax.plot(fine, b1, color="k", lw=1.2, ls="--", label="LIPM 1-step bound, standing, no swing time")
+            ax.plot(fine, b0, color="0.5", lw=1.0, ls=":", label="LIPM 0-step bound, standing")
+            _plot_time_aware(ax, self, g, closed)
         return _finish_panels(plt, fig, axes, self, top, path,
                               f"Largest survivable Δv [m/s] by push direction (0° = forward, 90° = left); "
                               f"push {self.push_duration_s:g} s, {len(self.phases)} phases per step")
@@ -259,13 +365,17 @@ def gait_states(gait: str, parameters: Parameters | None = None, phases: int | n
     if gait == "standing":
         ph = ph[:1]
     times, headings, run = _reference_run(gait, _gait_command(gait, speed_m_s, curvature_1_m), params, ph, settle_s)
+    return _states_at(run, times, headings, params)
+
+
+def _states_at(run: Any, times: Sequence[float], headings: Sequence[float], params: Parameters) -> list[GaitState]:
+    """:class:`GaitState` of a logged run at ``times`` in the frame of ``headings``, COM at the origin."""
     dt = params.simulation.dt_s
     out = []
     for t, h in zip(times, headings, strict=True):
         i = min(round(t / dt), run.n - 1)
         c, s = math.cos(h), math.sin(h)
         ox, oy = (float(v) for v in run.com_position_in_world[i])
-
         vx, vy = (float(v) for v in run.com_velocity_in_world[i])
         feet = []
         for pose in (run.left_foot_pose_in_world[i], run.right_foot_pose_in_world[i]):
@@ -366,12 +476,19 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
              parameters: Parameters | None = None, workers: int | None = None,
              reflex: bool | None = None, chunk_size: int = DEFAULT_CHUNK_CELLS,
              chunk_dir: str | Path | None = None, progress: bool | Progress = False,
-             on_chunk: Callable[[int, int], None] | None = None, show_size: bool | None = None) -> PushMapResult:
+             on_chunk: Callable[[int, int], None] | None = None, show_size: bool | None = None,
+             speeds_m_s: Sequence[float] | None = None,
+             bound_steps: Sequence[int] | None = capturability.STEPS) -> PushMapResult:
     """Survival of single pushes over direction × Δv × phase for each gait, run in chunks.
 
     Args:
-        gaits: Among ``"standing"``, ``"stepping"`` (in place) and ``"walking"``.
+        gaits: Among ``"standing"``, ``"stepping"`` (in place), ``"walking"`` (at ``speed_m_s``) and
+            ``"walking-<speed>"`` (e.g. ``"walking-0.3"``).
         speed_m_s, curvature_1_m: The walking gait's command.
+        speeds_m_s: Several walking speeds [m/s]: ``"walking"`` in ``gaits`` becomes one gait per speed,
+            ``"walking-0.15"``, ``"walking-0.3"``, ... (``None``: just ``speed_m_s``).
+        bound_steps: Step counts of the time-aware capturability bound computed for each gait and phase
+            (:mod:`morphwalk.capturability`; ``None`` or empty: none).
         directions: Push directions, evenly spread from −180° (robot frame).
         delta_v_m_s: Push magnitudes Δv = J/m [m/s] (default 0.05 … 1.0 by 0.05).
         phases: Push times per step (standing: one).
@@ -413,6 +530,12 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
         raise ParameterError(f"directions = {directions} and phases = {phases} must be >= 1")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise ParameterError(f"chunk_size = {chunk_size!r} must be a whole number >= 1")
+    if speeds_m_s is not None:
+        if len(speeds_m_s) == 0 or any(not v > 0 for v in speeds_m_s):
+            raise ParameterError(f"speeds_m_s = {list(speeds_m_s)} must be walking speeds > 0 m/s")
+        gaits = [x for g in gaits for x in ([walking_gait(float(v)) for v in speeds_m_s] if g == "walking" else [g])]
+    if len(set(gaits)) != len(gaits):
+        raise ParameterError(f"gaits = {list(gaits)} names a gait twice")
     for g in gaits:
         _gait_command(g, speed_m_s, curvature_1_m)          # an unknown gait fails before any run
     dirs = -math.pi + 2 * math.pi * np.arange(directions) / directions
@@ -423,15 +546,16 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
     end_guess = settle_s + 3 * period + 0.1 + after_s                # the largest push time, before running
     estimate = budget.pushmap_estimate(grid.cells, end_guess, dt, chunk_size=chunk_size).check()
 
-    commands, times, headings = [], [], []
+    commands, times, headings, states = [], [], [], []
     end_s = 0.0
     for g in gaits:
         cmd = _gait_command(g, speed_m_s, curvature_1_m)
         ph = phase_grid if g != "standing" else phase_grid[:1]
-        t, h = _reference_times(g, cmd, params, ph, settle_s)
+        t, h, run = _reference_run(g, cmd, params, ph, settle_s)
         commands.append(cmd)
         times.append(t)
         headings.append(h)
+        states.append(_states_at(run, t, h, params))
         end_s = max(end_s, max(t) + after_s)
     store = _ChunkStore(None if chunk_dir is None else Path(chunk_dir),
                         {"gaits": list(gaits), "speed_m_s": speed_m_s, "curvature_1_m": curvature_1_m,
@@ -477,9 +601,16 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
         a, b = int(grid.offsets[gi]), int(grid.offsets[gi + 1])
         survived[g] = ~fell_flat[a:b].reshape(grid.shapes[gi])
     b0, b1 = one_step_capture_bound(dirs, params, push_duration_s)
+    steps = tuple(sorted({int(k) for k in bound_steps})) if bound_steps else ()
+    limits = capturability.limits_from_parameters(params)
+    time_aware = {g: capturability.capture_bounds(states[gi], dirs, limits, steps=steps,
+                                                  push_duration_s=push_duration_s)
+                  for gi, g in enumerate(gaits)} if steps else {}
     return PushMapResult(tuple(gaits), dirs, dvs, phase_grid, survived, speed_m_s, curvature_1_m, push_duration_s,
                          b0, b1, wall, {"robots": grid.cells, "robot_steps": robot_steps, "chunks": n_chunks,
-                                        "chunks_resumed": resumed}, params)
+                                        "chunks_resumed": resumed, "after_s": after_s,
+                                        "min_swing_s": limits.min_swing_s}, params,
+                         time_aware, steps)
 
 
 def _polar_panels(result: PushMapResult) -> tuple[Any, Any, np.ndarray, np.ndarray, np.ndarray,
@@ -501,11 +632,19 @@ def _polar_panels(result: PushMapResult) -> tuple[Any, Any, np.ndarray, np.ndarr
     return plt, fig, axes, closed, fine, bounds, top
 
 
+def _plot_time_aware(ax: Any, result: PushMapResult, gait: str, closed: np.ndarray) -> None:
+    """The time-aware bound (most steps computed) at every phase, per direction, if the map has it."""
+    if gait not in result.time_aware_bound_m_s:
+        return
+    n = max(result.bound_steps)
+    b = result.time_aware_bound(gait, n).min(axis=1)
+    ax.plot(closed, np.append(b, b[0]), color="tab:green", lw=1.8, ls="-", marker="s", ms=2.5,
+            label=f"time-aware {n}-step bound, every phase")
+
+
 def _finish_panels(plt: Any, fig: Any, axes: np.ndarray, result: PushMapResult, top: float, path: str | Path,
                    title: str) -> Path:
     """Orientation (0° = forward at the top, 90° = left), radial ticks, gait titles, one legend below."""
-    titles = {"standing": "standing", "stepping": "stepping in place",
-              "walking": f"walking {result.speed_m_s:g} m/s, κ = {result.curvature_1_m:g} 1/m"}
     ticks = [t for t in (0.25, 0.5, 0.75, 1.0, 1.25, 1.5) if t < top]
     for ax, g in zip(axes, result.gaits, strict=True):
         ax.set_theta_zero_location("N")
@@ -513,7 +652,7 @@ def _finish_panels(plt: Any, fig: Any, axes: np.ndarray, result: PushMapResult, 
         ax.set_rticks(ticks)
         ax.set_rlabel_position(112.5)
         ax.tick_params(labelsize=8)
-        ax.set_title(titles[g], fontsize=10, pad=14)
+        ax.set_title(gait_title(g, result.speed_m_s, result.curvature_1_m), fontsize=10, pad=14)
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 3), fontsize=8, frameon=False)
     width_chars = int(fig.get_figwidth() * 13)                 # about 13 characters per inch at 10 pt
@@ -536,17 +675,50 @@ def reflex_comparison_figure(paper: PushMapResult, reflex: PushMapResult, path: 
             w, m = res.worst_phase(g), res.phase_mean(g)
             ax.plot(closed, np.append(w, w[0]), color=color, lw=2, marker="o", ms=3, label=f"{label}: every phase")
             ax.plot(closed, np.append(m, m[0]), color=color, lw=1.0, ls="-.", label=f"{label}: mean over phases")
-        ax.plot(fine, b1, color="k", lw=1.0, ls="--", label="LIPM 1-step bound")
+        ax.plot(fine, b1, color="k", lw=1.0, ls="--", label="LIPM 1-step bound, standing, no swing time")
+        _plot_time_aware(ax, paper, g, closed)
     return _finish_panels(plt, fig, axes, paper, top, path,
                           "Largest Δv [m/s] survived at every phase and on average over the phases, by push "
                           f"direction (0° = forward, 90° = left); {len(paper.phases)} phases per step")
+
+
+def parse_set_options(texts: Sequence[str]) -> dict[str, Any]:
+    """``--set section.key=value`` options (TOML literals, as ``morphwalk run --set``) as parameter overrides.
+
+    Raises:
+        ParameterError: Not ``key=value`` with ``key`` a ``section.field`` parameter key.
+    """
+    from morphwalk.errors import ScenarioError
+    from morphwalk.scenarios.loader import parse_override
+
+    out: dict[str, Any] = {}
+    for text in texts:
+        try:
+            ov = parse_override(text)
+        except ScenarioError as exc:
+            raise ParameterError(f"--set {text!r}: {exc}") from exc
+        if not ov.key.startswith("parameters."):
+            raise ParameterError(f"--set {text!r}: the push map takes parameter keys only (section.field with a "
+                                 f"section among controller, robot, limits, simulation)")
+        out[ov.key.removeprefix("parameters.")] = ov.value
+    return out
+
+
+def _int_list(text: str) -> tuple[int, ...]:
+    return tuple(int(x) for x in text.split(",") if x.strip())
+
+
+def _float_list(text: str) -> tuple[float, ...]:
+    return tuple(float(x) for x in text.split(",") if x.strip())
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m morphwalk.batch pushmap``: compute the push map, print the summary, draw the figure.
 
     With ``--data DIR`` the finished chunks are kept in ``DIR/chunks/``: after Ctrl-C the same
-    command resumes where it stopped. Returns the exit code (0, or 130 when interrupted).
+    command resumes where it stopped. With ``--json`` stdout is one JSON object
+    (:meth:`PushMapResult.report`; ``{"paper": ..., "reflex": ...}`` with ``--compare-reflex``) and
+    every other line goes to stderr. Returns the exit code (0, or 130 when interrupted).
     """
     import argparse
     import sys
@@ -555,11 +727,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     ap = argparse.ArgumentParser(description="Push survival map (direction × Δv × phase) for three gaits.")
     ap.add_argument("--speed", type=float, default=0.15, help="walking speed [m/s]")
+    ap.add_argument("--speeds", type=_float_list, default=None,
+                    help="several walking speeds [m/s], e.g. 0.15,0.3: one walking gait per speed (replaces --speed)")
     ap.add_argument("--curvature", type=float, default=0.0, help="walking curvature [1/m]")
     ap.add_argument("--directions", type=int, default=24)
     ap.add_argument("--phases", type=int, default=4)
     ap.add_argument("--dv-step", type=float, default=0.05, help="Δv grid step [m/s] (up to 1 m/s)")
-    ap.add_argument("--gaits", default=",".join(GAITS), help=f"comma-separated, among {','.join(GAITS)}")
+    ap.add_argument("--gaits", default=",".join(GAITS),
+                    help=f"comma-separated, among {','.join(GAITS)} (and walking-<speed>)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="change a parameter, e.g. --set simulation.stepping_reflex=true (repeatable)")
+    ap.add_argument("--bound-steps", type=_int_list, default=capturability.STEPS,
+                    help="step counts of the time-aware capturability bound (default 0,1,2,3; '' for none)")
     ap.add_argument("--figure", type=Path, default=Path("docs/images/pushmap.png"))
     ap.add_argument("--data", type=Path, default=None,
                     help="also save() the result into this directory; its chunks/ folder keeps the finished "
@@ -569,6 +748,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
     ap.add_argument("--compare-reflex", action="store_true",
                     help="run the map without and with simulation.stepping_reflex; --figure gets the comparison")
+    ap.add_argument("--json", action="store_true",
+                    help="print the result as one JSON object on stdout (everything else on stderr)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar and no job size")
     ap.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     args = ap.parse_args(argv)
@@ -577,33 +758,53 @@ def main(argv: Sequence[str] | None = None) -> int:
     dvs = np.round(np.arange(args.dv_step, 1.0 + 1e-9, args.dv_step), 4)
     gaits = tuple(g.strip() for g in args.gaits.split(",") if g.strip())
     show = progress_enabled(quiet=args.quiet, force=args.progress)
+    overrides = parse_set_options(args.set)
+    params = Parameters().with_overrides(overrides) if overrides else Parameters()
+    out = sys.stderr if args.json else sys.stdout
+
+    def say(text: str) -> None:
+        print(text, file=out)
 
     def one_map(name: str, reflex: bool | None, folder: Path | None) -> PushMapResult:
         chunks = None if folder is None else folder / "chunks"
         if show and args.compare_reflex:
             print(f"# {name}", file=sys.stderr)
-        return push_map(gaits=gaits, speed_m_s=args.speed, curvature_1_m=args.curvature,
-                        directions=args.directions, phases=args.phases, delta_v_m_s=dvs, reflex=reflex,
-                        workers=args.workers, chunk_size=args.chunk_size, chunk_dir=chunks, progress=show,
-                        show_size=not args.quiet)
+        res = push_map(gaits=gaits, speed_m_s=args.speed, curvature_1_m=args.curvature, speeds_m_s=args.speeds,
+                       directions=args.directions, phases=args.phases, delta_v_m_s=dvs, reflex=reflex,
+                       parameters=params, workers=args.workers, chunk_size=args.chunk_size, chunk_dir=chunks,
+                       progress=show, show_size=not args.quiet, bound_steps=args.bound_steps)
+        res.meta["overrides"] = overrides
+        return res
+
+    def bound_line(res: PushMapResult, g: str) -> str:
+        if g not in res.time_aware_bound_m_s:
+            return ""
+        n = max(res.bound_steps)
+        b = res.time_aware_bound(g, n).min(axis=1)
+        ratio = res.bound_ratio(g, n).min(axis=1)
+        return (f"\n  time-aware {n}-step bound at every phase [deg:m/s] "
+                + " ".join(f"{math.degrees(d):.0f}:{v:.2f}" for d, v in zip(res.directions_rad, b, strict=True))
+                + f"\n  survived/bound, worst phase: {100 * ratio.min():.0f} % (every direction)")
 
     try:
         if args.compare_reflex:
             runs = [one_map(name, flag, None if args.data is None else args.data / name)
                     for name, flag in (("paper", False), ("reflex", True))]
             for name, res in zip(("paper", "reflex"), runs, strict=True):
-                print(f"# {name}: {res.meta['robots']} robots in {res.wall_time_s:.1f} s")
+                say(f"# {name}: {res.meta['robots']} robots in {res.wall_time_s:.1f} s")
                 for g, s in res.summary().items():
                     per = " ".join(f"{d}:{v:.2f}" for d, v in s["per_direction_m_s"].items())
                     mean = " ".join(f"{d}:{v:.3f}" for d, v in s["phase_mean_m_s"].items())
-                    print(f"{name} {g}: every direction {s['every_direction_m_s']:.2f} m/s; survived "
-                          f"{100 * s['survived_fraction']:.1f} % of the grid; every phase [deg:m/s] {per}; "
-                          f"mean over phases {mean}")
+                    say(f"{name} {g}: every direction {s['every_direction_m_s']:.2f} m/s; survived "
+                        f"{100 * s['survived_fraction']:.1f} % of the grid; every phase [deg:m/s] {per}; "
+                        f"mean over phases {mean}{bound_line(res, g)}")
                 if args.data is not None:
                     res.save(args.data / name, figure=False)
             args.figure.parent.mkdir(parents=True, exist_ok=True)
             reflex_comparison_figure(runs[0], runs[1], args.figure)
-            print(f"wrote {args.figure}")
+            say(f"wrote {args.figure}")
+            if args.json:
+                print(json.dumps({"paper": runs[0].report(), "reflex": runs[1].report()}, indent=1))
             return 0
         res = one_map("push map", None, args.data)
     except KeyboardInterrupt:
@@ -613,17 +814,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     resumed = f", {res.meta['chunks_resumed']} of {res.meta['chunks']} chunks resumed" if res.meta["chunks_resumed"] \
         else ""
-    print(f"# {res.meta['robots']} robots, {res.meta['robot_steps']:,} robot-steps in {res.wall_time_s:.1f} s"
-          f"{resumed}")
+    say(f"# {res.meta['robots']} robots, {res.meta['robot_steps']:,} robot-steps in {res.wall_time_s:.1f} s"
+        f"{resumed}")
     for g, s in res.summary().items():
         per = " ".join(f"{d}:{v:.2f}" for d, v in s["per_direction_m_s"].items())
-        print(f"{g}: survived in every direction and phase up to {s['every_direction_m_s']:.2f} m/s; per direction "
-              f"[deg:m/s] {per}")
+        say(f"{g}: survived in every direction and phase up to {s['every_direction_m_s']:.2f} m/s; per direction "
+            f"[deg:m/s] {per}{bound_line(res, g)}")
     b1 = dict(zip((f"{math.degrees(d):.0f}" for d in res.directions_rad), res.bound_one_step_m_s, strict=True))
-    print("LIPM 1-step bound [deg:m/s]: " + " ".join(f"{d}:{v:.2f}" for d, v in b1.items()))
+    say("LIPM 1-step bound, standing, no swing time [deg:m/s]: " + " ".join(f"{d}:{v:.2f}" for d, v in b1.items()))
     args.figure.parent.mkdir(parents=True, exist_ok=True)
     res.figure(args.figure)
     if args.data is not None:
         res.save(args.data, figure=False)
-    print(f"wrote {args.figure}")
+    say(f"wrote {args.figure}")
+    if args.json:
+        print(json.dumps(res.report(), indent=1))
     return 0

@@ -169,3 +169,93 @@ def test_a_map_too_large_for_the_memory_is_refused_before_running(monkeypatch):
     monkeypatch.setenv("MORPHWALK_MEMORY_LIMIT", "1000000")            # 1 MB available
     with pytest.raises(mw.ResourceError, match="--chunk-size"):
         push_map(chunk_size=4096, **{**CHUNKED, "directions": 400})
+
+
+# -- the time-aware bound, several walking speeds, the JSON report ---------------------------------
+
+def test_the_map_carries_the_time_aware_bound_of_its_own_phases():
+    """The standing map's bound is the capturability bound of the standing state: 0 steps = the sole formula
+    Δv₀ (0.41 forward at 0.1 s), more steps never less; it is saved and read back."""
+    res = small_map()
+    assert res.bound_steps == (0, 1, 2, 3)
+    b = res.time_aware_bound_m_s["standing"]
+    assert b.shape == (4, 4, 1)
+    assert b[0, :, 0] == pytest.approx(res.bound_zero_step_m_s, abs=0.003)
+    assert np.all(np.diff(b, axis=0) >= -1e-9)
+    assert res.time_aware_bound("standing").tolist() == b[3].tolist()
+    with pytest.raises(mw.ParameterError, match="steps = 7 is not among"):
+        res.time_aware_bound("standing", 7)
+
+
+def test_saved_bounds_load_back_and_maps_saved_without_them_still_load(tmp_path):
+    small_map().save(tmp_path / "new", figure=False)
+    back = PushMapResult.load(tmp_path / "new")
+    assert back.bound_steps == (0, 1, 2, 3)
+    assert np.array_equal(back.time_aware_bound_m_s["standing"], small_map().time_aware_bound_m_s["standing"])
+    old = _synthetic(np.ones((2, 3, 2), dtype=bool))                 # as maps were saved before the bound
+    old.save(tmp_path / "old")
+    back = PushMapResult.load(tmp_path / "old")
+    assert back.time_aware_bound_m_s == {} and back.bound_steps == ()
+    assert "bound_m_s" not in back.report()["gaits"]["walking"]["directions"]["0"]
+    with pytest.raises(mw.ParameterError, match="no time-aware bound"):
+        back.time_aware_bound("walking")
+
+
+def test_the_report_gives_every_phase_mean_bound_and_ratio():
+    """report(): per gait and direction, the every-phase and mean Δv of largest_survivable, the bound per step
+    count (its every-phase minimum) and survived/bound."""
+    ok = np.zeros((2, 3, 2), dtype=bool)
+    ok[0, :, 0] = True
+    ok[0, :1, 1] = True
+    ok[1, :2, :] = True
+    res = _synthetic(ok)
+    res.bound_steps = (0, 3)
+    res.time_aware_bound_m_s = {"walking": np.array([[[0.1, 0.2], [0.2, 0.2]], [[0.5, 0.4], [0.4, 0.25]]])}
+    rep = res.report()
+    fwd, left = rep["gaits"]["walking"]["directions"]["0"], rep["gaits"]["walking"]["directions"]["90"]
+    assert rep["grid"]["directions_deg"] == [0.0, 90.0] and rep["parameters"]["ratio_steps"] == 3
+    assert fwd["every_phase_m_s"] == 0.1 and fwd["mean_m_s"] == pytest.approx(0.2)
+    assert fwd["per_phase_m_s"] == [0.3, 0.1]
+    assert fwd["bound_m_s"] == {"0": 0.1, "3": 0.4}
+    assert fwd["ratio_every_phase"] == pytest.approx(0.25)              # 0.1 / 0.4
+    assert fwd["ratio_worst_phase"] == pytest.approx(0.25)              # min(0.3/0.5, 0.1/0.4)
+    assert left["ratio_worst_phase"] == pytest.approx(0.5)              # min(0.2/0.4, 0.2/0.25)
+    assert rep["gaits"]["walking"]["title"] == "walking 0.15 m/s"
+
+
+def test_several_walking_speeds_in_one_map():
+    """speeds_m_s: one walking gait per speed, each the map of walking at that speed alone."""
+    kwargs = {"directions": 2, "phases": 1, "delta_v_m_s": [0.2, 0.8], "workers": 1, "settle_s": 2.0,
+              "after_s": 1.5, "bound_steps": (0, 1)}
+    both = push_map(gaits=("walking",), speeds_m_s=(0.15, 0.3), **kwargs)
+    assert both.gaits == ("walking-0.15", "walking-0.3")
+    alone = push_map(gaits=("walking",), speed_m_s=0.3, **kwargs)
+    assert np.array_equal(both.survived["walking-0.3"], alone.survived["walking"])
+    assert both.time_aware_bound_m_s["walking-0.3"] == pytest.approx(alone.time_aware_bound_m_s["walking"])
+    assert both.report()["gaits"]["walking-0.3"]["title"] == "walking 0.3 m/s"
+    with pytest.raises(mw.ParameterError, match="must be walking speeds > 0"):
+        push_map(gaits=("walking",), speeds_m_s=(0.0,))
+    with pytest.raises(mw.ParameterError, match=r"written walking-0\.3"):
+        push_map(gaits=("walking-fast",))
+
+
+def test_pushmap_json_prints_one_object_on_stdout(tmp_path, capsys):
+    """--json: stdout is the report (parsable), the summary lines go to stderr; --set reaches the parameters."""
+    import json
+
+    from morphwalk.batch.pushmap import main
+
+    code = main(["--json", "--gaits", "standing", "--directions", "2", "--phases", "1", "--dv-step", "0.5",
+                 "--bound-steps", "0,1", "--set", "simulation.reflex_swing_s=0.3", "--quiet", "--workers", "1",
+                 "--figure", str(tmp_path / "map.png")])
+    out, err = capsys.readouterr()
+    assert code == 0
+    rep = json.loads(out)
+    assert list(rep["gaits"]) == ["standing"]
+    assert rep["parameters"]["overrides"] == {"simulation.reflex_swing_s": 0.3}
+    assert rep["parameters"]["min_swing_s"] == 0.3 and rep["parameters"]["bound_steps"] == [0, 1]
+    assert set(rep["gaits"]["standing"]["directions"]["0"]["bound_m_s"]) == {"0", "1"}
+    assert "survived in every direction" in err and "wrote" in err
+    assert (tmp_path / "map.png").stat().st_size > 10_000
+    with pytest.raises(mw.ParameterError, match="parameter keys only"):
+        main(["--set", "duration_s=3"])
