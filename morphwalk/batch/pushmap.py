@@ -628,7 +628,9 @@ def _polar_panels(result: PushMapResult) -> tuple[Any, Any, np.ndarray, np.ndarr
     closed = np.append(result.directions_rad, result.directions_rad[0])
     fine = np.linspace(-math.pi, math.pi, 361)
     bounds = one_step_capture_bound(fine, result.parameters, result.push_duration_s)
-    top = max(float(bounds[1].max()), float(result.delta_v_m_s.max())) * 1.02
+    aware = [float(result.time_aware_bound(g).min(axis=1).max()) for g in result.gaits
+             if g in result.time_aware_bound_m_s]
+    top = max(float(bounds[1].max()), float(result.delta_v_m_s.max()), *aware) * 1.02
     return plt, fig, axes, closed, fine, bounds, top
 
 
@@ -645,7 +647,7 @@ def _plot_time_aware(ax: Any, result: PushMapResult, gait: str, closed: np.ndarr
 def _finish_panels(plt: Any, fig: Any, axes: np.ndarray, result: PushMapResult, top: float, path: str | Path,
                    title: str) -> Path:
     """Orientation (0° = forward at the top, 90° = left), radial ticks, gait titles, one legend below."""
-    ticks = [t for t in (0.25, 0.5, 0.75, 1.0, 1.25, 1.5) if t < top]
+    ticks = [t for t in np.arange(0.25, top, 0.25) if t < top]
     for ax, g in zip(axes, result.gaits, strict=True):
         ax.set_theta_zero_location("N")
         ax.set_ylim(0, top)

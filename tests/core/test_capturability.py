@@ -152,3 +152,16 @@ def test_a_plan_out_of_reach_or_too_fast_is_refused():
     assert not cap.plan_captures(STANDING, 0.5, 0.0, LIMITS, [("left", 0.0, 0.2, 0.10, 0.05)])  # < 0.25 s swing
     assert not cap.plan_captures(STANDING, 0.1, 0.0, LIMITS, [("left", 0.0, 0.3, 0.0, -0.10)])  # crosses the right foot
     assert not cap.plan_captures(STANDING, 0.1, 0.0, LIMITS, [("left", 0.0, 0.3, 0.30, 0.05)])  # beyond the reach
+
+
+def test_a_push_toward_the_stance_foot_is_bounded_by_the_stance_sole():
+    """Single support on the left foot, pushed to the left: no uncrossed step extends the support beyond the
+    stance sole's outer edge, so the N-step bound is the zero-step bound of that sole, ζ g(ζT) d with d the
+    distance from ξ to the outer edge (scripts/stance_bound.py; docs/pushmap.md)."""
+    state = _walking_states()[2]                                 # half a step after a left touch-down
+    assert state.left_down and not state.right_down
+    xi_y = state.com_y + state.com_vy / OMEGA
+    d = state.left[1] + 0.5 * LIMITS.sole_width_m - xi_y
+    expected = OMEGA * cap.push_gain(OMEGA, 0.1) * d
+    for steps in (0, 1, 3):
+        assert cap.capture_bound_m_s(state, math.pi / 2, LIMITS, steps=steps) == pytest.approx(expected, abs=0.003)
