@@ -478,7 +478,8 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
              chunk_dir: str | Path | None = None, progress: bool | Progress = False,
              on_chunk: Callable[[int, int], None] | None = None, show_size: bool | None = None,
              speeds_m_s: Sequence[float] | None = None,
-             bound_steps: Sequence[int] | None = capturability.STEPS) -> PushMapResult:
+             bound_steps: Sequence[int] | None = capturability.STEPS,
+             bound_min_swing_s: float | None = None) -> PushMapResult:
     """Survival of single pushes over direction × Δv × phase for each gait, run in chunks.
 
     Args:
@@ -489,6 +490,8 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
             ``"walking-0.15"``, ``"walking-0.3"``, ... (``None``: just ``speed_m_s``).
         bound_steps: Step counts of the time-aware capturability bound computed for each gait and phase
             (:mod:`morphwalk.capturability`; ``None`` or empty: none).
+        bound_min_swing_s: The bound's shortest swing [s] (``None``: ``simulation.reflex_swing_s``; 0: only
+            the foot speed limits a swing).
         directions: Push directions, evenly spread from −180° (robot frame).
         delta_v_m_s: Push magnitudes Δv = J/m [m/s] (default 0.05 … 1.0 by 0.05).
         phases: Push times per step (standing: one).
@@ -530,6 +533,8 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
         raise ParameterError(f"directions = {directions} and phases = {phases} must be >= 1")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise ParameterError(f"chunk_size = {chunk_size!r} must be a whole number >= 1")
+    if bound_min_swing_s is not None and not bound_min_swing_s >= 0:
+        raise ParameterError(f"bound_min_swing_s = {bound_min_swing_s} must be >= 0 s")
     if speeds_m_s is not None:
         if len(speeds_m_s) == 0 or any(not v > 0 for v in speeds_m_s):
             raise ParameterError(f"speeds_m_s = {list(speeds_m_s)} must be walking speeds > 0 m/s")
@@ -602,7 +607,7 @@ def push_map(*, gaits: Sequence[str] = GAITS, speed_m_s: float = 0.15, curvature
         survived[g] = ~fell_flat[a:b].reshape(grid.shapes[gi])
     b0, b1 = one_step_capture_bound(dirs, params, push_duration_s)
     steps = tuple(sorted({int(k) for k in bound_steps})) if bound_steps else ()
-    limits = capturability.limits_from_parameters(params)
+    limits = capturability.limits_from_parameters(params, min_swing_s=bound_min_swing_s)
     time_aware = {g: capturability.capture_bounds(states[gi], dirs, limits, steps=steps,
                                                   push_duration_s=push_duration_s)
                   for gi, g in enumerate(gaits)} if steps else {}
@@ -741,6 +746,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="change a parameter, e.g. --set simulation.stepping_reflex=true (repeatable)")
     ap.add_argument("--bound-steps", type=_int_list, default=capturability.STEPS,
                     help="step counts of the time-aware capturability bound (default 0,1,2,3; '' for none)")
+    ap.add_argument("--bound-min-swing", type=float, default=None, metavar="S",
+                    help="shortest swing of the time-aware bound [s] (default simulation.reflex_swing_s; 0: the "
+                         "foot speed alone)")
     ap.add_argument("--figure", type=Path, default=Path("docs/images/pushmap.png"))
     ap.add_argument("--data", type=Path, default=None,
                     help="also save() the result into this directory; its chunks/ folder keeps the finished "
@@ -774,7 +782,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         res = push_map(gaits=gaits, speed_m_s=args.speed, curvature_1_m=args.curvature, speeds_m_s=args.speeds,
                        directions=args.directions, phases=args.phases, delta_v_m_s=dvs, reflex=reflex,
                        parameters=params, workers=args.workers, chunk_size=args.chunk_size, chunk_dir=chunks,
-                       progress=show, show_size=not args.quiet, bound_steps=args.bound_steps)
+                       progress=show, show_size=not args.quiet, bound_steps=args.bound_steps,
+                       bound_min_swing_s=args.bound_min_swing)
         res.meta["overrides"] = overrides
         return res
 
