@@ -50,7 +50,8 @@ def markdown(report: dict[str, Any], label: str = "") -> str:
     steps = report["parameters"]["ratio_steps"]
     out = []
     summary = ["| gait | every direction and phase [m/s] | bound, every direction [m/s] | survived/bound, worst "
-               "cell | survived/bound, mean over directions (every phase) |", "|---|---:|---:|---:|---:|"]
+               "cell | survived/bound, mean over directions (every phase) | largest survived/bound | cells above "
+               "the bound |", "|---|---:|---:|---:|---:|---:|---:|"]
     for g in report["gaits"].values():
         rows = g["directions"]
         head = "| " + " | ".join(["", *_angles(rows)]) + " |"
@@ -70,8 +71,13 @@ def markdown(report: dict[str, Any], label: str = "") -> str:
             worst = min(r["w"] for r in ratio.values())
             every = [r["r"] for r in ratio.values() if r["r"] is not None]
             bmin = min(r["b"] for r in bound_rows.values())
+            cells = [(s, b) for r in rows.values() for s, b in zip(r["per_phase_m_s"], r["bound_per_phase_m_s"],
+                                                                    strict=True) if b > 0]
+            top = max(s / b for s, b in cells) if cells else 0.0
+            above = sum(1 for s, b in cells if s > b)
             summary.append(f"| {g['title']}{label} | {g['every_direction_m_s']:.2f} | {bmin:.2f} | {worst:.0f} % | "
-                           f"{sum(every) / max(len(every), 1):.0f} % |")
+                           f"{sum(every) / max(len(every), 1):.0f} % | {100 * top:.0f} % | {above} of "
+                           f"{sum(len(r['per_phase_m_s']) for r in rows.values())} |")
         out.append("")
     return "\n".join(out + summary) + "\n"
 

@@ -273,3 +273,23 @@ def test_the_bound_can_drop_the_swing_floor():
     assert free.time_aware_bound("standing", 1)[1, 0] > floor.time_aware_bound("standing", 1)[1, 0] + 0.05
     with pytest.raises(mw.ParameterError, match=r"bound_min_swing_s = -0\.1 must be >= 0"):
         push_map(bound_min_swing_s=-0.1, **kwargs)
+
+
+def test_a_pushed_paper_swing_can_be_shorter_than_the_bounds_swing_floor():
+    """Stepping in place, pushed by 0.75 m/s toward −105° at phase 2/8 (28 ms after a right lift-off): the ZMP
+    phase jumps and the right foot lands 65 ms after its lift-off, far below simulation.reflex_swing_s (0.25 s),
+    so that cell survives more than the 0.25 s bound allows (docs/pushmap.md, "The swing floor")."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+    from morphwalk.pushes import Push
+
+    p = mw.Parameters()
+    cmd = mw.Command(step=True)
+    times, headings = _reference_times("stepping", cmd, p, np.arange(8) / 8, SETTLE_S)
+    t = times[2]
+    push = Push.from_velocity_change(t, 0.75, headings[2] + math.radians(-105), p.robot.mass_kg, 0.1)
+    run = mw.Simulator(p, cmd, pushes=[push]).run(t + 1.0)
+    lift = max(e.time_s for e in run.events if e.kind == "lift-off" and e.foot == "right" and e.time_s <= t)
+    down = min(e.time_s for e in run.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t)
+    assert t - lift == pytest.approx(0.028, abs=0.002)
+    assert down - lift == pytest.approx(0.065, abs=0.003)
+    assert down - lift < p.simulation.reflex_swing_s
