@@ -293,3 +293,23 @@ def test_a_pushed_paper_swing_can_be_shorter_than_the_bounds_swing_floor():
     assert t - lift == pytest.approx(0.028, abs=0.002)
     assert down - lift == pytest.approx(0.065, abs=0.003)
     assert down - lift < p.simulation.reflex_swing_s
+
+
+def test_morphwalk_pushmap_json_through_the_main_cli(tmp_path, capsys):
+    """``morphwalk pushmap --json --speeds 0.15,0.3``: one JSON object on stdout with a walking gait per speed;
+    the data folder gets the map with its bound."""
+    import json
+
+    from morphwalk import cli
+
+    data = tmp_path / "map"
+    code = cli.main(["pushmap", "--json", "--gaits", "walking", "--speeds", "0.15,0.3", "--directions", "2",
+                     "--phases", "1", "--dv-step", "0.5", "--bound-steps", "0,1", "--quiet", "--workers", "1",
+                     "--data", str(data)])
+    out = capsys.readouterr().out
+    assert code == 0
+    rep = json.loads(out)
+    assert list(rep["gaits"]) == ["walking-0.15", "walking-0.3"]
+    assert set(rep["gaits"]["walking-0.3"]["directions"]) == {"-180", "0"}
+    back = PushMapResult.load(data)
+    assert back.gaits == ("walking-0.15", "walking-0.3") and back.bound_steps == (0, 1)
