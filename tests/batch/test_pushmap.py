@@ -169,3 +169,147 @@ def test_a_map_too_large_for_the_memory_is_refused_before_running(monkeypatch):
     monkeypatch.setenv("MORPHWALK_MEMORY_LIMIT", "1000000")            # 1 MB available
     with pytest.raises(mw.ResourceError, match="--chunk-size"):
         push_map(chunk_size=4096, **{**CHUNKED, "directions": 400})
+
+
+# -- the time-aware bound, several walking speeds, the JSON report ---------------------------------
+
+def test_the_map_carries_the_time_aware_bound_of_its_own_phases():
+    """The standing map's bound is the capturability bound of the standing state: 0 steps = the sole formula
+    Δv₀ (0.41 forward at 0.1 s), more steps never less; it is saved and read back."""
+    res = small_map()
+    assert res.bound_steps == (0, 1, 2, 3)
+    b = res.time_aware_bound_m_s["standing"]
+    assert b.shape == (4, 4, 1)
+    assert b[0, :, 0] == pytest.approx(res.bound_zero_step_m_s, abs=0.003)
+    assert np.all(np.diff(b, axis=0) >= -1e-9)
+    assert res.time_aware_bound("standing").tolist() == b[3].tolist()
+    with pytest.raises(mw.ParameterError, match="steps = 7 is not among"):
+        res.time_aware_bound("standing", 7)
+
+
+def test_saved_bounds_load_back_and_maps_saved_without_them_still_load(tmp_path):
+    small_map().save(tmp_path / "new", figure=False)
+    back = PushMapResult.load(tmp_path / "new")
+    assert back.bound_steps == (0, 1, 2, 3)
+    assert np.array_equal(back.time_aware_bound_m_s["standing"], small_map().time_aware_bound_m_s["standing"])
+    old = _synthetic(np.ones((2, 3, 2), dtype=bool))                 # as maps were saved before the bound
+    old.save(tmp_path / "old")
+    back = PushMapResult.load(tmp_path / "old")
+    assert back.time_aware_bound_m_s == {} and back.bound_steps == ()
+    assert "bound_m_s" not in back.report()["gaits"]["walking"]["directions"]["0"]
+    with pytest.raises(mw.ParameterError, match="no time-aware bound"):
+        back.time_aware_bound("walking")
+
+
+def test_the_report_gives_every_phase_mean_bound_and_ratio():
+    """report(): per gait and direction, the every-phase and mean Δv of largest_survivable, the bound per step
+    count (its every-phase minimum) and survived/bound."""
+    ok = np.zeros((2, 3, 2), dtype=bool)
+    ok[0, :, 0] = True
+    ok[0, :1, 1] = True
+    ok[1, :2, :] = True
+    res = _synthetic(ok)
+    res.bound_steps = (0, 3)
+    res.time_aware_bound_m_s = {"walking": np.array([[[0.1, 0.2], [0.2, 0.2]], [[0.5, 0.4], [0.4, 0.25]]])}
+    rep = res.report()
+    fwd, left = rep["gaits"]["walking"]["directions"]["0"], rep["gaits"]["walking"]["directions"]["90"]
+    assert rep["grid"]["directions_deg"] == [0.0, 90.0] and rep["parameters"]["ratio_steps"] == 3
+    assert fwd["every_phase_m_s"] == 0.1 and fwd["mean_m_s"] == pytest.approx(0.2)
+    assert fwd["per_phase_m_s"] == [0.3, 0.1]
+    assert fwd["bound_m_s"] == {"0": 0.1, "3": 0.4}
+    assert fwd["ratio_every_phase"] == pytest.approx(0.25)              # 0.1 / 0.4
+    assert fwd["ratio_worst_phase"] == pytest.approx(0.25)              # min(0.3/0.5, 0.1/0.4)
+    assert left["ratio_worst_phase"] == pytest.approx(0.5)              # min(0.2/0.4, 0.2/0.25)
+    assert rep["gaits"]["walking"]["title"] == "walking 0.15 m/s"
+
+
+def test_several_walking_speeds_in_one_map():
+    """speeds_m_s: one walking gait per speed, each the map of walking at that speed alone."""
+    kwargs = {"directions": 2, "phases": 1, "delta_v_m_s": [0.2, 0.8], "workers": 1, "settle_s": 2.0,
+              "after_s": 1.5, "bound_steps": (0, 1)}
+    both = push_map(gaits=("walking",), speeds_m_s=(0.15, 0.3), **kwargs)
+    assert both.gaits == ("walking-0.15", "walking-0.3")
+    alone = push_map(gaits=("walking",), speed_m_s=0.3, **kwargs)
+    assert np.array_equal(both.survived["walking-0.3"], alone.survived["walking"])
+    assert both.time_aware_bound_m_s["walking-0.3"] == pytest.approx(alone.time_aware_bound_m_s["walking"])
+    assert both.report()["gaits"]["walking-0.3"]["title"] == "walking 0.3 m/s"
+    with pytest.raises(mw.ParameterError, match="must be walking speeds > 0"):
+        push_map(gaits=("walking",), speeds_m_s=(0.0,))
+    with pytest.raises(mw.ParameterError, match=r"written walking-0\.3"):
+        push_map(gaits=("walking-fast",))
+
+
+def test_pushmap_json_prints_one_object_on_stdout(tmp_path, capsys):
+    """--json: stdout is the report (parsable), the summary lines go to stderr; --set reaches the parameters."""
+    import json
+
+    from morphwalk.batch.pushmap import main
+
+    code = main(["--json", "--gaits", "standing", "--directions", "2", "--phases", "1", "--dv-step", "0.5",
+                 "--bound-steps", "0,1", "--set", "simulation.reflex_swing_s=0.3", "--quiet", "--workers", "1",
+                 "--figure", str(tmp_path / "map.png")])
+    out, err = capsys.readouterr()
+    assert code == 0
+    rep = json.loads(out)
+    assert list(rep["gaits"]) == ["standing"]
+    assert rep["parameters"]["overrides"] == {"simulation.reflex_swing_s": 0.3}
+    assert rep["parameters"]["min_swing_s"] == 0.3 and rep["parameters"]["bound_steps"] == [0, 1]
+    assert set(rep["gaits"]["standing"]["directions"]["0"]["bound_m_s"]) == {"0", "1"}
+    assert "survived in every direction" in err and "wrote" in err
+    assert (tmp_path / "map.png").stat().st_size > 10_000
+    with pytest.raises(mw.ParameterError, match="parameter keys only"):
+        main(["--set", "duration_s=3"])
+
+
+def test_the_bound_can_drop_the_swing_floor():
+    """bound_min_swing_s = 0: only the foot speed limits a swing, so the bound is never lower than with the
+    0.25 s floor (and standing forward 1 step is then higher); a negative floor is refused before any run."""
+    kwargs = {"gaits": ("standing",), "directions": 2, "delta_v_m_s": [0.1], "phases": 1, "settle_s": 1.5,
+              "after_s": 0.5, "workers": 1, "bound_steps": (0, 1)}
+    floor = push_map(**kwargs)
+    free = push_map(bound_min_swing_s=0.0, **kwargs)
+    assert free.meta["min_swing_s"] == 0.0 and floor.meta["min_swing_s"] == 0.25
+    assert np.all(free.time_aware_bound_m_s["standing"] >= floor.time_aware_bound_m_s["standing"] - 1e-9)
+    assert free.time_aware_bound("standing", 1)[1, 0] > floor.time_aware_bound("standing", 1)[1, 0] + 0.05
+    with pytest.raises(mw.ParameterError, match=r"bound_min_swing_s = -0\.1 must be >= 0"):
+        push_map(bound_min_swing_s=-0.1, **kwargs)
+
+
+def test_a_pushed_paper_swing_can_be_shorter_than_the_bounds_swing_floor():
+    """Stepping in place, pushed by 0.75 m/s toward −105° at phase 2/8 (28 ms after a right lift-off): the ZMP
+    phase jumps and the right foot lands 65 ms after its lift-off, far below simulation.reflex_swing_s (0.25 s),
+    so that cell survives more than the 0.25 s bound allows (docs/pushmap.md, "The swing floor")."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+    from morphwalk.pushes import Push
+
+    p = mw.Parameters()
+    cmd = mw.Command(step=True)
+    times, headings = _reference_times("stepping", cmd, p, np.arange(8) / 8, SETTLE_S)
+    t = times[2]
+    push = Push.from_velocity_change(t, 0.75, headings[2] + math.radians(-105), p.robot.mass_kg, 0.1)
+    run = mw.Simulator(p, cmd, pushes=[push]).run(t + 1.0)
+    lift = max(e.time_s for e in run.events if e.kind == "lift-off" and e.foot == "right" and e.time_s <= t)
+    down = min(e.time_s for e in run.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t)
+    assert t - lift == pytest.approx(0.028, abs=0.002)
+    assert down - lift == pytest.approx(0.065, abs=0.003)
+    assert down - lift < p.simulation.reflex_swing_s
+
+
+def test_morphwalk_pushmap_json_through_the_main_cli(tmp_path, capsys):
+    """``morphwalk pushmap --json --speeds 0.15,0.3``: one JSON object on stdout with a walking gait per speed;
+    the data folder gets the map with its bound."""
+    import json
+
+    from morphwalk import cli
+
+    data = tmp_path / "map"
+    code = cli.main(["pushmap", "--json", "--gaits", "walking", "--speeds", "0.15,0.3", "--directions", "2",
+                     "--phases", "1", "--dv-step", "0.5", "--bound-steps", "0,1", "--quiet", "--workers", "1",
+                     "--data", str(data)])
+    out = capsys.readouterr().out
+    assert code == 0
+    rep = json.loads(out)
+    assert list(rep["gaits"]) == ["walking-0.15", "walking-0.3"]
+    assert set(rep["gaits"]["walking-0.3"]["directions"]) == {"-180", "0"}
+    back = PushMapResult.load(data)
+    assert back.gaits == ("walking-0.15", "walking-0.3") and back.bound_steps == (0, 1)
