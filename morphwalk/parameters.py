@@ -215,14 +215,27 @@ class SimulationParameters(_Validated):
     fall_time_s: float = _p(0.4, 0.0, 10.0, lo_open=True, unit="s", doc="... for this long is a fall")
     fall_com_distance_m: float = _p(0.3, 0.0, 10.0, lo_open=True, unit="m",
                                     doc="COM this far from the support region is a fall at once")
-    stepping_reflex: bool = _p(False, doc="stepping reflex (beyond the paper): step towards the capture point when "
+    stepping_reflex: bool = _p(True, doc="stepping reflex (beyond the paper): step towards the capture point when "
                                           "it leaves the support region (see docs/spec-notes.md)")
     reflex_margin_m: float = _p(0.02, 0.0, 1.0, unit="m",
                                 doc="capture point this far outside the (planned) support region triggers the reflex")
-    reflex_swing_s: float = _p(0.25, 0.0, 10.0, lo_open=True, unit="s",
+    reflex_swing_s: float = _p(0.15, 0.0, 10.0, lo_open=True, unit="s",
                                doc="swing time floor of a reflex step: its progress is at least the time since "
                                    "lift-off over this")
+    standing_steps: bool = _p(True, doc="beyond the paper: a standing robot pushed beyond what its ankles can hold "
+                                         "steps (reflex steps), then stands again (see docs/spec-notes.md)")
+    stand_alignment_m: float = _p(0.03, 0.0, 1.0, lo_open=True, unit="m",
+                                  doc="after steps from standing, stand again once the feet are abreast within "
+                                      "this along the stance heading")
 
+
+#: Named starting points for the parameters (``Parameters.preset``; ``preset = "paper"`` in a scenario's
+#: ``[parameters]``): dotted keys and their values over the defaults. ``paper`` is the controller of the
+#: paper alone: no stepping reflex, and a standing robot never steps (docs/pushmap.md).
+PRESETS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "paper": {"simulation.stepping_reflex": False, "simulation.standing_steps": False},
+}
 
 _SECTIONS = {"controller": ControllerParameters, "robot": RobotParameters, "limits": CommandLimits,
              "simulation": SimulationParameters}
@@ -286,6 +299,17 @@ class Parameters:
                     raise ParameterError(f"unknown parameter '{name}.{key}'; known: {', '.join(sorted(known))}")
             sections[name] = sec_cls(**values)
         return cls(**sections)
+
+    @classmethod
+    def preset(cls, name: str) -> Parameters:
+        """The parameters of a named preset (:data:`PRESETS`: ``"default"``, ``"paper"``).
+
+        Raises:
+            ParameterError: An unknown name.
+        """
+        if not isinstance(name, str) or name not in PRESETS:
+            raise ParameterError(f"unknown parameter preset {name!r}; known: {', '.join(PRESETS)}")
+        return cls().with_overrides(PRESETS[name])
 
     def with_overrides(self, overrides: dict[str, Any]) -> Parameters:
         """A copy with dotted keys replaced, e.g. ``{"controller.q_w": 1.2}``."""

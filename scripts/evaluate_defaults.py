@@ -97,7 +97,8 @@ def main() -> None:
     for section, rows in mw.Parameters.describe().items():
         lines += [f"### `{section}`", "", "| name | default | unit | valid range | meaning |", "|---|---|---|---|---|"]
         for row in rows:
-            lines.append(f"| `{row['name']}` | {row['default']} | {row['unit']} | {row['range']} | {row['doc']} |")
+            doc = row["doc"].replace("|", "\\|")          # a bar inside a cell would end it
+            lines.append(f"| `{row['name']}` | {row['default']} | {row['unit']} | {row['range']} | {doc} |")
         lines.append("")
     lines += OUTPUTS_SECTION.splitlines()
     out = Path(args.out)

@@ -1,6 +1,6 @@
 """Fall rate over random command sequences inside the envelope, from the compiled engine (a batch).
 
-Run: nice -n 10 python scripts/fall_rate.py [--sequences 1000] [--duration 60] [--seed0 0] [--reflex] [--quiet]
+Run: nice -n 10 python scripts/fall_rate.py [--sequences 1000] [--duration 60] [--seed0 0] [--preset paper] [--quiet]
 
 Each sequence: speed v ∈ [−0.3, 0.3] m/s and curvature |κ| ≤ 3 1/m, a new command every 0.5–3 s,
 then a stop 4 s before the end (``morphwalk.batch.robustness.sequence``). Prints the fall rate and,
@@ -17,7 +17,7 @@ import time
 
 from morphwalk.batch.chunked import run_in_chunks
 from morphwalk.batch.robustness import check_invariants, sequence_specs
-from morphwalk.parameters import Parameters
+from morphwalk.parameters import PRESETS, Parameters
 from morphwalk.progress import progress_enabled
 
 
@@ -28,12 +28,13 @@ def main() -> None:
     ap.add_argument("--seed0", type=int, default=0, help="first seed (seeds seed0 .. seed0+sequences-1)")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--monitor-every", type=int, default=5, help="invariant checks every this many steps")
-    ap.add_argument("--reflex", action="store_true", help="with simulation.stepping_reflex on (beyond the paper)")
+    ap.add_argument("--preset", default="default", choices=sorted(PRESETS),
+                    help="parameter preset: default (stepping reflex and steps from standing) or paper")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     ap.add_argument("--progress", action="store_true", help="show the progress bar even if stderr is not a TTY")
     args = ap.parse_args()
     seeds = list(range(args.seed0, args.seed0 + args.sequences))
-    params = Parameters().with_overrides({"simulation.stepping_reflex": True}) if args.reflex else Parameters()
+    params = Parameters.preset(args.preset)
     specs = sequence_specs(seeds, args.duration, params)
     t0 = time.perf_counter()
     result = run_in_chunks(specs, args.duration, workers=args.workers, monitor_every=args.monitor_every,
@@ -43,7 +44,7 @@ def main() -> None:
     report = check_invariants(result)
     print(f"# {args.sequences} sequences × {args.duration:g} s (seeds {seeds[0]}–{seeds[-1]}), "
           f"v ∈ [−0.3, 0.3] m/s, |κ| ≤ 3 1/m, changes every 0.5–3 s, stop at {args.duration - 4:g} s"
-          + (", stepping reflex on" if args.reflex else ""))
+          + f", preset {args.preset}")
     print(f"# {result.robot_steps:,} robot-steps in {wall:.1f} s ({result.robot_steps / wall:,.0f} robot-steps/s)")
     print(f"fall rate: {len(report.falls)}/{report.robots} = {report.fall_rate:.4f}")
     print(f"max ZMP outside the support region: {report.max_zmp_outside_support_m:.3g} m")

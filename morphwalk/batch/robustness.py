@@ -97,7 +97,7 @@ def check_invariants(result: BatchResult) -> InvariantReport:
                 if e.time_s - lifted_at > report.longest_swing_s:
                     report.longest_swing_s, report.longest_swing_robot = e.time_s - lifted_at, i
                 lifted_at = None
-        kinds = [e.kind for e in rec.events if e.kind in ("stop", "stand", "walk")]
+        kinds = [e.kind for e in rec.events if e.kind in ("stop", "stand", "walk", "recover")]
         if not rec.fell and (not kinds or kinds[-1] != "stand"):
             report.not_standing_at_end.append(i)
     return report

@@ -29,6 +29,7 @@ from morphwalk.engine.jit import njit, twin
 from morphwalk.engine.layout import (
     DOUBLE_SUPPORT_PHASE,
     EV_PUSH,
+    EV_RECOVER,
     EV_STAND,
     EV_STOP,
     EV_WALK,
@@ -110,6 +111,7 @@ def read_schedule(s, p, schedules: np.ndarray, time_s: float) -> None:
 def start_walking(s, p, ev, time_s: float) -> None:
     s.mode = WALKING
     s.rho = 1.0
+    s.recovering = False
     s.lifted_since_start = False
     s.kick_left_s = p.start_zmp_shift_duration_s
     if p.path_id < 0:                          # the commanded path restarts where the robot stands
@@ -121,6 +123,7 @@ def start_walking(s, p, ev, time_s: float) -> None:
 def start_standing(s, ev, time_s: float) -> None:
     s.mode = STANDING
     s.rho = 0.0
+    s.recovering = False
     s.stand_x = 0.5 * (s.foot_x[LEFT] + s.foot_x[RIGHT])
     s.stand_y = 0.5 * (s.foot_y[LEFT] + s.foot_y[RIGHT])
     s.stand_heading = math.atan2(math.sin(s.foot_yaw[LEFT]) + math.sin(s.foot_yaw[RIGHT]),
@@ -130,20 +133,61 @@ def start_standing(s, ev, time_s: float) -> None:
 
 
 @njit
+def capture_point_lost(s, p) -> bool:
+    """Whether the capture point ξ = p + v/ζ, held on by the ZMP at the point p* of the support region
+    nearest it, will be more than ``simulation.reflex_margin_m`` away from p* after
+    ``simulation.reflex_swing_s``: the ankles alone no longer hold it (spec-notes §13)."""
+    xi_x, xi_y = s.com_x + s.com_vx / p.zeta, s.com_y + s.com_vy / p.zeta
+    d = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, xi_x, xi_y)[2]
+    return d * math.exp(p.zeta * p.reflex_swing_s) > p.reflex_margin_m
+
+
+@njit
+def start_recovery(s, p, ev, time_s: float) -> None:
+    """A standing robot starts stepping (spec-notes §13): it stops at once, which keeps stepping (ρ = 1)
+    until it may stand again; its reference is its stance."""
+    s.mode = STOPPING
+    s.rho = 1.0
+    s.recovering = True
+    s.lifted_since_start = True
+    s.kick_left_s = 0.0
+    if p.path_id < 0:
+        s.ref_x, s.ref_y, s.ref_heading = s.stand_x, s.stand_y, s.stand_heading
+    add_event(s, ev, time_s, EV_RECOVER, -1, s.com_x, s.com_y, 0.0, True, -1)
+
+
+@njit
+def feet_abreast(s, p) -> bool:
+    """Both feet down, abreast within ``simulation.stand_alignment_m`` along their mean heading and
+    parallel within ``robot.max_step_yaw_rad``/4: a stance to stand in after recovery steps."""
+    heading = math.atan2(math.sin(s.foot_yaw[LEFT]) + math.sin(s.foot_yaw[RIGHT]),
+                         math.cos(s.foot_yaw[LEFT]) + math.cos(s.foot_yaw[RIGHT]))
+    dx, dy = s.foot_x[LEFT] - s.foot_x[RIGHT], s.foot_y[LEFT] - s.foot_y[RIGHT]
+    along = dx * math.cos(heading) + dy * math.sin(heading)
+    dyaw = math.atan2(math.sin(s.foot_yaw[LEFT] - s.foot_yaw[RIGHT]), math.cos(s.foot_yaw[LEFT] - s.foot_yaw[RIGHT]))
+    return abs(along) <= p.stand_alignment_m and abs(dyaw) <= 0.25 * p.max_step_yaw_rad
+
+
+@njit
 def update_mode(s, p, ev, time_s: float) -> None:
-    """Standing / walking / stopping from the raw command; ρ → 0 only in double support (spec-notes §6)."""
+    """Standing / walking / stopping from the raw command; ρ → 0 only in double support (spec-notes §6);
+    with ``simulation.standing_steps`` a standing robot whose capture point is lost steps (§13)."""
     wants = s.raw_wants and not (p.path_id >= 0 and s.path_s >= p.path_length_m - 2 * END_MARGIN_M)
     if s.mode == STANDING:
         if wants:
             start_walking(s, p, ev, time_s)
+        elif p.standing_steps and capture_point_lost(s, p):
+            start_recovery(s, p, ev, time_s)
     elif s.mode == WALKING:
         if not wants:
             s.mode = STOPPING
             add_event(s, ev, time_s, EV_STOP, -1, 0.0, 0.0, 0.0, False, -1)
     elif wants:                                # stopping
         s.mode = WALKING
+        s.recovering = False
     elif s.applied_speed == 0.0 and s.applied_yaw_rate == 0.0 and s.applied_lateral == 0.0 \
-            and s.phase == DOUBLE_SUPPORT_PHASE and abs(s.v_u) < p.stop_speed_threshold_m_s:
+            and s.phase == DOUBLE_SUPPORT_PHASE and abs(s.v_u) < p.stop_speed_threshold_m_s \
+            and not (s.recovering and (capture_point_lost(s, p) or not feet_abreast(s, p))):
         start_standing(s, ev, time_s)
 
 

@@ -31,9 +31,9 @@ STANDING, WALKING, STOPPING = 0, 1, 2
 MODE_NAMES = ("standing", "walking", "stopping")
 
 #: Event kinds (``EVENT.kind``).
-EV_WALK, EV_STOP, EV_STAND, EV_LIFT_OFF, EV_TOUCH_DOWN, EV_PUSH = 1, 2, 3, 4, 5, 6
+EV_WALK, EV_STOP, EV_STAND, EV_LIFT_OFF, EV_TOUCH_DOWN, EV_PUSH, EV_RECOVER = 1, 2, 3, 4, 5, 6, 7
 EVENT_NAMES = {EV_WALK: "walk", EV_STOP: "stop", EV_STAND: "stand", EV_LIFT_OFF: "lift-off",
-               EV_TOUCH_DOWN: "touch-down", EV_PUSH: "push"}
+               EV_TOUCH_DOWN: "touch-down", EV_PUSH: "push", EV_RECOVER: "recover"}
 
 #: Fall codes (``s.fall_code``) and the numbers each carries in ``s.fall_a``, ``s.fall_b``.
 FALL_NONE, FALL_FRAME_SINGULAR, FALL_RADIUS_RATIO, FALL_COM_OUT, FALL_CAPTURE_POINT = 0, 1, 2, 3, 4
@@ -58,7 +58,7 @@ STATE = np.dtype([
     ("filter_speed", _F), ("filter_curvature", _F), ("filter_yaw_rate", _F), ("filter_lateral", _F),
     ("applied_speed", _F), ("applied_curvature", _F), ("applied_yaw_rate", _F), ("applied_lateral", _F),
     # mode
-    ("mode", _I), ("rho", _F), ("lifted_since_start", _B), ("kick_left_s", _F),
+    ("mode", _I), ("rho", _F), ("lifted_since_start", _B), ("kick_left_s", _F), ("recovering", _B),
     ("stand_x", _F), ("stand_y", _F), ("stand_heading", _F),
     # the referential point (commanded path, or arc length on the given path)
     ("ref_x", _F), ("ref_y", _F), ("ref_heading", _F), ("ref_kappa", _F), ("path_s", _F),
@@ -91,8 +91,9 @@ PARAMS = np.dtype([(name, _F) for name in (
     "curvature_margin", "max_yaw_rate_rad_s", "max_lateral_speed_m_s",
     "start_zmp_shift_m", "start_zmp_shift_duration_s", "stop_speed_threshold_m_s",
     "fall_capture_margin_m", "fall_time_s", "fall_com_distance_m", "reflex_margin_m", "reflex_swing_s",
+    "stand_alignment_m",
     "path_segment_m", "path_length_m")] + [
-    ("constrain_zmp", _B), ("stepping_reflex", _B), ("path_id", _I), ("path_segments", _I),
+    ("constrain_zmp", _B), ("stepping_reflex", _B), ("standing_steps", _B), ("path_id", _I), ("path_segments", _I),
     ("schedule_id", _I), ("push_id", _I)])
 
 EVENT = np.dtype([("time_s", _F), ("x", _F), ("y", _F), ("yaw", _F), ("index", np.int32), ("kind", np.int8),
@@ -136,8 +137,9 @@ def parameter_record(parameters: Parameters, out: np.void | None = None) -> np.n
         "stop_speed_threshold_m_s": sim.stop_speed_threshold_m_s,
         "fall_capture_margin_m": sim.fall_capture_margin_m, "fall_time_s": sim.fall_time_s,
         "fall_com_distance_m": sim.fall_com_distance_m, "reflex_margin_m": sim.reflex_margin_m,
-        "reflex_swing_s": sim.reflex_swing_s,
+        "reflex_swing_s": sim.reflex_swing_s, "stand_alignment_m": sim.stand_alignment_m,
         "constrain_zmp": sim.constrain_zmp, "stepping_reflex": sim.stepping_reflex,
+        "standing_steps": sim.standing_steps,
         "path_id": -1, "schedule_id": 0, "push_id": 0, "path_segment_m": 1.0, "path_length_m": 0.0,
         "path_segments": 1,
     }

@@ -7,7 +7,8 @@ foot rises and falls once even when a push turns the phase back; the foot is dow
 The progress is also at least the time since lift-off over ``robot.max_swing_s``, so a swing ends
 even when φ stays undefined (|c_Z| no longer reaches the inner edge).
 
-Stepping reflex (beyond the paper, ``simulation.stepping_reflex``, off by default): with ξ = p + v/ζ
+Stepping reflex (beyond the paper, ``simulation.stepping_reflex``, on by default, off in the ``paper``
+preset; also on while a standing robot recovers, spec-notes §13): with ξ = p + v/ζ
 the capture point and ξ̂ = p* + (ξ − p*) e^{ζT} where it will be T from now with the ZMP held at the
 point p* of the support nearest ξ (:mod:`morphwalk.feet.reflex`), while walking or stepping (not
 standing):
@@ -329,7 +330,7 @@ def foot_control(s, p, ev, work, time_s: float, delta_u: float, v_w: float, zmp_
     re, im = _zmp_phase_coordinates(zmp_w, s.delta_w, v_w, p.zeta, p.q_w)
     s.zmp_phase = math.nan
     stepping = s.mode != STANDING
-    reflex = p.stepping_reflex and stepping
+    reflex = (p.stepping_reflex or s.recovering) and stepping
     xi_x = s.com_x + s.com_vx / p.zeta
     xi_y = s.com_y + s.com_vy / p.zeta
     if s.phase == DOUBLE_SUPPORT_PHASE:

@@ -33,9 +33,11 @@ def _swings(result: mw.SimulationResult) -> list[float]:
     return out
 
 
-def test_reflex_is_off_by_default_and_its_settings_then_change_nothing():
-    p = mw.Parameters()
-    assert p.simulation.stepping_reflex is False
+def test_reflex_is_on_by_default_and_off_in_the_paper_preset_whose_reflex_settings_change_nothing():
+    assert mw.Parameters().simulation.stepping_reflex is True
+    assert mw.Parameters().simulation.reflex_swing_s == 0.15
+    p = mw.Parameters.preset("paper")
+    assert p.simulation.stepping_reflex is False and p.simulation.standing_steps is False
     assert p.robot.max_swing_s == 0.6
     other = p.with_overrides({"simulation.reflex_margin_m": 0.0, "simulation.reflex_swing_s": 0.05})
     push = [mw.Push.from_velocity_change(2.0, 0.4, -math.pi / 2, p.robot.mass_kg)]
@@ -48,8 +50,8 @@ def test_reflex_is_off_by_default_and_its_settings_then_change_nothing():
 
 @pytest.mark.parametrize("command", [mw.Command(step=True), WALK, mw.Command(speed=0.3)], ids=["step", "0.15", "0.3"])
 def test_reflex_leaves_undisturbed_walking_alone(command):
-    off = mw.Parameters()
-    on = off.with_overrides({"simulation.stepping_reflex": True})
+    off = mw.Parameters.preset("paper")
+    on = mw.Parameters()
     a, b = mw.Simulator(off, command).run(5.0), mw.Simulator(on, command).run(5.0)
     assert [(f.x, f.y, f.yaw) for f in a.footprints] == [(f.x, f.y, f.yaw) for f in b.footprints]
     assert not _reflex_lifts(b) and not _reflex_steps(b)
@@ -83,8 +85,8 @@ def test_reflex_survives_pushes_the_papers_rule_does_not(direction_rad, time_s, 
     """Walking 0.15 m/s, pushed for 0.1 s straight backward at a touch-down (push map phase 0) or to the
     right 52 ms after it (phase 1/8; docs/pushmap.md): the paper's rule falls, the reflex survives, with
     the ZMP in the support region and the soles apart."""
-    off = mw.Parameters()
-    on = off.with_overrides({"simulation.stepping_reflex": True})
+    off = mw.Parameters.preset("paper")
+    on = mw.Parameters()
     push = [mw.Push.from_velocity_change(time_s, delta_v, direction_rad, off.robot.mass_kg, 0.1)]
     paper = mw.Simulator(off, WALK, pushes=push).run(time_s + 3.0)
     reflex = mw.Simulator(on, WALK, pushes=push).run(time_s + 3.0)

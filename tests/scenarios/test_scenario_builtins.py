@@ -108,5 +108,31 @@ def test_push_reflex_survives_with_the_reflex_and_falls_without_it() -> None:
     result = _run("push-reflex")
     assert not result.fell
     assert any(e.kind == "touch-down" and e.data.get("reflex") for e in result.events)
-    scenario = load_scenario("push-reflex", overrides=[parse_override("simulation.stepping_reflex=false")])
+    scenario = load_scenario("push-reflex", overrides=[parse_override("parameters.preset=paper")])
     assert scenario.simulator().run(scenario.duration_s).fell
+
+
+def test_push_standing_steps_after_each_hard_push_and_stands_again_feet_abreast() -> None:
+    """push-standing: pushed forward and backward beyond what the ankles hold, the standing robot steps
+    (a "recover" event, reflex steps) and stands again with its feet abreast before the next push; the
+    paper's rule alone never steps from standing and falls at the first push."""
+    result = _run("push-standing")
+    assert not result.fell
+    pushes = [e.time_s for e in result.events_of("push")]
+    assert len(pushes) == 4
+    recoveries = [e.time_s for e in result.events_of("recover")]
+    stands = [e.time_s for e in result.events_of("stand")]
+    assert len(recoveries) >= 2
+    for t in recoveries:                       # every recovery ends standing before the next push
+        after = [s for s in stands if s > t]
+        nxt = [p for p in pushes if p > t]
+        assert after and (not nxt or after[0] < nxt[0])
+    i = result.n - 1                           # at the end: standing, feet abreast and parallel
+    left, right = result.left_foot_pose_in_world[i], result.right_foot_pose_in_world[i]
+    heading = 0.5 * (left[2] + right[2])
+    along = (left[0] - right[0]) * math.cos(heading) + (left[1] - right[1]) * math.sin(heading)
+    assert abs(along) <= result.parameters.simulation.stand_alignment_m
+    assert result.rho[i] == 0.0
+    paper = load_scenario("push-standing", overrides=[parse_override("parameters.preset=paper")])
+    fallen = paper.simulator().run(paper.duration_s)
+    assert fallen.fell and fallen.fall_time_s < pushes[1]
