@@ -217,7 +217,7 @@ class SimulationParameters(_Validated):
                                     doc="COM this far from the support region is a fall at once")
     stepping_reflex: bool = _p(True, doc="stepping reflex (beyond the paper): step towards the capture point when "
                                           "it leaves the support region (see docs/spec-notes.md)")
-    reflex_margin_m: float = _p(0.02, 0.0, 1.0, unit="m",
+    reflex_margin_m: float = _p(0.005, 0.0, 1.0, unit="m",
                                 doc="capture point this far outside the (planned) support region triggers the reflex")
     reflex_swing_s: float = _p(0.15, 0.0, 10.0, lo_open=True, unit="s",
                                doc="swing time floor of a reflex step: its progress is at least the time since "
