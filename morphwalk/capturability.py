@@ -17,7 +17,7 @@ The model (docs/pushmap.md, "The time-aware bound"):
   speed bound (``max_foot_speed_m_s``) to cover its distance. The swing of the moment (in single
   support at the push) needs the rest of that: ``max(min_swing_s − elapsed, distance / speed)``; it
   may land early, and it may land where it is (distance 0). ``min_swing_s`` defaults to
-  ``simulation.reflex_swing_s`` (0.25 s): the shortest swing the controller itself times (a reflex
+  ``simulation.reflex_swing_s`` (0.15 s): the shortest swing the controller itself times (a reflex
   lift-off), shorter than the paper's ZMP-phase swing (about 0.34 s).
 - **Reach.** A foot lands in the reach box of :func:`morphwalk.feet.reach.limit_to_reach` relative to
   the stance foot, in its frame: ``−max_step_backward_m … max_step_forward_m`` along its heading and

@@ -8,8 +8,8 @@ own ratio). Every option this script does not know is passed to the push-map too
 settings and presets reach it:
 
     nice -n 10 python scripts/pushmap_table.py
-    nice -n 10 python scripts/pushmap_table.py --set simulation.stepping_reflex=true --out runs/reflex.json
-    python scripts/pushmap_table.py --from runs/reflex.json          # the tables again, nothing run
+    nice -n 10 python scripts/pushmap_table.py --preset paper --label ", paper" --out runs/paper.json
+    python scripts/pushmap_table.py --from runs/paper.json           # the tables again, nothing run
 """
 
 from __future__ import annotations

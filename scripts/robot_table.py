@@ -5,6 +5,7 @@ Usage (from the repository root, in the README's venv)::
     .venv/bin/python scripts/robot_table.py --robot op3 --json runs/robot-table-op3.json
     .venv/bin/python scripts/robot_table.py --robot t1 --cases straight-0.3 arc+1 --json runs/robot-table-t1.json
     .venv/bin/python scripts/robot_table.py --robot op3 --cases push --push-levels 0.3 0.45 0.6
+    .venv/bin/python scripts/robot_table.py --robot op3 --cases push --push-speed 0 --preset paper
 
 Each case is a scenario run by :func:`morphwalk.robots.physics.run_robot_physics` with the robot's
 servos as published and the default settings (leg-odometry estimator). Printed per case: fall, steps,
@@ -62,9 +63,11 @@ def cases(duration: float, top_speed: float) -> dict[str, object]:
     return out
 
 
-def push_case(direction_deg: float, delta_v: float) -> str:
-    """Walking at 0.15 m/s, one push of ``delta_v`` [m/s] for 0.1 s at 8 s."""
-    return (f'name = "push"\nduration_s = 15.0\n[commands]\nentries = [{{ time_s = 0.0, speed = 0.15 }}]\n'
+def push_case(direction_deg: float, delta_v: float, preset: str = "default", speed_m_s: float = 0.15) -> str:
+    """Walking at ``speed_m_s`` (0: standing), one push of ``delta_v`` [m/s] for 0.1 s at 8 s, with the
+    parameter ``preset`` (``default`` or ``paper``)."""
+    return (f'name = "push"\nduration_s = 15.0\n[parameters]\npreset = "{preset}"\n[commands]\n'
+            f'entries = [{{ time_s = 0.0, speed = {speed_m_s} }}]\n'
             f'[[pushes]]\nstart_s = 8.0\ndelta_v_m_s = {delta_v}\ndirection_deg = {direction_deg}\nduration_s = 0.1\n')
 
 
@@ -121,6 +124,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=30.0, help="simulated time of the walking cases [s]")
     parser.add_argument("--push-levels", type=float, nargs="*", default=[0.3],
                         help="Δv of the pushes [m/s], tried in order per direction until one falls")
+    parser.add_argument("--preset", default="default", choices=("default", "paper"),
+                        help="parameter preset of the push cases (paper: no stepping reflex, no steps from standing)")
+    parser.add_argument("--push-speed", type=float, default=0.15,
+                        help="walking speed of the push cases [m/s] (0: pushed while standing)")
     parser.add_argument("--estimator", default="kinematic", choices=("kinematic", "ground-truth"))
     parser.add_argument("--max-speed", type=float, help="lift or lower the robot's top speed [m/s]")
     parser.add_argument("--json", type=Path, help="write the numbers here")
@@ -140,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
             for direction, label in ((90.0, "left"), (0.0, "forward"), (180.0, "backward"), (-90.0, "right")):
                 for dv in args.push_levels:
                     key = f"push-{label}-{dv:g}"
-                    results[key] = run_case(robot, push_case(direction, dv), settings)
+                    results[key] = run_case(robot, push_case(direction, dv, args.preset, args.push_speed), settings)
                     print(_row(key, results[key]), flush=True)
                     _save(args.json, robot.name, args.estimator, results)
                     if results[key]["fell"]:

@@ -48,7 +48,7 @@ from morphwalk import capturability
 from morphwalk.capturability import GaitState
 from morphwalk.commands import Command
 from morphwalk.errors import ParameterError
-from morphwalk.parameters import Parameters
+from morphwalk.parameters import PRESETS, Parameters
 from morphwalk.pushes import Push
 from morphwalk.results import atomic_write_text
 
@@ -674,11 +674,12 @@ def _finish_panels(plt: Any, fig: Any, axes: np.ndarray, result: PushMapResult, 
 
 
 def reflex_comparison_figure(paper: PushMapResult, reflex: PushMapResult, path: str | Path) -> Path:
-    """Polar figure per gait: Δv survived at every phase, the paper's rule alone against it with the
-    stepping reflex (same grid), with the LIPM one-step bound."""
+    """Polar figure per gait: Δv survived at every phase, the ``paper`` preset (the paper's rule alone)
+    against the default controller (stepping reflex, steps from standing; same grid), with the bounds."""
     plt, fig, axes, closed, fine, (_, b1), top = _polar_panels(paper)
     for ax, g in zip(axes, paper.gaits, strict=True):
-        for res, color, label in ((paper, "tab:blue", "paper's rule"), (reflex, "tab:red", "with stepping reflex")):
+        for res, color, label in ((paper, "tab:blue", "paper preset"),
+                                  (reflex, "tab:red", "default (reflex, steps from standing)")):
             w, m = res.worst_phase(g), res.phase_mean(g)
             ax.plot(closed, np.append(w, w[0]), color=color, lw=2, marker="o", ms=3, label=f"{label}: every phase")
             ax.plot(closed, np.append(m, m[0]), color=color, lw=1.0, ls="-.", label=f"{label}: mean over phases")
@@ -724,7 +725,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     With ``--data DIR`` the finished chunks are kept in ``DIR/chunks/``: after Ctrl-C the same
     command resumes where it stopped. With ``--json`` stdout is one JSON object
-    (:meth:`PushMapResult.report`; ``{"paper": ..., "reflex": ...}`` with ``--compare-reflex``) and
+    (:meth:`PushMapResult.report`; ``{"paper": ..., "reflex": ...}`` with ``--compare-paper``) and
     every other line goes to stderr. Returns the exit code (0, or 130 when interrupted).
     """
     import argparse
@@ -756,8 +757,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_CELLS,
                     help=f"robots per chunk (memory grows with it; default {DEFAULT_CHUNK_CELLS})")
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
-    ap.add_argument("--compare-reflex", action="store_true",
-                    help="run the map without and with simulation.stepping_reflex; --figure gets the comparison")
+    ap.add_argument("--preset", default="default", choices=sorted(PRESETS),
+                    help="parameter preset the --set options apply to: default (stepping reflex, steps from "
+                         "standing) or paper (the paper's rule alone)")
+    ap.add_argument("--compare-paper", "--compare-reflex", dest="compare_paper", action="store_true",
+                    help="run the map with the paper preset and with the given parameters; --figure gets the "
+                         "comparison")
     ap.add_argument("--json", action="store_true",
                     help="print the result as one JSON object on stdout (everything else on stderr)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar and no job size")
@@ -769,19 +774,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     gaits = tuple(g.strip() for g in args.gaits.split(",") if g.strip())
     show = progress_enabled(quiet=args.quiet, force=args.progress)
     overrides = parse_set_options(args.set)
-    params = Parameters().with_overrides(overrides) if overrides else Parameters()
+    params = Parameters.preset(args.preset).with_overrides(overrides)
     out = sys.stderr if args.json else sys.stdout
 
     def say(text: str) -> None:
         print(text, file=out)
 
-    def one_map(name: str, reflex: bool | None, folder: Path | None) -> PushMapResult:
+    def one_map(name: str, parameters: Parameters, folder: Path | None) -> PushMapResult:
         chunks = None if folder is None else folder / "chunks"
-        if show and args.compare_reflex:
+        if show and args.compare_paper:
             print(f"# {name}", file=sys.stderr)
         res = push_map(gaits=gaits, speed_m_s=args.speed, curvature_1_m=args.curvature, speeds_m_s=args.speeds,
-                       directions=args.directions, phases=args.phases, delta_v_m_s=dvs, reflex=reflex,
-                       parameters=params, workers=args.workers, chunk_size=args.chunk_size, chunk_dir=chunks,
+                       directions=args.directions, phases=args.phases, delta_v_m_s=dvs,
+                       parameters=parameters, workers=args.workers, chunk_size=args.chunk_size, chunk_dir=chunks,
                        progress=show, show_size=not args.quiet, bound_steps=args.bound_steps,
                        bound_min_swing_s=args.bound_min_swing)
         res.meta["overrides"] = overrides
@@ -798,9 +803,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 + f"\n  survived/bound, worst phase: {100 * ratio.min():.0f} % (every direction)")
 
     try:
-        if args.compare_reflex:
-            runs = [one_map(name, flag, None if args.data is None else args.data / name)
-                    for name, flag in (("paper", False), ("reflex", True))]
+        if args.compare_paper:
+            paper = Parameters.preset("paper").with_overrides(overrides)
+            runs = [one_map(name, chosen, None if args.data is None else args.data / name)
+                    for name, chosen in (("paper", paper), ("reflex", params))]
             for name, res in zip(("paper", "reflex"), runs, strict=True):
                 say(f"# {name}: {res.meta['robots']} robots in {res.wall_time_s:.1f} s")
                 for g, s in res.summary().items():
@@ -817,7 +823,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             if args.json:
                 print(json.dumps({"paper": runs[0].report(), "reflex": runs[1].report()}, indent=1))
             return 0
-        res = one_map("push map", None, args.data)
+        res = one_map("push map", params, args.data)
     except KeyboardInterrupt:
         where = (f"the finished chunks are kept in {args.data}/: run the same command again to resume"
                  if args.data is not None else "nothing was kept (give --data DIR to keep the finished chunks)")

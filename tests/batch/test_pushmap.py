@@ -266,9 +266,11 @@ def test_the_bound_can_drop_the_swing_floor():
     0.25 s floor (and standing forward 1 step is then higher); a negative floor is refused before any run."""
     kwargs = {"gaits": ("standing",), "directions": 2, "delta_v_m_s": [0.1], "phases": 1, "settle_s": 1.5,
               "after_s": 0.5, "workers": 1, "bound_steps": (0, 1)}
-    floor = push_map(**kwargs)
-    free = push_map(bound_min_swing_s=0.0, **kwargs)
+    slow = mw.Parameters().with_overrides({"simulation.reflex_swing_s": 0.25})
+    floor = push_map(parameters=slow, **kwargs)
+    free = push_map(parameters=slow, bound_min_swing_s=0.0, **kwargs)
     assert free.meta["min_swing_s"] == 0.0 and floor.meta["min_swing_s"] == 0.25
+    assert push_map(**kwargs).meta["min_swing_s"] == mw.Parameters().simulation.reflex_swing_s == 0.15
     assert np.all(free.time_aware_bound_m_s["standing"] >= floor.time_aware_bound_m_s["standing"] - 1e-9)
     assert free.time_aware_bound("standing", 1)[1, 0] > floor.time_aware_bound("standing", 1)[1, 0] + 0.05
     with pytest.raises(mw.ParameterError, match=r"bound_min_swing_s = -0\.1 must be >= 0"):

@@ -13,7 +13,8 @@ import pytest
 import morphwalk as mw
 from morphwalk import capturability as cap
 
-LIMITS = cap.limits_from_parameters()
+#: The closed forms below are written for a 0.25 s swing floor (longer than any foot-speed time here).
+LIMITS = cap.limits_from_parameters(mw.Parameters().with_overrides({"simulation.reflex_swing_s": 0.25}))
 OMEGA = LIMITS.omega
 STANDING = cap.standing_state(LIMITS, mw.RobotParameters().foot_distance_m)
 #: No swing time at all: infinite foot speed, no time floor.
@@ -33,7 +34,8 @@ def test_limits_come_from_the_parameters():
     p = mw.Parameters()
     assert LIMITS.omega == pytest.approx(p.controller.zeta)
     assert (LIMITS.max_step_forward_m, LIMITS.min_step_width_m, LIMITS.max_step_width_m) == (0.16, 0.08, 0.24)
-    assert LIMITS.min_swing_s == p.simulation.reflex_swing_s == 0.25
+    assert cap.limits_from_parameters(p).min_swing_s == p.simulation.reflex_swing_s == 0.15
+    assert LIMITS.min_swing_s == 0.25
     assert cap.limits_from_parameters(min_swing_s=0.1).min_swing_s == 0.1
 
 

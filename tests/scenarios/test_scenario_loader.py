@@ -22,7 +22,7 @@ from morphwalk.scenarios import (
 from morphwalk.scenarios.loader import _PATH_TYPES
 
 BUILTINS = {"stand", "step-in-place", "straight", "backward", "arc-left", "arc-right", "figure-eight", "slalom",
-            "side-step", "sim-a", "sim-b", "stop-from-speed", "push-reflex"}
+            "side-step", "sim-a", "sim-b", "stop-from-speed", "push-reflex", "push-standing"}
 
 
 def _error(text: str, **kwargs: object) -> ScenarioError:
@@ -32,7 +32,7 @@ def _error(text: str, **kwargs: object) -> ScenarioError:
 
 
 def test_builtins_are_all_there_with_one_line_descriptions() -> None:
-    """The thirteen built-ins ship as package data, each with a one-line description."""
+    """The fourteen built-ins ship as package data, each with a one-line description."""
     assert set(builtin_names()) == BUILTINS
     for row in describe_builtins():
         assert row["description"] and "\n" not in row["description"], row
