@@ -72,6 +72,11 @@ FALLBACK_AVAILABLE_BYTES: int | None = None
 #: Estimates up to this size are not checked (no need to read /proc/meminfo for a short run) [B].
 ALWAYS_FITS_BYTES = 64_000_000
 
+#: ``morphwalk run`` streams the trajectory of a run longer than this to disk [s] (simulated; ``--stream``
+#: forces it for any run). It is where the default log rate drops to 100 Hz (one hour): beyond it a run
+#: held in memory needs gigabytes (a day at 100 Hz: 13.2 GB to hold and write), streamed a few hundred MB.
+STREAM_ABOVE_S = 3600.0
+
 #: Environment variable overriding the available memory [B] (for tests and for capping a job).
 MEMORY_ENV = "MORPHWALK_MEMORY_LIMIT"
 
@@ -140,7 +145,8 @@ class Estimate:
 
 
 def run_estimate(duration_s: float, dt_s: float, log_every: int = 1, *, log: bool = True,
-                 streaming_rows: int | None = None, saving: bool = False, what: str = "run") -> Estimate:
+                 streaming_rows: int | None = None, kept_rows: int = 0, saving: bool = False,
+                 what: str = "run") -> Estimate:
     """One run of the single simulator.
 
     Args:
@@ -150,6 +156,7 @@ def run_estimate(duration_s: float, dt_s: float, log_every: int = 1, *, log: boo
         log: ``False``: no logs (events and footprints only).
         streaming_rows: Rows held in memory at once when the logs are streamed to disk in chunks
             (``None``: the whole log is preallocated).
+        kept_rows: Rows a streamed run keeps besides, for its figures (:data:`log_bytes_per_sample` each).
         saving: Add the peak of writing the run directory (:data:`SAVE_BYTES_PER_SAMPLE` per sample in
             memory), as ``morphwalk run`` does at the end.
         what: Name of the job in messages.
@@ -162,10 +169,44 @@ def run_estimate(duration_s: float, dt_s: float, log_every: int = 1, *, log: boo
     if streaming_rows is not None:
         samples = min(samples, int(streaming_rows))
     per_sample = log_bytes_per_sample() + (SAVE_BYTES_PER_SAMPLE if saving else 0)
-    memory = samples * per_sample + events_bytes(duration_s)
+    memory = samples * per_sample + int(kept_rows) * log_bytes_per_sample() + events_bytes(duration_s)
     return Estimate(what, 1, float(duration_s), steps, int(memory), steps / SINGLE_STEPS_PER_S,
                     "outputs.log_rate_hz (scenarios) or parameters.simulation.log_every (a lower log rate), a shorter "
                     "duration_s or a larger parameters.simulation.dt_s")
+
+
+def should_stream(duration_s: float, forced: bool = False) -> bool:
+    """Whether ``morphwalk run`` streams the run's trajectory to disk: forced, or longer than
+    :data:`STREAM_ABOVE_S` simulated."""
+    return bool(forced) or duration_s > STREAM_ABOVE_S
+
+
+def streamed_run_estimate(duration_s: float, dt_s: float, log_every: int = 1, *, what: str = "run") -> Estimate:
+    """A run of ``morphwalk run`` whose trajectory is streamed to disk (:class:`morphwalk.streaming.StreamingLog`).
+
+    In memory at once: one engine chunk (:data:`morphwalk.simulator.CHUNK_STEPS` steps of samples), the
+    rows gathered for one write (:data:`morphwalk.streaming.WRITE_ROWS`) and their joined copy, each
+    with the cost of writing it (:data:`SAVE_BYTES_PER_SAMPLE`); the every-n-th samples kept for the
+    figures (at most :data:`morphwalk.streaming.FIGURE_MAX_SAMPLES`); the events and footprints.
+
+    Args:
+        duration_s: Simulated time [s].
+        dt_s: Control period [s].
+        log_every: Control steps per logged sample.
+        what: Name of the job in messages.
+
+    Returns:
+        The :class:`Estimate`.
+    """
+    from morphwalk.simulator import CHUNK_STEPS
+    from morphwalk.streaming import WRITE_ROWS, figure_decimation
+
+    samples = logged_samples(duration_s, dt_s, log_every)
+    every = max(1, int(log_every))
+    held = 2 * WRITE_ROWS + min(CHUNK_STEPS, control_steps(duration_s, dt_s)) // every + 1
+    kept = -(-samples // figure_decimation(samples))
+    return run_estimate(duration_s, dt_s, log_every, streaming_rows=held, kept_rows=min(kept, samples), saving=True,
+                        what=what)
 
 
 def batch_estimate(robots: int, duration_s: float, dt_s: float, log_every: int | None = None, *,

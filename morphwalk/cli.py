@@ -27,7 +27,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
-from morphwalk import __version__, budget, progress
+from morphwalk import __version__, budget, progress, streaming
 from morphwalk.errors import MorphwalkError, ScenarioError, require_extra
 from morphwalk.results import SimulationResult, atomic_write_text
 from morphwalk.rundir import DEFAULT_ROOT, RunDirectory, default_run_dir, run_summary
@@ -137,8 +137,22 @@ def _scenario_header(scenario: Scenario) -> str:
             "with `morphwalk run scenario.toml --out DIR` reproduces trajectory.csv exactly.")
 
 
-def _summary(scenario: Scenario, result: SimulationResult, run_dir: Path) -> dict[str, Any]:
-    summary = run_summary(scenario, result, run_dir)
+def _summary(scenario: Scenario, result: SimulationResult, run_dir: Path,
+             log: streaming.StreamingLog | None = None) -> dict[str, Any]:
+    if log is None:
+        summary = run_summary(scenario, result, run_dir)
+    else:
+        summary = run_summary(scenario, result, run_dir, metrics=result.metrics(logs=log.metrics))
+        every = log.figures.every if log.figures is not None else None
+        summary["streamed"] = {
+            "trajectory_rows": log.rows,
+            "log_rate_hz": scenario.log_rate_hz,
+            "metrics_from": "every logged sample (accumulated chunk by chunk as the trajectory was written)",
+            "figures_every": every,
+            "figures_from": None if every is None else ("every logged sample" if every == 1 else
+                                                        f"every {every}-th logged sample (decimated)"),
+            "animation": "not made for a streamed run",
+        }
     summary["created"] = _dt.datetime.now().astimezone().isoformat(timespec="seconds")
     return summary
 
@@ -214,6 +228,22 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
+def _run_streamed(scenario: Scenario, simulator: Any, staging: Path, bar: ProgressBar
+                  ) -> tuple[streaming.StreamingLog, SimulationResult]:
+    """Run with the trajectory streamed into ``staging`` (``trajectory.csv``, and ``trajectory.parquet``
+    with the ``[data]`` extra): the summary figures accumulated as it is written, every n-th sample kept
+    for the figures. Returns the closed log and the result (events, footprints, fall; no logs)."""
+    from morphwalk.results import LogMetrics
+
+    samples = budget.logged_samples(scenario.duration_s, scenario.parameters.simulation.dt_s, scenario.log_decimation)
+    formats = ("csv", "parquet") if importlib.util.find_spec("pyarrow") is not None else ("csv",)
+    log = streaming.StreamingLog(staging, formats=formats, figure_every=streaming.figure_decimation(samples),
+                                 metrics=LogMetrics(scenario.parameters))
+    with log:
+        result = simulator.run(scenario.duration_s, progress=bar, log=False, sink=log)
+    return log, result
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     """``morphwalk run``; SIGTERM is handled like Ctrl-C (the completed part of the run is kept)."""
     if threading.current_thread() is not threading.main_thread():
@@ -242,38 +272,61 @@ def _run(args: argparse.Namespace) -> int:
         from morphwalk.robots import load_robot
 
         robot = load_robot(args.robot)
-    estimate = budget.run_estimate(scenario.duration_s, scenario.parameters.simulation.dt_s,
-                                   scenario.log_decimation, saving=True, what=f"run '{scenario.name}'")
-    if compare:                                   # the unpushed run is held beside the pushed one
-        estimate = dataclasses.replace(estimate, memory_bytes=2 * estimate.memory_bytes)
+    streamed = budget.should_stream(scenario.duration_s, forced=args.stream)
+    if streamed and (args.body or args.physics):
+        raise ScenarioError("--body" if args.body else "--physics", True,
+                            "needs the whole trajectory in memory; not with a streamed run (--stream, or "
+                            f"duration_s over {budget.STREAM_ABOVE_S:g} s)")
+    dt = scenario.parameters.simulation.dt_s
+    what = f"run '{scenario.name}'"
+    if streamed:
+        estimate = budget.streamed_run_estimate(scenario.duration_s, dt, scenario.log_decimation, what=what)
+    else:
+        estimate = budget.run_estimate(scenario.duration_s, dt, scenario.log_decimation, saving=True, what=what)
+        estimate = dataclasses.replace(estimate, lower_with=f"{estimate.lower_with}, or --stream (the trajectory "
+                                                            "written to disk as the run goes)")
+        if compare:                               # the unpushed run is held beside the pushed one
+            estimate = dataclasses.replace(estimate, memory_bytes=2 * estimate.memory_bytes)
     estimate.check()                              # before anything is allocated or written
     if estimate.big:
-        progress.print_job_size(f"{estimate.describe()}; log {scenario.log_rate_hz:g} Hz",
-                                enabled=not args.quiet)
+        progress.print_job_size(f"{estimate.describe()}; log {scenario.log_rate_hz:g} Hz"
+                                f"{', streamed to disk' if streamed else ''}", enabled=not args.quiet)
 
     with run_dir as staging:
         atomic_write_text(staging / "scenario.toml", scenario.to_toml(_scenario_header(scenario)))
         bar = ProgressBar(scenario.name, scenario.duration_s, sys.stderr, enabled=show_progress)
+        log: streaming.StreamingLog | None = None
         try:
-            result = simulator.run(scenario.duration_s, progress=bar)
+            if streamed:
+                log, result = _run_streamed(scenario, simulator, staging, bar)
+            else:
+                result = simulator.run(scenario.duration_s, progress=bar)
         finally:
             bar.close()
         interrupted = result.interrupted
-        if interrupted and result.n >= 1:   # the resolved scenario reproduces the completed part:
-            dt = scenario.parameters.simulation.dt_s   # the last sample is logged at the start of its step
-            steps = round(float(result.time_s[-1]) / dt) + 1
+        rows = log.rows if log is not None else result.n
+        last_time_s = log.last_time_s if log is not None else (float(result.time_s[-1]) if result.n else None)
+        if interrupted and rows >= 1 and last_time_s is not None:   # the resolved scenario reproduces the
+            # completed part: the last sample is logged at the start of its step
+            steps = round(last_time_s / dt) + 1
             pinned = dataclasses.replace(outputs, log_rate_hz=scenario.log_rate_hz)   # the rate of the long run
             done = dataclasses.replace(scenario, duration_s=steps * dt, outputs=pinned)
             header = (f"{_scenario_header(scenario)}\nThe run was interrupted: duration_s is the completed part "
                       f"of the requested {scenario.duration_s:g} s.")
             atomic_write_text(staging / "scenario.toml", done.to_toml(header))
-        result.save(staging)
         stage = _Stage()          # after Ctrl-C in the simulation: figures yes, unpushed run and video no
-        if importlib.util.find_spec("pyarrow") is not None and importlib.util.find_spec("pandas") is not None:
-            stage("parquet", lambda: result.to_dataframe().to_parquet(staging / "trajectory.parquet", index=False))
+        if log is not None:       # the trajectory files are written: the events and footprints remain
+            result.save_events(staging)
+        else:
+            result.save(staging)
+            if importlib.util.find_spec("pyarrow") is not None and importlib.util.find_spec("pandas") is not None:
+                stage("parquet", lambda: result.to_dataframe().to_parquet(staging / "trajectory.parquet",
+                                                                          index=False))
 
         unpushed: SimulationResult | None = None
-        if compare and interrupted:
+        if compare and log is not None:
+            stage.skipped["unpushed comparison run"] = "streamed run (it would hold a second run in memory)"
+        elif compare and interrupted:
             stage.skipped["unpushed comparison run"] = "interrupted"
         elif compare:
             def run_unpushed() -> SimulationResult | None:
@@ -293,9 +346,16 @@ def _run(args: argparse.Namespace) -> int:
             def figures() -> None:
                 from morphwalk import plotting
 
-                plotting.save_figures(result, staging, unpushed=unpushed)
+                if log is not None:              # the samples kept for the figures (every n-th)
+                    if log.figures is not None and log.figures.seen > 1:
+                        shown = streaming.reduced_result(scenario.parameters, log.figures.result(), template=result)
+                        plotting.save_figures(shown, staging)
+                else:
+                    plotting.save_figures(result, staging, unpushed=unpushed)
             stage("figures", figures)
-        if outputs.video and interrupted:
+        if outputs.video and log is not None:
+            stage.skipped["animation"] = "streamed run (no animation; `morphwalk plot --video` can render one)"
+        elif outputs.video and interrupted:
             stage.skipped["animation"] = "interrupted"
         elif outputs.video and result.n > 1:
             def video() -> None:
@@ -354,7 +414,7 @@ def _run(args: argparse.Namespace) -> int:
             physics = stage("physics", run_in_physics)
 
         interrupted = interrupted or stage.interrupted
-        summary = _summary(scenario, result, final)
+        summary = _summary(scenario, result, final, log)
         if physics is not None:
             summary["physics"] = {k: v for k, v in physics.summary().items() if k not in ("settings", "pushes")}
         summary["interrupted"] = interrupted
@@ -377,7 +437,8 @@ def _run(args: argparse.Namespace) -> int:
     elif not args.quiet:
         _report(summary, sys.stdout)
     if interrupted:
-        print(f"interrupted at t = {result.duration_s:.2f} s: kept the completed part in {final}", file=sys.stderr)
+        done_s = (log.last_time_s or 0.0) if log is not None else result.duration_s
+        print(f"interrupted at t = {done_s:.2f} s: kept the completed part in {final}", file=sys.stderr)
     elif result.fell:
         print(f"the robot fell at t = {result.fall_time_s:.2f} s: {result.fall_reason}", file=sys.stderr)
     elif physics is not None and physics.fell:
@@ -636,6 +697,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scenario value, e.g. controller.q_w=1.2 or duration_s=20 (TOML literal)")
     run.add_argument("--no-video", action="store_true", help="do not render the animation")
+    run.add_argument("--stream", action="store_true",
+                     help="write the trajectory to disk as the run goes instead of holding it in memory (the "
+                          f"default for runs over {budget.STREAM_ABOVE_S:g} s simulated; figures from decimated "
+                          "samples, no animation)")
     run.add_argument("--speedup", type=_positive_float, metavar="X", help="simulated seconds per video second")
     run.add_argument("--body", action="store_true",
                      help="also render the humanoid playing the run through the IK (body.mp4; extra [mujoco])")

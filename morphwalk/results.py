@@ -7,6 +7,7 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -96,6 +97,121 @@ def atomic_write_text(path: Path, text: str) -> None:
         raise
 
 
+def speed_along_heading(velocity_in_world: np.ndarray, heading_rad: np.ndarray) -> np.ndarray:
+    """Velocity ``(N, 2)`` [m/s] (ΣW) projected on a heading ``(N,)`` [rad]: ``vx cos h + vy sin h`` [m/s]."""
+    return velocity_in_world[:, 0] * np.cos(heading_rad) + velocity_in_world[:, 1] * np.sin(heading_rad)
+
+
+def cycle_window(parameters: Parameters, sample_period_s: float) -> int:
+    """Samples in one lateral period 2π/(ζ√q_w) at ``sample_period_s`` [s] (the moving-average window)."""
+    return max(1, round(parameters.controller.lateral_period_s / sample_period_s))
+
+
+class LogMetrics:
+    """The summary figures that need every logged sample, accumulated chunk by chunk.
+
+    :meth:`SimulationResult.metrics` feeds it the whole log as one chunk; a streamed run feeds it each
+    chunk as it is written, so its figures are those of every logged sample without holding the log.
+    Fed in several chunks the sums are taken per chunk and added, so the figures can differ from the
+    one-chunk ones by rounding (a relative 1e-12 or so); the cycle average runs across chunk
+    boundaries (the last ``window − 1`` samples are carried over).
+
+    Args:
+        parameters: The run's parameters (the lateral period of the cycle average).
+        settle_s: Tracking figures start after this simulated time [s].
+    """
+
+    #: The channels :meth:`add` reads.
+    CHANNELS = ("time_s", "com_velocity_in_world", "reference_pose_in_world", "rho", "command_applied",
+                "state_in_moving_frame")
+
+    def __init__(self, parameters: Parameters, settle_s: float = 2.0) -> None:
+        self.parameters = parameters
+        self.settle_s = float(settle_s)
+        self.samples = 0
+        self._first_times: list[float] = []
+        self._window = 0
+        self._speed_sum = 0.0
+        self._walking = 0
+        self._walking_speed_sum = 0.0
+        self._walking_command_sum = 0.0
+        self._walking_error_sum = 0.0
+        self._lateral = 0
+        self._lateral_sq_sum = 0.0
+        self._lateral_head = np.zeros(0)          # the first `window` lateral samples (a short run's mean)
+        self._lateral_tail = np.zeros(0)          # the last `window - 1` (the cycle average across chunks)
+        self._average_sq_sum = 0.0
+        self._averages = 0
+
+    def add(self, chunk: Mapping[str, np.ndarray]) -> None:
+        """Take the next rows of the log (``{channel: rows}``, at least :attr:`CHANNELS`)."""
+        time_s = np.asarray(chunk["time_s"], dtype=float)
+        n = len(time_s)
+        if n == 0:
+            return
+        first = self._first_times + [float(t) for t in time_s[: max(0, 2 - len(self._first_times))]]
+        window = self._window
+        if len(first) >= 2 and window == 0:
+            window = cycle_window(self.parameters, first[1] - first[0])
+        v_along = speed_along_heading(np.asarray(chunk["com_velocity_in_world"], dtype=float),
+                                      np.asarray(chunk["reference_pose_in_world"], dtype=float)[:, 2])
+        settled = time_s >= self.settle_s
+        walking = (np.asarray(chunk["rho"]) > 0.5) & settled
+        cmd = np.asarray(chunk["command_applied"], dtype=float)[:, 0]
+        lateral = -np.asarray(chunk["state_in_moving_frame"], dtype=float)[:, 1][settled]
+        head, tail = self._lateral_head, self._lateral_tail
+        average_sq, averages = 0.0, 0
+        if len(lateral):
+            if len(head) < max(window, 2):
+                head = np.concatenate([head, lateral[: max(window, 2) - len(head)]])
+            if window:
+                signal = np.concatenate([tail, lateral]) if len(tail) else lateral
+                if len(signal) >= window:
+                    average = np.convolve(signal, np.ones(window) / window, mode="valid")
+                    average_sq, averages = float(np.sum(average ** 2)), len(average)
+                tail = signal[max(0, len(signal) - (window - 1)):].copy() if window > 1 else np.zeros(0)
+            else:                                  # the window is known from the second sample on
+                tail = np.concatenate([tail, lateral])
+        # every figure computed: update the state at once (a chunk counts whole or not at all)
+        self._first_times, self._window = first, window
+        self._speed_sum += float(np.sum(v_along))
+        self._walking += int(np.count_nonzero(walking))
+        self._walking_speed_sum += float(np.sum(v_along[walking]))
+        self._walking_command_sum += float(np.sum(cmd[walking]))
+        self._walking_error_sum += float(np.sum(v_along[walking] - cmd[walking]))
+        self._lateral += len(lateral)
+        self._lateral_sq_sum += float(np.sum(lateral ** 2))
+        self._lateral_head, self._lateral_tail = head, tail
+        self._average_sq_sum += average_sq
+        self._averages += averages
+        self.samples += n
+
+    def result(self) -> dict[str, Any]:
+        """The figures: ``distance_m``, ``mean_speed_m_s``, ``mean_commanded_speed_m_s``, ``mean_speed_error``,
+        ``lateral_error_rms_m`` (of the cycle average), ``lateral_sway_rms_m`` (``None`` where undefined)."""
+        out: dict[str, Any] = {}
+        if self.samples < 2:
+            return {"distance_m": 0.0, "mean_speed_error": None, "lateral_error_rms_m": None}
+        dt = self._first_times[1] - self._first_times[0]
+        out["distance_m"] = float(self._speed_sum * dt)
+        if self._walking:
+            out["mean_speed_m_s"] = float(self._walking_speed_sum / self._walking)
+            out["mean_commanded_speed_m_s"] = float(self._walking_command_sum / self._walking)
+            out["mean_speed_error"] = float(self._walking_error_sum / self._walking)
+        else:
+            out["mean_speed_m_s"] = out["mean_commanded_speed_m_s"] = out["mean_speed_error"] = None
+        if self._lateral > 1:
+            if self._window >= self._lateral:      # shorter than one period: the mean over all of it
+                mean = np.mean(self._lateral_head)
+                out["lateral_error_rms_m"] = float(np.sqrt(np.mean(np.full(self._lateral, mean) ** 2)))
+            else:
+                out["lateral_error_rms_m"] = float(np.sqrt(self._average_sq_sum / self._averages))
+            out["lateral_sway_rms_m"] = float(np.sqrt(self._lateral_sq_sum / self._lateral))
+        else:
+            out["lateral_error_rms_m"] = out["lateral_sway_rms_m"] = None
+        return out
+
+
 class SimulationResult:
     """Logs of one run, with events, footprints and summary metrics.
 
@@ -143,9 +259,7 @@ class SimulationResult:
     # -- derived signals -----------------------------------------------------------------------
     def speed_along_path(self) -> np.ndarray:
         """COM velocity projected on the reference heading [m/s]."""
-        h = self.reference_pose_in_world[:, 2]
-        v = self.com_velocity_in_world
-        return v[:, 0] * np.cos(h) + v[:, 1] * np.sin(h)
+        return speed_along_heading(self.com_velocity_in_world, self.reference_pose_in_world[:, 2])
 
     def lateral_offset_m(self) -> np.ndarray:
         """Lateral offset of the COM from the path, ``−Δw`` [m] (> 0: COM left of the path)."""
@@ -154,40 +268,32 @@ class SimulationResult:
     def cycle_average(self, signal: np.ndarray) -> np.ndarray:
         """Moving average over one lateral period 2π/(ζ√q_w) (removes the designed sway)."""
         dt = float(self.time_s[1] - self.time_s[0]) if self.n > 1 else 1.0
-        window = max(1, round(self.parameters.controller.lateral_period_s / dt))
+        window = cycle_window(self.parameters, dt)
         if window >= len(signal):
             return np.full_like(signal, np.mean(signal) if len(signal) else np.nan)
         kernel = np.ones(window) / window
         return np.convolve(signal, kernel, mode="valid")
 
-    def metrics(self, settle_s: float = 2.0) -> dict[str, Any]:
-        """Summary figures of the run (after ``settle_s`` seconds for tracking figures)."""
+    def metrics(self, settle_s: float = 2.0, logs: LogMetrics | None = None) -> dict[str, Any]:
+        """Summary figures of the run (after ``settle_s`` seconds for tracking figures).
+
+        Args:
+            settle_s: Tracking figures start after this simulated time [s].
+            logs: The figures of the logs accumulated elsewhere (a streamed run, whose logs are on
+                disk: :class:`LogMetrics` fed chunk by chunk); ``None``: from this result's logs.
+        """
         out: dict[str, Any] = {"fell": self.fell, "fall_time_s": self.fall_time_s, "fall_reason": self.fall_reason,
                                "simulated_s": self.simulated_s if self.simulated_s is not None else self.duration_s,
                                "wall_time_s": self.wall_time_s,
                                "interrupted": self.interrupted}
-        if self.n < 2:
+        if logs is None:
+            logs = LogMetrics(self.parameters, settle_s)
+            logs.add({name: getattr(self, name)[: self.n] for name in LogMetrics.CHANNELS})
+        if logs.samples < 2:
             out.update(distance_m=0.0, mean_speed_error=None, lateral_error_rms_m=None, steps=0,
                        step_period_s=None, step_length_m=None)
             return out
-        dt = float(self.time_s[1] - self.time_s[0])
-        v_along = self.speed_along_path()
-        out["distance_m"] = float(np.sum(v_along) * dt)
-        walking = (self.rho > 0.5) & (self.time_s >= settle_s)
-        cmd = self.command_applied[:, 0]
-        if np.any(walking):
-            out["mean_speed_m_s"] = float(np.mean(v_along[walking]))
-            out["mean_commanded_speed_m_s"] = float(np.mean(cmd[walking]))
-            out["mean_speed_error"] = float(np.mean(v_along[walking] - cmd[walking]))
-        else:
-            out["mean_speed_m_s"] = out["mean_commanded_speed_m_s"] = out["mean_speed_error"] = None
-        lateral = self.lateral_offset_m()[self.time_s >= settle_s]
-        if len(lateral) > 1:
-            avg = self.cycle_average(lateral)
-            out["lateral_error_rms_m"] = float(np.sqrt(np.mean(avg ** 2)))
-            out["lateral_sway_rms_m"] = float(np.sqrt(np.mean(lateral ** 2)))
-        else:
-            out["lateral_error_rms_m"] = out["lateral_sway_rms_m"] = None
+        out.update(logs.result())
         touch = self.events_of("touch-down")
         out["steps"] = len(touch)
         if len(touch) >= 2:
@@ -237,10 +343,16 @@ class SimulationResult:
         """Write ``trajectory.csv``, ``events.json`` and ``footprints.csv`` (atomically) into ``directory``."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
-        written = []
         p = out / "trajectory.csv"
         atomic_write_text(p, self.to_csv_text())
-        written.append(p)
+        return [p, *self.save_events(out)]
+
+    def save_events(self, directory: str | Path) -> list[Path]:
+        """Write ``events.json`` and ``footprints.csv`` (atomically) into ``directory``: what :meth:`save`
+        writes besides the trajectory (a streamed run writes its trajectory as it runs)."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        written = []
         p = out / "events.json"
         atomic_write_text(p, json.dumps({
             "events": [asdict(e) for e in self.events],

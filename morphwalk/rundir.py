@@ -152,7 +152,8 @@ def check_target(final: Path, *, overwrite: bool) -> None:
                                 "replaces runs")
 
 
-def run_summary(scenario: Any, result: Any, run_dir: Path, *, source: str | None = None) -> dict[str, Any]:
+def run_summary(scenario: Any, result: Any, run_dir: Path, *, source: str | None = None,
+                metrics: dict[str, Any] | None = None) -> dict[str, Any]:
     """The ``summary.json`` of a run: scenario identity, ``result.metrics()``, pushes and location.
 
     Args:
@@ -160,6 +161,8 @@ def run_summary(scenario: Any, result: Any, run_dir: Path, *, source: str | None
         result: Its :class:`~morphwalk.results.SimulationResult`.
         run_dir: The final run directory.
         source: Where the scenario came from (default: ``scenario.source``).
+        metrics: The run's figures (default: ``result.metrics()``; a streamed run's come from its
+            accumulated logs).
     """
     from morphwalk import __version__
 
@@ -171,7 +174,7 @@ def run_summary(scenario: Any, result: Any, run_dir: Path, *, source: str | None
         "duration_s": scenario.duration_s,
         "source": scenario.source if source is None else source,
     }
-    summary.update(result.metrics())
+    summary.update(result.metrics() if metrics is None else metrics)
     summary["pushes"] = len(scenario.pushes)
     summary["run_dir"] = str(run_dir)
     return summary

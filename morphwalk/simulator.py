@@ -432,9 +432,12 @@ class Simulator:
             progress: Called with the fraction done, about a hundred times per run.
             log: Record the logs (``False``: events and footprints only, for speed).
             sink: Called with every chunk of log samples drained from the engine (a
-                :class:`~morphwalk.engine.robots.LogChunk`), e.g. a streaming writer; the samples
+                :class:`~morphwalk.engine.robots.LogChunk`), e.g. a
+                :class:`~morphwalk.streaming.StreamingLog` (which takes it as it is); the samples
                 still go into the result when ``log`` is true. One sample every
-                ``simulation.log_every`` control steps.
+                ``simulation.log_every`` control steps. A ``KeyboardInterrupt`` raised while a chunk
+                is handed over (Ctrl-C, or from the sink itself) ends the run as interrupted, and
+                that chunk is not handed over again: the sink has the rows it took, in order.
 
         Returns:
             The :class:`SimulationResult`.
@@ -459,7 +462,13 @@ class Simulator:
             chunk = min(chunk, max(1, n_steps // 100))
         robots.allocate_logs((min(CHUNK_STEPS, n_steps) // every + 1) if logging else 0)
 
+        handed: list[bool] = [False]   # a chunk was handed over when Ctrl-C stopped it: not again
+
         def collect(c: LogChunk) -> None:
+            if handed[0]:                 # the final drain hands the interrupted chunk over again
+                handed[0] = False
+                return
+            handed[0] = True
             if log:
                 i = result.n
                 k = min(len(c.samples), result._capacity - i)
@@ -468,6 +477,7 @@ class Simulator:
                 result.n = i + k
             if sink is not None:
                 sink(c)
+            handed[0] = False
 
         wall0 = _time.perf_counter()
         start_step = self.step_index

@@ -39,6 +39,9 @@ Chunk = Mapping[str, np.ndarray]
 #: A sink: called with every chunk of logged rows.
 Sink = Callable[[Chunk], None]
 
+#: Rows a :class:`StreamingLog` gathers before it writes them (one CSV append, one Parquet row group).
+WRITE_ROWS = 65_536
+
 FORMATS = ("csv", "parquet")
 
 #: Most samples a figure draws per curve; longer logs are decimated to this (a 10 cm wide figure at
@@ -52,6 +55,30 @@ def csv_columns() -> list[str]:
     for name, ncols in CHANNELS.items():
         cols += _csv_columns(name, ncols)
     return cols
+
+
+def as_chunk(data: Any) -> Chunk:
+    """Logged rows as a :data:`Chunk`: the one place where the engine's log samples meet the sinks.
+
+    Args:
+        data: A :data:`Chunk` (returned as it is), the engine's
+            :class:`~morphwalk.engine.robots.LogChunk` (``.samples``: a structured array whose fields
+            are the channels of :data:`CHANNELS`; the chunk of :meth:`Simulator.run` belongs to one
+            robot) or such a structured array.
+
+    Returns:
+        ``{channel: rows}``, views of ``data`` (valid as long as ``data`` is: copy what you keep).
+    """
+    samples = getattr(data, "samples", data)
+    if isinstance(samples, np.ndarray) and samples.dtype.names is not None:
+        missing = [name for name in CHANNELS if name not in samples.dtype.names]
+        if missing:
+            raise ParameterError(f"a log chunk lacks the channels {', '.join(missing)}")
+        return {name: samples[name] for name in CHANNELS}
+    if isinstance(data, Mapping):
+        return data
+    raise ParameterError(f"a log chunk must be a mapping of channels or the engine's log samples, got "
+                         f"{type(data).__name__}")
 
 
 def chunk_rows(chunk: Chunk) -> int:
@@ -127,8 +154,8 @@ class TrajectoryWriter:
             self.discard()
 
     def __call__(self, chunk: Chunk) -> None:
-        """Append a chunk (the sink interface)."""
-        self.write(chunk)
+        """Append a chunk (the sink interface; the engine's log samples too, see :func:`as_chunk`)."""
+        self.write(as_chunk(chunk))
 
     def write(self, chunk: Chunk) -> None:
         """Append a chunk of rows (every channel of :data:`CHANNELS`)."""
@@ -143,7 +170,8 @@ class TrajectoryWriter:
             self._fh.write(buf.getvalue())
             self._fh.flush()
         else:
-            arrays = [self._pa.array(table[:, j]) for j in range(table.shape[1])]
+            # NaN (an undefined ZMP phase) as null, as pandas writes the in-memory run's Parquet file
+            arrays = [self._pa.array(table[:, j], from_pandas=True) for j in range(table.shape[1])]
             self._fh.write_table(self._pa.Table.from_arrays(arrays, names=self._columns))
         self.rows += len(table)
         self.chunks += 1
@@ -230,10 +258,12 @@ class EveryNth:
 
     def __call__(self, chunk: Chunk) -> None:
         """Take a chunk (the sink interface)."""
+        chunk = as_chunk(chunk)
         n = chunk_rows(chunk)
         first = (-self.seen) % self.every               # index in this chunk of the next kept row
-        for name in CHANNELS:
-            self._parts[name].append(np.array(chunk[name][first::self.every]))
+        kept = {name: np.array(chunk[name][first::self.every]) for name in CHANNELS}
+        for name in CHANNELS:                           # the chunk counts whole or not at all
+            self._parts[name].append(kept[name])
         self.seen += n
 
     def result(self) -> dict[str, np.ndarray]:
@@ -265,7 +295,7 @@ class MinMaxBuckets:
 
     def __call__(self, chunk: Chunk) -> None:
         """Take a chunk (the sink interface)."""
-        table = chunk_table(chunk)
+        table = chunk_table(as_chunk(chunk))
         if self._carry is not None:
             table = np.vstack([self._carry, table])
         whole = len(table) // self.bucket * self.bucket
@@ -314,38 +344,103 @@ def reduced_result(parameters: Any, logs: Mapping[str, np.ndarray], template: Si
 
 
 class StreamingLog:
-    """One sink for a streamed run: trajectory files plus a figure-sized :class:`EveryNth` summary.
+    """One sink for a streamed run: trajectory files, the summary figures and a figure-sized summary.
+
+    The chunks it is handed (the engine's, a few thousand rows each; any form :func:`as_chunk` takes)
+    are gathered into blocks of ``write_rows`` rows; each block goes to the trajectory writers, to
+    ``metrics`` (e.g. a :class:`~morphwalk.results.LogMetrics`) and to an :class:`EveryNth` kept for the
+    figures, in that order. Each of them takes a block whole or not at all, and a block interrupted
+    half-way (Ctrl-C) is handed to the rest when the log is closed, so the files, the figures and the
+    metrics all hold the same rows.
 
     Args:
         directory: The run (staging) directory.
         formats: Which of ``trajectory.csv`` / ``trajectory.parquet`` to write.
         figure_every: Keep every this many samples in memory for the figures (``None``: none).
+        metrics: Also fed every block (an object with ``add(chunk)``; ``None``: none).
+        write_rows: Rows per block, the memory held besides the figure summary (``None``: :data:`WRITE_ROWS`).
 
     Use as a context manager: leaving it closes the files (after Ctrl-C too, keeping the completed
-    chunks); an error discards them.
+    rows); an error discards them.
     """
 
-    def __init__(self, directory: str | Path, formats: Sequence[str] = ("csv",), figure_every: int | None = None
-                 ) -> None:
+    def __init__(self, directory: str | Path, formats: Sequence[str] = ("csv",), figure_every: int | None = None,
+                 metrics: Any = None, write_rows: int | None = None) -> None:
+        write_rows = WRITE_ROWS if write_rows is None else write_rows
+        if isinstance(write_rows, bool) or not isinstance(write_rows, int) or write_rows < 1:
+            raise ParameterError(f"write_rows = {write_rows!r} must be a whole number >= 1")
         directory = Path(directory)
+        self.write_rows = write_rows
         self.writers = [TrajectoryWriter(directory / f"trajectory.{fmt}", fmt) for fmt in formats]
         self.figures = EveryNth(figure_every) if figure_every is not None else None
-
-    def __call__(self, chunk: Chunk) -> None:
-        for w in self.writers:
-            w(chunk)
+        self.metrics = metrics
+        self.received = 0                        # rows handed over (some may still be gathered)
+        self.last_time_s: float | None = None    # time of the last row handed over [s]
+        self._consumers: list[Callable[[Chunk], None]] = list(self.writers)
+        if metrics is not None:
+            self._consumers.append(metrics.add)
         if self.figures is not None:
-            self.figures(chunk)
+            self._consumers.append(self.figures)
+        self._gathered: list[dict[str, np.ndarray]] = []
+        self._gathered_rows = 0
+        self._block: dict[str, np.ndarray] | None = None      # a block not yet taken by every consumer
+        self._next = 0                                         # the consumer it goes to next
+
+    def __call__(self, data: Any) -> None:
+        """Take the next rows (the sink interface)."""
+        chunk = as_chunk(data)
+        n = chunk_rows(chunk)
+        if n == 0:
+            return
+        copied = {name: np.array(chunk[name]) for name in CHANNELS}   # the engine reuses its buffer
+        self._gathered.append(copied)
+        self._gathered_rows += n
+        self.received += n
+        self.last_time_s = float(copied["time_s"][-1])
+        if self._gathered_rows >= self.write_rows:
+            self.flush()
+
+    def flush(self) -> None:
+        """Hand the gathered rows (and any block interrupted before) to the writers, metrics and figures."""
+        if self._block is not None:
+            self._hand_over()
+        if not self._gathered:
+            return
+        parts, self._gathered, self._gathered_rows = self._gathered, [], 0
+        self._block = {name: np.concatenate([p[name] for p in parts]) for name in CHANNELS}
+        self._next = 0
+        self._hand_over()
+
+    def _hand_over(self) -> None:
+        if self._block is None:
+            return
+        while self._next < len(self._consumers):
+            self._consumers[self._next](self._block)
+            self._next += 1
+        self._block = None
+
+    def close(self) -> None:
+        """Write what is gathered and close the files."""
+        self.flush()
+        for w in self.writers:
+            w.close()
 
     def __enter__(self) -> StreamingLog:
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
+        if exc_type is None or issubclass(exc_type, KeyboardInterrupt):
+            try:
+                self.flush()                     # interrupted: keep every row handed over
+            except BaseException:
+                for w in self.writers:
+                    w.discard()
+                raise
         for w in self.writers:
             w.__exit__(exc_type, exc, tb)
 
     @property
     def rows(self) -> int:
-        """Rows streamed so far."""
+        """Rows written so far (handed to the files, or to the figures when no file is written)."""
         return self.writers[0].rows if self.writers else (self.figures.seen if self.figures else 0)

@@ -102,3 +102,133 @@ def test_pushmap_interrupted_keeps_its_chunks_and_resumes(tmp_path: Path, monkey
     out = capsys.readouterr().out
     assert "# 4 robots" in out and "1 of 2 chunks resumed" in out
     assert sorted(p.name for p in data.iterdir()) == ["chunks", "pushmap.json", "pushmap.npz", "pushmap.png"]
+
+
+# -- streamed runs ---------------------------------------------------------------------------------
+
+#: Relative tolerance of a streamed run's metrics against the same run held in memory: the sums are
+#: added block by block (rounding only; both see every logged sample).
+STREAMED_METRIC_RTOL = 1e-12
+
+
+def _summary_json(run_dir: Path) -> dict:
+    import json
+
+    return json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+
+
+def test_a_streamed_run_writes_the_files_of_a_normal_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """--stream on 4 s of 'straight' (written in blocks of 700 rows): trajectory.csv byte for byte the
+    normal run's, the same events, footprints, Parquet values and metrics; the summary says what was
+    streamed and that there is no animation."""
+    import json
+    import math
+
+    import numpy as np
+
+    from morphwalk import streaming
+
+    monkeypatch.setattr(streaming, "WRITE_ROWS", 700)
+    normal, streamed = tmp_path / "normal", tmp_path / "streamed"
+    base = ["run", "straight", "--duration", "4", "--no-video", "--quiet"]
+    assert cli.main([*base, "--out", str(normal)]) == 0
+    assert cli.main([*base, "--stream", "--out", str(streamed)]) == 0
+    assert (streamed / "trajectory.csv").read_bytes() == (normal / "trajectory.csv").read_bytes()
+    assert (streamed / "footprints.csv").read_bytes() == (normal / "footprints.csv").read_bytes()
+    events = [json.loads((d / "events.json").read_text())["events"] for d in (normal, streamed)]
+    assert events[0] == events[1] and len(events[0]) > 10
+    a, b = _summary_json(normal), _summary_json(streamed)
+    assert sorted(a["files"]) == sorted(b["files"])
+    assert {"top_view.png", "time_series.png", "trajectory.csv"} <= set(b["files"])
+    for key in ("distance_m", "mean_speed_m_s", "mean_commanded_speed_m_s", "mean_speed_error",
+                "lateral_error_rms_m", "lateral_sway_rms_m", "step_period_s", "step_length_m"):
+        assert math.isclose(b[key], a[key], rel_tol=STREAMED_METRIC_RTOL), key
+    for key in ("steps", "fell", "interrupted", "simulated_s", "exit_code"):
+        assert b[key] == a[key], key
+    assert b["streamed"]["trajectory_rows"] == 4000 and b["streamed"]["figures_every"] == 1
+    assert "streamed" not in a
+    if "trajectory.parquet" in a["files"]:
+        pq = pytest.importorskip("pyarrow.parquet")
+        ta, tb = pq.read_table(normal / "trajectory.parquet"), pq.read_table(streamed / "trajectory.parquet")
+        assert tb.num_rows == 4000 and tb.num_rows == ta.num_rows
+        for name in ta.column_names:
+            if name in tb.column_names:
+                assert ta.column(name).null_count == tb.column(name).null_count, name      # NaN as null
+                assert np.array_equal(ta.column(name).to_numpy(), tb.column(name).to_numpy(), equal_nan=True), name
+
+
+def test_a_streamed_run_has_no_animation(tmp_path: Path) -> None:
+    """With the video asked for, a streamed run skips it and says why."""
+    out = tmp_path / "out"
+    assert cli.main(["run", "stand", "--duration", "0.5", "--stream", "--quiet", "--out", str(out)]) == 0
+    summary = _summary_json(out)
+    assert "animation.mp4" not in summary["files"]
+    assert summary["skipped"]["animation"].startswith("streamed run")
+
+
+def test_an_interrupted_streamed_run_keeps_its_completed_rows(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """Ctrl-C (a KeyboardInterrupt from the sink) on the engine's 6th chunk: exit 130, the directory
+    appears with the rows of the first five chunks (the first lines of the uninterrupted trajectory),
+    the events so far and a summary that says it was interrupted; scenario.toml the completed part."""
+    from morphwalk import streaming
+
+    whole = tmp_path / "whole"
+    assert cli.main(["run", "straight", "--duration", "3", "--no-video", "--quiet", "--out", str(whole)]) == 0
+    real = streaming.StreamingLog.__call__
+    rows: list[int] = []
+
+    def interrupt_on_chunk_6(self: streaming.StreamingLog, data: object) -> None:
+        n = streaming.chunk_rows(streaming.as_chunk(data))
+        if len(rows) == 5:
+            raise KeyboardInterrupt
+        rows.append(n)
+        real(self, data)
+
+    monkeypatch.setattr(streaming.StreamingLog, "__call__", interrupt_on_chunk_6)
+    out = tmp_path / "out"
+    code = cli.main(["run", "straight", "--duration", "3", "--no-video", "--quiet", "--stream", "--progress",
+                     "--out", str(out)])
+    assert code == 130
+    assert "interrupted at t = " in capsys.readouterr().err
+    done = sum(rows)
+    lines = (out / "trajectory.csv").read_text().splitlines()
+    full = (whole / "trajectory.csv").read_text().splitlines()
+    assert 0 < done < 3000 and len(lines) == 1 + done
+    assert lines == full[: 1 + done]
+    summary = _summary_json(out)
+    assert summary["interrupted"] is True and summary["exit_code"] == 130
+    assert summary["streamed"]["trajectory_rows"] == done
+    assert summary["simulated_s"] < 3.0 and (out / "events.json").is_file()
+    assert f"duration_s = {done / 1000:g}" in (out / "scenario.toml").read_text() or \
+        "interrupted" in (out / "scenario.toml").read_text()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_a_day_long_run_streams_and_passes_the_memory_check(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """--duration 86400 with 1.25 GB available (1 GB usable): streamed, its estimate fits (held in memory
+    it would need 13 GB); the run itself is cut short by a Ctrl-C at the first progress report."""
+    from morphwalk import simulator
+
+    monkeypatch.setenv(budget.MEMORY_ENV, str(int(1.25e9)))
+    real_run = simulator.Simulator.run
+
+    def run_briefly(self: simulator.Simulator, duration_s: float, progress: object = None, log: bool = True,
+                    sink: object = None) -> object:
+        assert log is False and sink is not None
+        return real_run(self, 1.0, progress=_interrupt, log=log, sink=sink)
+
+    monkeypatch.setattr(simulator.Simulator, "run", run_briefly)
+    out = tmp_path / "day"
+    assert cli.main(["run", "straight", "--duration", "86400", "--no-video", "--out", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert "run 'straight': 1 robot × 86400 s simulated" in err and "streamed to disk" in err
+    summary = _summary_json(out)
+    assert summary["interrupted"] is True and summary["streamed"]["log_rate_hz"] == 100.0
+    assert summary["streamed"]["figures_every"] == 44
+
+
+def _interrupt(fraction: float) -> None:
+    if fraction > 0:
+        raise KeyboardInterrupt
