@@ -5,7 +5,9 @@ Run: nice -n 10 python benchmarks/bench_memory.py
 Prints what ``morphwalk/budget.py`` quotes: the bytes of an event or footprint and how many a walk
 makes per simulated second; the batch engine's memory per robot; the extra memory per sample of
 writing a run directory from memory (``SimulationResult.save`` and the Parquet copy); and the peak of
-the chunked :class:`morphwalk.streaming.TrajectoryWriter` for the same samples.
+the chunked :class:`morphwalk.streaming.TrajectoryWriter` for the same samples; and the peak of a
+streamed run (:class:`morphwalk.streaming.StreamingLog` as the sink of ``Simulator.run``) of 10 and
+40 simulated minutes at 100 Hz, which should not grow with the duration.
 """
 
 from __future__ import annotations
@@ -19,8 +21,8 @@ import numpy as np
 
 import morphwalk as mw
 from morphwalk.batch import BatchSimulator, RobotSpec
-from morphwalk.results import CHANNELS, SimulationResult
-from morphwalk.streaming import TrajectoryWriter, result_chunks
+from morphwalk.results import CHANNELS, LogMetrics, SimulationResult
+from morphwalk.streaming import StreamingLog, TrajectoryWriter, figure_decimation, result_chunks
 
 
 def traced(action: Callable[[], object]) -> tuple[object, int, int]:
@@ -76,6 +78,22 @@ def main() -> None:
 
         _, _, peak = traced(chunked)
         print(f"TrajectoryWriter in chunks of 8,192 rows: peak {peak / 1e6:.1f} MB")
+
+    params = mw.Parameters().with_overrides({"simulation.log_every": 10})
+    mw.Simulator(params, mw.Command(speed=0.2)).run(1.0, log=False)          # compile outside the trace
+    for minutes in (10, 40):
+        duration = 60.0 * minutes
+        sim = mw.Simulator(params, mw.Command(speed=0.2))
+        with tempfile.TemporaryDirectory() as tmp:
+            samples = round(duration / 0.001) // 10 + 1
+
+            def streamed(sim: mw.Simulator = sim, duration: float = duration, samples: int = samples,
+                         tmp: str = tmp) -> None:
+                with StreamingLog(tmp, figure_every=figure_decimation(samples), metrics=LogMetrics(params)) as log:
+                    sim.run(duration, log=False, sink=log)
+
+            _, _, peak = traced(streamed)
+        print(f"streamed run of {minutes} min walking at 100 Hz ({samples:,} samples): peak {peak / 1e6:.1f} MB")
 
 
 if __name__ == "__main__":

@@ -39,6 +39,9 @@ Chunk = Mapping[str, np.ndarray]
 #: A sink: called with every chunk of logged rows.
 Sink = Callable[[Chunk], None]
 
+#: Rows of ``trajectory.csv`` formatted at a time (about 2 MB of text).
+CSV_SLICE_ROWS = 4096
+
 #: Rows a :class:`StreamingLog` gathers before it writes them (one CSV append, one Parquet row group).
 WRITE_ROWS = 65_536
 
@@ -164,10 +167,13 @@ class TrajectoryWriter:
         table = chunk_table(chunk)
         if len(table) == 0:
             return
-        if self.fmt == "csv":
-            buf = io.StringIO()
-            np.savetxt(buf, table, delimiter=",", fmt="%.17g")
-            self._fh.write(buf.getvalue())
+        if self.fmt == "csv":             # formatted a slice at a time: the text of a slice only in memory
+            text = []
+            for lo in range(0, len(table), CSV_SLICE_ROWS):
+                buf = io.StringIO()
+                np.savetxt(buf, table[lo: lo + CSV_SLICE_ROWS], delimiter=",", fmt="%.17g")
+                text.append(buf.getvalue())
+            self._fh.writelines(text)
             self._fh.flush()
         else:
             # NaN (an undefined ZMP phase) as null, as pandas writes the in-memory run's Parquet file
@@ -272,7 +278,8 @@ class EveryNth:
         for name, ncols in CHANNELS.items():
             parts = self._parts[name]
             empty = np.zeros((0,) if ncols == 1 else (0, ncols), dtype=_DTYPES.get(name, float))
-            out[name] = np.concatenate(parts) if parts else empty
+            out[name] = np.concatenate(parts) if len(parts) > 1 else (parts[0] if parts else empty)
+            self._parts[name] = [out[name]]             # joined once: not held twice
         return out
 
 
@@ -334,7 +341,7 @@ def reduced_result(parameters: Any, logs: Mapping[str, np.ndarray], template: Si
     n = chunk_rows(logs)
     res = SimulationResult(parameters, 0)
     for name in CHANNELS:
-        setattr(res, name, np.asarray(logs[name]).astype(_DTYPES.get(name, float)))
+        setattr(res, name, np.asarray(logs[name]).astype(_DTYPES.get(name, float), copy=False))
     res.n = res._capacity = n
     if template is not None:
         for attr in ("events", "footprints", "fell", "fall_time_s", "fall_reason", "interrupted", "wall_time_s",
