@@ -1,6 +1,7 @@
 """Memory constants of morphwalk.budget, measured with tracemalloc.
 
 Run: nice -n 10 python benchmarks/bench_memory.py
+     nice -n 10 python benchmarks/bench_memory.py --stages 14400 csv,parquet   # peak RSS per stage
 
 Prints what ``morphwalk/budget.py`` quotes: the bytes of an event or footprint and how many a walk
 makes per simulated second; the batch engine's memory per robot; the extra memory per sample of
@@ -8,11 +9,18 @@ writing a run directory from memory (``SimulationResult.save`` and the Parquet c
 the chunked :class:`morphwalk.streaming.TrajectoryWriter` for the same samples; and the peak of a
 streamed run (:class:`morphwalk.streaming.StreamingLog` as the sink of ``Simulator.run``) of 10 and
 40 simulated minutes at 100 Hz, which should not grow with the duration.
+
+``--stages DURATION FORMATS`` instead runs the ``straight`` scenario for DURATION simulated seconds as
+``morphwalk run`` streams it (FORMATS: ``csv``, ``csv,parquet`` or ``none``) and prints the peak
+resident memory (``ru_maxrss``) after each stage: compiled, run and written, figure samples, figures.
 """
 
 from __future__ import annotations
 
+import resource
+import sys
 import tempfile
+import time
 import tracemalloc
 from collections.abc import Callable
 from pathlib import Path
@@ -96,5 +104,35 @@ def main() -> None:
         print(f"streamed run of {minutes} min walking at 100 Hz ({samples:,} samples): peak {peak / 1e6:.1f} MB")
 
 
+def stages(duration_s: float, formats: tuple[str, ...]) -> None:
+    """Peak RSS after each stage of a streamed ``straight`` run of ``duration_s`` [s]."""
+    from morphwalk import budget, plotting, streaming
+    from morphwalk.scenarios.loader import Override, load_scenario
+
+    def peak(stage: str) -> None:
+        print(f"{stage}: peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB", flush=True)
+
+    scenario = load_scenario("straight", [Override("duration_s", duration_s, "--stages")])
+    scenario.simulator().run(1.0, log=False)
+    peak("compiled")
+    sim = scenario.simulator()
+    samples = budget.logged_samples(duration_s, scenario.parameters.simulation.dt_s, scenario.log_decimation)
+    with tempfile.TemporaryDirectory() as tmp:
+        log = StreamingLog(tmp, formats=formats, figure_every=figure_decimation(samples),
+                           metrics=LogMetrics(scenario.parameters))
+        wall = time.perf_counter()
+        with log:
+            result = sim.run(duration_s, log=False, sink=log)
+        peak(f"run, {log.received:,} rows streamed to {', '.join(formats) or 'no file'} "
+             f"({time.perf_counter() - wall:.0f} s)")
+        shown = streaming.reduced_result(scenario.parameters, log.figures.result(), template=result)
+        peak(f"figure samples ({shown.n:,})")
+        plotting.save_figures(shown, tmp)
+        peak("figures")
+
+
 if __name__ == "__main__":
-    main()
+    if len(sys.argv) == 4 and sys.argv[1] == "--stages":
+        stages(float(sys.argv[2]), tuple(f for f in sys.argv[3].split(",") if f != "none"))
+    else:
+        main()
