@@ -239,8 +239,14 @@ def _run_streamed(scenario: Scenario, simulator: Any, staging: Path, bar: Progre
     formats = ("csv", "parquet") if importlib.util.find_spec("pyarrow") is not None else ("csv",)
     log = streaming.StreamingLog(staging, formats=formats, figure_every=streaming.figure_decimation(samples),
                                  metrics=LogMetrics(scenario.parameters))
-    with log:
-        result = simulator.run(scenario.duration_s, progress=bar, log=False, sink=log)
+    result: SimulationResult | None = None
+    try:
+        with log:
+            result = simulator.run(scenario.duration_s, progress=bar, log=False, sink=log)
+    except KeyboardInterrupt:          # Ctrl-C while the last rows were written: they are, the run is kept
+        if result is None:
+            raise
+        result.interrupted = True
     return log, result
 
 

@@ -368,7 +368,8 @@ class StreamingLog:
         write_rows: Rows per block, the memory held besides the figure summary (``None``: :data:`WRITE_ROWS`).
 
     Use as a context manager: leaving it closes the files (after Ctrl-C too, keeping the completed
-    rows); an error discards them.
+    rows; a Ctrl-C while it writes the last rows is raised again once they are written); an error
+    discards them.
     """
 
     def __init__(self, directory: str | Path, formats: Sequence[str] = ("csv",), figure_every: int | None = None,
@@ -437,15 +438,25 @@ class StreamingLog:
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
-        if exc_type is None or issubclass(exc_type, KeyboardInterrupt):
+        if exc_type is not None and not issubclass(exc_type, KeyboardInterrupt):
+            for w in self.writers:
+                w.discard()
+            return
+        interrupted = False
+        for _ in range(3):                       # interrupted: keep every row handed over
             try:
-                self.flush()                     # interrupted: keep every row handed over
+                self.flush()
+                break
+            except KeyboardInterrupt:            # Ctrl-C while the last block was written: hand it on again
+                interrupted = True
             except BaseException:
                 for w in self.writers:
                     w.discard()
                 raise
         for w in self.writers:
-            w.__exit__(exc_type, exc, tb)
+            w.close()
+        if interrupted and exc_type is None:
+            raise KeyboardInterrupt
 
     @property
     def rows(self) -> int:

@@ -135,3 +135,37 @@ def test_the_estimate_of_a_streamed_day_is_below_a_gigabyte() -> None:
         whole.check(available_bytes=int(1.25e9))
     assert budget.should_stream(86_400.0) and not budget.should_stream(3_600.0)
     assert budget.should_stream(1.0, forced=True)
+
+
+class _FlakyMetrics:
+    """Metrics whose first ``add`` is cut by a Ctrl-C (before it takes anything)."""
+
+    def __init__(self) -> None:
+        self.rows = 0
+        self.calls = 0
+
+    def add(self, chunk) -> None:
+        self.calls += 1
+        if self.calls == 1:
+            raise KeyboardInterrupt
+        self.rows += len(chunk["time_s"])
+
+
+def test_ctrl_c_while_the_last_block_is_written_still_writes_it(tmp_path) -> None:
+    """Ctrl-C in the final flush: the block is handed on again to the consumers that had not taken it,
+    the files are closed with every row, and the KeyboardInterrupt is raised again afterwards."""
+    res = walk()
+    metrics = _FlakyMetrics()
+    with pytest.raises(KeyboardInterrupt), StreamingLog(tmp_path, metrics=metrics, write_rows=10**6) as log:
+        for chunk in result_chunks(res, 400):
+            log(chunk)
+    assert (tmp_path / "trajectory.csv").read_text() == res.to_csv_text()
+    assert metrics.calls == 2 and metrics.rows == res.n == log.rows
+
+
+def test_an_error_discards_the_streamed_files(tmp_path) -> None:
+    res = walk()
+    with pytest.raises(ValueError), StreamingLog(tmp_path) as log:
+        log(result_chunks(res, 400)[0])
+        raise ValueError("boom")
+    assert list(tmp_path.iterdir()) == []
