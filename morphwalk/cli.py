@@ -152,6 +152,8 @@ def _summary(scenario: Scenario, result: SimulationResult, run_dir: Path,
             "figures_from": None if every is None else ("every logged sample" if every == 1 else
                                                         f"every {every}-th logged sample (decimated)"),
             "animation": "not made for a streamed run",
+            "figures_footprints": (f"the last {streaming.FIGURE_MAX_FOOTPRINTS} of {len(result.footprints)}"
+                                   if len(result.footprints) > streaming.FIGURE_MAX_FOOTPRINTS else "every one"),
         }
     summary["created"] = _dt.datetime.now().astimezone().isoformat(timespec="seconds")
     return summary
@@ -354,7 +356,8 @@ def _run(args: argparse.Namespace) -> int:
 
                 if log is not None:              # the samples kept for the figures (every n-th)
                     if log.figures is not None and log.figures.seen > 1:
-                        shown = streaming.reduced_result(scenario.parameters, log.figures.result(), template=result)
+                        shown = streaming.reduced_result(scenario.parameters, log.figures.result(), template=result,
+                                                         max_footprints=streaming.FIGURE_MAX_FOOTPRINTS)
                         plotting.save_figures(shown, staging)
                 else:
                     plotting.save_figures(result, staging, unpushed=unpushed)

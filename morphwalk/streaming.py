@@ -50,6 +50,8 @@ FORMATS = ("csv", "parquet")
 #: Most samples a figure draws per curve; longer logs are decimated to this (a 10 cm wide figure at
 #: 300 dpi has about 1,200 pixel columns, so this is far below visible).
 FIGURE_MAX_SAMPLES = 200_000
+#: Most footprints a streamed run's top view draws: the last ones (footprints.csv keeps every one).
+FIGURE_MAX_FOOTPRINTS = 2_000
 
 
 def csv_columns() -> list[str]:
@@ -326,14 +328,16 @@ class MinMaxBuckets:
                 csv_columns())
 
 
-def reduced_result(parameters: Any, logs: Mapping[str, np.ndarray], template: SimulationResult | None = None
-                   ) -> SimulationResult:
+def reduced_result(parameters: Any, logs: Mapping[str, np.ndarray], template: SimulationResult | None = None,
+                   max_footprints: int | None = None) -> SimulationResult:
     """A :class:`SimulationResult` holding reduced logs (e.g. :meth:`EveryNth.result`), for the figures.
 
     Args:
         parameters: The run's parameters.
         logs: Per channel, the kept rows.
         template: A result whose events, footprints, fall and path are copied (its logs are not).
+        max_footprints: Keep only the last this many footprints (a figure of a day's walk would
+            otherwise draw hundreds of thousands of soles); ``None``: all.
 
     Returns:
         The result; its metrics that integrate over samples use the reduced sample spacing.
@@ -347,6 +351,8 @@ def reduced_result(parameters: Any, logs: Mapping[str, np.ndarray], template: Si
         for attr in ("events", "footprints", "fell", "fall_time_s", "fall_reason", "interrupted", "wall_time_s",
                      "simulated_s", "path_points"):
             setattr(res, attr, getattr(template, attr))
+        if max_footprints is not None and len(res.footprints) > max_footprints:
+            res.footprints = list(res.footprints[-max_footprints:])
     return res
 
 
