@@ -207,6 +207,63 @@ def _approach(current: float, target: float, max_step: float) -> float:
     return target
 
 
+#: Speed, as a fraction of ``max_speed``, above which the heading-rate bound shrinks (:func:`turn_rate_bound`).
+TURN_KNEE = CommandLimits.TURN_KNEE
+#: Heading-rate bound at full speed, as a fraction of ``max_turn_rate`` (:func:`turn_rate_bound`).
+FULL_SPEED_TURN = CommandLimits.FULL_SPEED_TURN
+
+
+def turn_rate_bound(speed: float, *, max_speed: float, max_turn_rate: float) -> float:
+    """Largest heading rate ``|κ v + yaw_rate|`` [rad/s] allowed at ``speed`` [m/s].
+
+    ``max_turn_rate`` up to ``TURN_KNEE · max_speed``, then falling linearly to
+    ``FULL_SPEED_TURN · max_turn_rate`` at ``max_speed``: near full speed a gait disturbed by a
+    change of command does not recover while it also turns fast (``docs/sidestep.md``, "Changing commands").
+    """
+    knee = TURN_KNEE * max_speed
+    a = abs(speed)
+    if a <= knee:
+        return max_turn_rate
+    a = a if a < max_speed else max_speed
+    return max_turn_rate * (1.0 - (1.0 - FULL_SPEED_TURN) * (a - knee) / (max_speed - knee))
+
+
+def target_heading_rate(speed: float, curvature: float, yaw_rate: float, *, max_speed: float,
+                        max_turn_rate: float, max_yaw_rate: float) -> float:
+    """Heading rate ``κ v + yaw_rate`` [rad/s] of the target once it is inside the turn-rate bounds."""
+    bound = turn_rate_bound(speed, max_speed=max_speed, max_turn_rate=max_turn_rate)
+    if abs(curvature * speed) > bound:
+        curvature = math.copysign(bound / abs(speed), curvature)
+    lo, hi = yaw_rate_bounds(curvature * speed, max_turn_rate=bound, max_yaw_rate=max_yaw_rate)
+    return curvature * speed + (hi if yaw_rate > hi else (lo if yaw_rate < lo else yaw_rate))
+
+
+def heading_rate_cap(speed: float, kappa: float, yaw_rate: float, cap: float) -> tuple[float, float]:
+    """κ [1/m] and yaw rate [rad/s] cut toward 0 so that ``|κ v + yaw_rate| <= cap`` [rad/s].
+
+    The field adding to the excess is cut: κ when ``κ v`` has the sign of the heading rate (to 0 at
+    most; if the yaw rate alone is beyond the cap, it is cut to the cap too), else the yaw rate (which
+    then has the heading rate's sign and stays on it).
+    """
+    turn = kappa * speed + yaw_rate
+    if abs(turn) <= cap:
+        return kappa, yaw_rate
+    bound = math.copysign(cap, turn)
+    if kappa * speed * turn > 0.0:
+        kv = bound - yaw_rate
+        if kv * kappa * speed > 0.0:
+            return kv / speed, yaw_rate
+        return 0.0, bound
+    return kappa, bound - kappa * speed
+
+
+def ellipsoid_room(first: float, second: float) -> float:
+    """``√(1 − a² − b²)`` (0 when negative): what the joint lateral ellipsoid leaves to its third field, as
+    a fraction of that field's bound, with the other two at the fractions ``first`` and ``second``."""
+    rest = 1.0 - first * first - second * second
+    return math.sqrt(rest) if rest > 0.0 else 0.0
+
+
 def filter_step(speed_now: float, curvature_now: float, yaw_now: float, lateral_now: float, speed: float,
                 curvature: float, yaw_rate: float, lateral_speed: float, delta_w: float, *, max_speed: float,
                 max_turn_rate: float, max_yaw_rate: float, max_lateral_speed: float, curvature_margin: float,
@@ -215,11 +272,17 @@ def filter_step(speed_now: float, curvature_now: float, yaw_now: float, lateral_
     """One control step of the command filter (docs/spec-notes.md §6–§7): the applied command moved
     toward the targets. The one rule of :class:`CommandFilter` and of the compiled engine.
 
-    Speed: bound, then acceleration. Curvature: rate, then the turn rate ``|κ v| <= ω_max`` and the
-    geometric bound ``|κ| max(|Δw|, l) <= 1 − margin``. Yaw rate: the heading-rate joint limit
-    ``|κ v + yaw| <= ω_max`` (:func:`yaw_rate_bounds`) on target and applied value. Lateral speed: inside
-    the ellipsoid of :func:`lateral_speed_bound`, with the target speed (so a side-step gives way as
-    soon as more speed is asked for, at its own acceleration limit), then with the applied values.
+    Speed: bound, then acceleration; while a side-step is applied, it may not grow beyond what the
+    lateral ellipsoid leaves with the applied lateral speed and heading rate (the side-step gives way
+    first, at its own rate). Curvature: rate, then the turn rate ``|κ v| <= ω(v)``
+    (:func:`turn_rate_bound`) and the geometric bound ``|κ| max(|Δw|, l) <= 1 − margin``. Yaw rate: the
+    heading-rate joint limit ``|κ v + yaw| <= ω(v)`` (:func:`yaw_rate_bounds`) on target and applied
+    value. Heading rate: never beyond both the applied one and the target's (:func:`heading_rate_cap`;
+    a large κ left from walking slowly must not turn the robot fast as it speeds up), and while a
+    side-step is applied not beyond what the ellipsoid leaves. Lateral speed: inside the ellipsoid of
+    :func:`lateral_speed_bound`, with the target speed and heading rate (so a side-step gives way as
+    soon as more speed or turn is asked for, at its own acceleration limit), then with the applied values.
+    ``docs/sidestep.md`` ("Changing commands") measures why each rule is there.
 
     Args:
         speed_now, curvature_now, yaw_now, lateral_now: Applied command [m/s, 1/m, rad/s, m/s].
@@ -233,21 +296,40 @@ def filter_step(speed_now: float, curvature_now: float, yaw_now: float, lateral_
     Returns:
         The applied speed [m/s], curvature [1/m], yaw rate [rad/s] and lateral speed [m/s].
     """
+    turn_before = curvature_now * speed_now + yaw_now
     speed = max_speed if speed > max_speed else (-max_speed if speed < -max_speed else speed)
+    speed_before = speed_now
     speed_now = _approach(speed_now, speed, dv)
+    sidestep = lateral_now != 0.0
+    if sidestep:
+        room = max_speed * ellipsoid_room(lateral_now / max_lateral_speed,
+                                          math.sqrt(TURN_WEIGHT) * turn_before / max_turn_rate)
+        room = room if room > abs(speed_before) else abs(speed_before)
+        if abs(speed_now) > room:
+            speed_now = math.copysign(room, speed_now)
     kappa = _approach(curvature_now, curvature, dk)
     v_abs = abs(speed_now)
-    if v_abs * abs(kappa) > max_turn_rate:
-        kappa = math.copysign(max_turn_rate / v_abs, kappa)
+    bound = turn_rate_bound(speed_now, max_speed=max_speed, max_turn_rate=max_turn_rate)
+    if v_abs * abs(kappa) > bound:
+        kappa = math.copysign(bound / v_abs, kappa)
     kgeo = (1.0 - curvature_margin) / max(abs(delta_w), foot_distance)
     if abs(kappa) > kgeo:
         kappa = math.copysign(kgeo, kappa)
-    ylo, yhi = yaw_rate_bounds(kappa * speed_now, max_turn_rate=max_turn_rate, max_yaw_rate=max_yaw_rate)
+    ylo, yhi = yaw_rate_bounds(kappa * speed_now, max_turn_rate=bound, max_yaw_rate=max_yaw_rate)
     yaw_rate = yhi if yaw_rate > yhi else (ylo if yaw_rate < ylo else yaw_rate)
     yaw_now = _approach(yaw_now, yaw_rate, dyaw)
     yaw_now = yhi if yaw_now > yhi else (ylo if yaw_now < ylo else yaw_now)
-    lmax = lateral_speed_bound(speed, kappa * speed + yaw_rate, max_speed=max_speed,
-                               max_lateral_speed=max_lateral_speed, max_turn_rate=max_turn_rate)
+    turn_target = target_heading_rate(speed, curvature, yaw_rate, max_speed=max_speed, max_turn_rate=max_turn_rate,
+                                      max_yaw_rate=max_yaw_rate)
+    cap = max(abs(turn_before), abs(turn_target))
+    if sidestep:
+        room = max_turn_rate / math.sqrt(TURN_WEIGHT) * ellipsoid_room(lateral_now / max_lateral_speed,
+                                                                       speed_now / max_speed)
+        room = room if room > abs(turn_before) else abs(turn_before)
+        cap = cap if cap < room else room
+    kappa, yaw_now = heading_rate_cap(speed_now, kappa, yaw_now, cap)
+    lmax = lateral_speed_bound(speed, turn_target, max_speed=max_speed, max_lateral_speed=max_lateral_speed,
+                               max_turn_rate=max_turn_rate)
     lateral_speed = lmax if lateral_speed > lmax else (-lmax if lateral_speed < -lmax else lateral_speed)
     lat_now = _approach(lateral_now, lateral_speed, dlat)
     lmax = lateral_speed_bound(speed_now, kappa * speed_now + yaw_now, max_speed=max_speed,

@@ -173,21 +173,38 @@ class CommandLimits(_Validated):
     max_lateral_speed_m_s: float = _p(0.1, 0.0, 5.0, lo_open=True, unit="m/s",
                                       doc="side-step speed bound at rest; jointly (v/max_speed)² + (v_w/this)² + "
                                           "((κv + yaw_rate)/max_turn_rate)² <= 1 (docs/sidestep.md)")
-    max_lateral_acceleration_m_s2: float = _p(0.5, 0.0, 100.0, lo_open=True, unit="m/s^2")
+    max_lateral_acceleration_m_s2: float = _p(0.1, 0.0, 100.0, lo_open=True, unit="m/s^2",
+                                              doc="rate limit of the lateral speed (0.5 fell on abrupt "
+                                                  "changes: docs/sidestep.md)")
 
     #: Weight of the heading rate in the joint lateral-speed limit (see :meth:`joint_limits`).
     TURN_WEIGHT: ClassVar[float] = 1.0
+    #: Above this fraction of ``max_speed`` the heading-rate bound shrinks linearly ...
+    TURN_KNEE: ClassVar[float] = 5.0 / 6.0
+    #: ... to this fraction of ``max_turn_rate`` at ``max_speed`` (``docs/sidestep.md``, "Changing commands").
+    FULL_SPEED_TURN: ClassVar[float] = 0.25
+
+    def turn_rate_bound(self, speed_m_s: float) -> float:
+        """Largest heading rate ``|κ v + yaw_rate|`` [rad/s] at ``speed_m_s``
+        (:func:`morphwalk.commands.turn_rate_bound`)."""
+        from morphwalk.commands import turn_rate_bound
+        return turn_rate_bound(speed_m_s, max_speed=self.max_speed_m_s, max_turn_rate=self.max_turn_rate_rad_s)
 
     def joint_limits(self) -> dict[str, Any]:
         """The joint limits the command filter holds on the applied commands, as plain data.
 
-        ``heading_rate``: ``|κ v + yaw_rate| <= max_turn_rate``; ``lateral_ellipsoid``:
+        ``heading_rate``: ``|κ v + yaw_rate| <=`` :meth:`turn_rate_bound` (``max_turn_rate`` up to
+        ``knee · max_speed``, ``full_speed_turn · max_turn_rate`` at ``max_speed``); ``lateral_ellipsoid``:
         ``(v/max_speed)² + (v_w/max_lateral_speed)² + turn_weight ((κ v + yaw_rate)/max_turn_rate)² <= 1``,
         held by lowering the lateral speed (``docs/sidestep.md``).
         """
         return {
-            "heading_rate": {"expression": "abs(curvature*speed + yaw_rate) <= max_turn_rate",
-                             "max_turn_rate_rad_s": self.max_turn_rate_rad_s},
+            "heading_rate": {
+                "expression": "abs(curvature*speed + yaw_rate) <= max_turn_rate * (1 - (1 - full_speed_turn)"
+                              " * max(0, min(abs(speed), max_speed) - knee*max_speed) / (max_speed - knee*max_speed))",
+                "max_turn_rate_rad_s": self.max_turn_rate_rad_s, "max_speed_m_s": self.max_speed_m_s,
+                "knee": self.TURN_KNEE, "full_speed_turn": self.FULL_SPEED_TURN,
+                "at_max_speed_rad_s": self.turn_rate_bound(self.max_speed_m_s)},
             "lateral_ellipsoid": {
                 "expression": "(speed/max_speed)^2 + (lateral_speed/max_lateral_speed)^2 "
                               "+ turn_weight*((curvature*speed + yaw_rate)/max_turn_rate)^2 <= 1",

@@ -32,10 +32,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import random
 import sys
 import time
 from collections.abc import Sequence
+
+import numpy as np
 
 import morphwalk as mw
 from morphwalk.batch import BatchSimulator, RobotSpec
@@ -92,6 +95,60 @@ def random_specs(parameters: mw.Parameters, count: int, duration_s: float) -> li
     return specs
 
 
+def joint_sample(rng: random.Random, parameters: mw.Parameters, extreme: bool) -> mw.Command:
+    """One command inside the advertised joint limits (``CommandLimits.joint_limits``).
+
+    Uniform: each field uniform in its bound, rejected until the heading-rate limit (at the speed's
+    ``turn_rate_bound``) and the lateral ellipsoid hold. Extreme: every field at −its bound, 0 or +its
+    bound (κ at the geometric bound), then brought onto the joint limits in the filter's order (κ v to
+    ±ω(v), the yaw rate into the heading-rate range,
+    the lateral speed onto the ellipsoid), so the command sits on a corner of the limits.
+    """
+    from morphwalk.commands import lateral_speed_bound, yaw_rate_bounds
+    lim = parameters.limits
+    kmax = parameters.max_curvature_1_m
+    vmax, wmax = lim.max_speed_m_s, lim.max_turn_rate_rad_s
+    ymax, lmax = lim.max_yaw_rate_rad_s, lim.max_lateral_speed_m_s
+    while True:
+        if extreme:
+            v, k, yaw, lat = (rng.choice((-1.0, 0.0, 1.0)) * b for b in (vmax, kmax, ymax, lmax))
+            turn = lim.turn_rate_bound(v)
+            if abs(k * v) > turn:
+                k = turn / v if k * v > 0 else -turn / v
+        else:
+            v, k, yaw, lat = (rng.uniform(-b, b) for b in (vmax, kmax, ymax, lmax))
+            turn = lim.turn_rate_bound(v)
+            if abs(k * v) > turn:
+                continue
+        lo, hi = yaw_rate_bounds(k * v, max_turn_rate=turn, max_yaw_rate=ymax)
+        if extreme:
+            yaw = min(max(yaw, lo), hi)
+        elif not lo <= yaw <= hi:
+            continue
+        bound = lateral_speed_bound(v, k * v + yaw, max_speed=vmax, max_lateral_speed=lmax, max_turn_rate=wmax)
+        if extreme:
+            lat = math.copysign(bound, lat) if lat else 0.0
+        elif abs(lat) > bound:
+            continue
+        return mw.Command(speed=v, curvature=k, yaw_rate=yaw, lateral_speed=lat, step=True)
+
+
+def joint_specs(parameters: mw.Parameters, count: int, duration_s: float, *, first_seed: int = 0,
+                interval_s: tuple[float, float] = (1.0, 5.0), extreme_share: float = 0.3) -> list[RobotSpec]:
+    """Robots whose four command fields jump every ``interval_s`` to commands inside the advertised joint
+    limits (:func:`joint_sample`; a share ``extreme_share`` of the jumps go to a corner), seeds
+    ``first_seed`` … ``first_seed + count − 1``, labelled ``"joint:seed"``."""
+    specs = []
+    for seed in range(first_seed, first_seed + count):
+        rng = random.Random(seed)
+        entries, t = [], 0.0
+        while t < duration_s:
+            entries.append((t, joint_sample(rng, parameters, rng.random() < extreme_share)))
+            t += rng.uniform(*interval_s)
+        specs.append(RobotSpec(parameters=parameters, commands=mw.CommandSchedule(entries), label=f"joint:{seed}"))
+    return specs
+
+
 def _without(specs: Sequence[RobotSpec], name: str) -> list[RobotSpec]:
     """The same robots with the command field ``name`` set to 0 in every entry."""
     out = []
@@ -144,6 +201,41 @@ def capacity(backend: str = "auto") -> int:
     return 0
 
 
+RESPONSES = {
+    "speed 0 → 0.3 m/s": (mw.Command(step=True), mw.Command(speed=0.3, step=True), "speed"),
+    "speed 0.1 → 0.3 m/s, κ = 2 1/m": (mw.Command(speed=0.1, curvature=2.0), mw.Command(speed=0.3, curvature=2.0),
+                                       "speed"),
+    "lateral 0 → 0.1 m/s": (mw.Command(step=True), mw.Command(lateral_speed=0.1, step=True), "lateral"),
+}
+
+
+def responses(backend: str = "auto", settle_s: float = 6.0, after_s: float = 8.0) -> int:
+    """Print the response time of command steps: each robot holds the first command ``settle_s``, then
+    the second; the time [s] until the COM's speed (along the heading, or sideways), averaged over one
+    lateral period, first reaches 90 % of the step, and the final heading rate [rad/s]."""
+    p = mw.Parameters()
+    specs = [RobotSpec(parameters=p, commands=mw.CommandSchedule([(0.0, a), (settle_s, b)]), label=name)
+             for name, (a, b, _) in RESPONSES.items()]
+    result = BatchSimulator(specs, backend=backend).run(settle_s + after_s, log_every=1)
+    for i, (name, (a, b, field)) in enumerate(RESPONSES.items()):
+        r = result.result(i)
+        h = r.reference_pose_in_world[:, 2]
+        vel = r.com_velocity_in_world
+        along = vel[:, 0] * np.cos(h) + vel[:, 1] * np.sin(h)
+        side = -vel[:, 0] * np.sin(h) + vel[:, 1] * np.cos(h)
+        signal = r.cycle_average(along if field == "speed" else side)
+        t = r.time_s[: len(signal)] + 0.5 * p.controller.lateral_period_s
+        start = getattr(a, "speed" if field == "speed" else "lateral_speed")
+        end = getattr(b, "speed" if field == "speed" else "lateral_speed")
+        reached = np.flatnonzero((t >= settle_s) & (signal >= start + 0.9 * (end - start)))
+        rise = f"{t[reached[0]] - settle_s:.2f} s" if len(reached) else "never"
+        applied = r.command_applied[-1]
+        print(f"{name}: 90 % after {rise}; applied at the end v = {applied[0]:.3f} m/s, "
+              f"κ v + yaw = {applied[0] * applied[1] + applied[2]:.3f} rad/s, v_w = {applied[3]:.3f} m/s"
+              + (f" (fell at {r.fall_time_s:.2f} s)" if r.fell else ""))
+    return 0
+
+
 def _fractions(text: str) -> list[float]:
     return [float(x) for x in text.split(",") if x.strip()]
 
@@ -156,11 +248,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--laterals", type=_fractions, default=[-1.0, -0.5, 0.0, 0.5, 1.0],
                         help="lateral speed fractions of limits.max_lateral_speed_m_s (default -1,-0.5,0,0.5,1)")
     parser.add_argument("--random", type=int, default=0, help="also run this many random schedules")
+    parser.add_argument("--joint", type=int, default=0,
+                        help="also run this many schedules jumping every 1-5 s inside the advertised joint limits")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="parameter override for --joint, e.g. limits.max_lateral_acceleration_m_s2=0.25")
+    parser.add_argument("--first-seed", type=int, default=0, help="first seed of --joint (0)")
     parser.add_argument("--capacity", action="store_true", help="scan lateral speeds alone beyond the limit")
+    parser.add_argument("--response", action="store_true", help="response times of command steps")
     parser.add_argument("--backend", default="auto", help="batch backend (auto, serial, processes)")
     args = parser.parse_args(argv)
     if args.capacity:
         return capacity(args.backend)
+    if args.response:
+        return responses(args.backend)
     falls = 0
     if args.speeds and args.laterals:
         wall = time.perf_counter()
@@ -184,6 +284,17 @@ def main(argv: Sequence[str] | None = None) -> int:
                   f"(seeds {', '.join(labels) or '-'})")
             falls += len(labels)
         print(f"(wall {time.perf_counter() - wall:.0f} s)")
+    if args.joint:
+        wall = time.perf_counter()
+        overrides = {k: float(v) for k, v in (item.split("=", 1) for item in args.set)}
+        specs = joint_specs(mw.Parameters().with_overrides(overrides), args.joint, args.duration,
+                            first_seed=args.first_seed)
+        result = BatchSimulator(specs, backend=args.backend).run(args.duration)
+        fell = [(s.label.split(":")[1], t) for s, f, t in zip(specs, result.fell, result.fall_time_s, strict=True) if f]
+        where = ", ".join(f"seed {k} at {t:.2f} s" for k, t in fell) or "-"
+        print(f"joint-limit schedules: {len(specs)} robots x {args.duration:g} s: {len(fell)} falls "
+              f"({where}; wall {time.perf_counter() - wall:.0f} s)")
+        falls += len(fell)
     return 1 if falls else 0
 
 

@@ -1,13 +1,17 @@
 """Short form of scripts/sidestep_grid.py: side-steps at the limits combined with speed and turns.
 
 The full grid (7 speeds x 7 turns x 5 lateral speeds, 30 s each, 0 falls) is in docs/sidestep.md;
-here the corners and edges of it, 4 s each (the falls of issue 10 came within 3 s), in one batch.
+here the corners and edges of it, 4 s each (the falls of issue 10 came within 3 s), in one batch;
+then random sequences of abrupt changes inside the advertised limits (docs/sidestep.md, "Changing
+commands").
 """
 
 import importlib.util
+import os
 import pathlib
 
 import numpy as np
+import pytest
 
 import morphwalk as mw
 
@@ -15,6 +19,7 @@ _SCRIPT = pathlib.Path(__file__).resolve().parents[2] / "scripts" / "sidestep_gr
 _spec = importlib.util.spec_from_file_location("sidestep_grid", _SCRIPT)
 grid = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(grid)
+LONG = os.environ.get("MORPHWALK_LONG") == "1"
 
 
 def test_the_corners_of_the_grid_do_not_fall_and_stay_inside_the_joint_limits():
@@ -38,3 +43,34 @@ def test_the_corners_of_the_grid_do_not_fall_and_stay_inside_the_joint_limits():
     assert all(result.result(i).command_applied[-1, 3] == 0.0 for i in full)
     text = grid.table(specs, result, [-1.0, 1.0])
     assert text.count("| ok ") == 40 and "fell" not in text
+
+
+def _joint_batch(count: int, duration_s: float):
+    p = mw.Parameters()
+    specs = grid.joint_specs(p, count, duration_s)
+    return p, specs, mw.batch.BatchSimulator(specs, backend="serial").run(duration_s, log_every=10)
+
+
+def test_random_abrupt_changes_inside_the_advertised_limits_do_not_fall():
+    """Short form of ``scripts/sidestep_grid.py --joint 100``: 20 robots (seeds 0–19) whose four fields
+    jump every 1–5 s to commands inside the advertised joint limits (30 % to a corner), 15 s each."""
+    p, specs, result = _joint_batch(20, 15.0)
+    assert not result.fell.any(), [s.label for s, f in zip(specs, result.fell, strict=True) if f]
+    lim = p.limits
+    jumps = sum(len(s.commands) for s in specs)
+    assert jumps >= 20 * 4                                     # they do change: ~5 commands per robot
+    for i in range(len(specs)):
+        v, k, yaw, lat = result.result(i).command_applied.T
+        bound = np.array([lim.turn_rate_bound(x) for x in v])
+        assert np.all(np.abs(k * v + yaw) <= bound * (1 + 1e-12))
+        turn = (k * v + yaw) / lim.max_turn_rate_rad_s
+        ellipsoid = (v / lim.max_speed_m_s) ** 2 + (lat / lim.max_lateral_speed_m_s) ** 2 + turn ** 2
+        assert np.all((ellipsoid <= 1 + 1e-9) | (lat == 0.0))
+
+
+@pytest.mark.long
+@pytest.mark.skipif(not LONG, reason="long run: set MORPHWALK_LONG=1")
+def test_a_hundred_random_sequences_of_abrupt_changes_do_not_fall():
+    """``scripts/sidestep_grid.py --joint 100``: seeds 0–99, 30 s each, 0 falls (docs/sidestep.md)."""
+    _, specs, result = _joint_batch(100, 30.0)
+    assert not result.fell.any(), [s.label for s, f in zip(specs, result.fell, strict=True) if f]

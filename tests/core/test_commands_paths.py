@@ -22,8 +22,11 @@ def test_filter_limits_acceleration_curvature_rate_and_turn_rate():
     speeds, kappas = np.array(speeds), np.array(kappas)
     assert np.max(np.diff(speeds)) <= p.limits.max_acceleration_m_s2 * dt + 1e-15
     assert np.all(np.abs(speeds * kappas) <= p.limits.max_turn_rate_rad_s + 1e-12)
+    bound = np.array([p.limits.turn_rate_bound(v) for v in speeds])
+    assert np.all(np.abs(speeds * kappas) <= bound * (1 + 1e-12))
     assert speeds[-1] == pytest.approx(0.3)
-    assert kappas[-1] == pytest.approx(0.8 / 0.3)
+    # at full speed the heading-rate bound is FULL_SPEED_TURN · ω_max = 0.2 rad/s (docs/sidestep.md)
+    assert kappas[-1] == pytest.approx(0.25 * 0.8 / 0.3)
     assert np.max(np.diff(kappas[:200])) <= p.limits.max_curvature_rate_1_m_s * dt + 1e-15
 
 

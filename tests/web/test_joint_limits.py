@@ -91,7 +91,8 @@ def test_a_repeated_command_is_warned_once() -> None:
 
 @pytest.mark.parametrize("command", [{"yaw_rate": 0.3, "lateral_speed": 0.05}, {"lateral_speed": 0.1},
                                      {"speed": 0.1, "lateral_speed": 0.09}, {"speed": 0.2, "curvature": 2.0},
-                                     {"speed": 0.3, "curvature": 4.0, "yaw_rate": -0.6}])
+                                     # κv cut to 0.8 at 0.25 m/s (the heading-rate bound falls above 0.25 m/s)
+                                     {"speed": 0.25, "curvature": 4.0, "yaw_rate": -0.6}])
 def test_a_command_inside_the_joint_limits_gets_no_warning(command: dict[str, float]) -> None:
     """Inside the ellipsoid and the heading-rate bound nothing is lowered, so no warning (the filter agrees)."""
     session = session_at_rest()
