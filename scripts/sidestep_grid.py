@@ -236,6 +236,53 @@ def responses(backend: str = "auto", settle_s: float = 6.0, after_s: float = 8.0
     return 0
 
 
+def corners(count: int, backend: str = "auto") -> int:
+    """Print how often a held command falls after a disturbed start: each of ``count`` robots first
+    follows one random command inside the limits (:func:`joint_sample`, 1–5 s), then holds the
+    corner command 15 s (speed v and heading rate ω by curvature, or a side-step alone)."""
+    p = mw.Parameters()
+    held = {f"v {v:+.2f} m/s, ω {w:.1f} rad/s": {"speed": v, "curvature": w / v}
+            for v in (0.2, 0.25, 0.3, -0.3) for w in (0.0, 0.4, 0.6, 0.8)}
+    held.update({f"v_w {w:.2f} m/s": {"lateral_speed": w} for w in (0.07, 0.1)})
+    specs = []
+    for name, fields in held.items():
+        for seed in range(count):
+            rng = random.Random(1000 + seed)
+            first = joint_sample(rng, p, rng.random() < 0.3)
+            entries = [(0.0, first), (rng.uniform(1.0, 5.0), mw.Command(step=True, **fields))]
+            specs.append(RobotSpec(parameters=p, commands=mw.CommandSchedule(entries), label=name))
+    result = BatchSimulator(specs, backend=backend).run(20.0)
+    for k, name in enumerate(held):
+        print(f"{name}: {int(result.fell[k * count:(k + 1) * count].sum())} falls / {count}")
+    return 0
+
+
+def trace(backend: str = "auto") -> int:
+    """Print one transition step by step: 2.46 s at 0.02 m/s with κ = 7.65 1/m, yaw rate −0.44 rad/s and
+    0.034 m/s sideways, then "0.3 m/s straight": the applied command every 0.05 s from 2.4 s, the
+    touch-downs (foot relative to the COM, along and across the heading) and the fall."""
+    p = mw.Parameters()
+    first = mw.Command(speed=0.02, curvature=7.65, yaw_rate=-0.44, lateral_speed=0.034, step=True)
+    schedule = mw.CommandSchedule([(0.0, first), (2.46, mw.Command(speed=0.3, step=True))])
+    r = BatchSimulator([RobotSpec(parameters=p, commands=schedule)], backend=backend).run(8.0, log_every=1).result(0)
+    for j in range(2400, min(r.n, 4500), 50):
+        v, k, yaw, lat = r.command_applied[j]
+        print(f"t {r.time_s[j]:5.2f} s: v {v:.3f} m/s, κ {k:5.2f} 1/m, heading rate {k * v + yaw:+.3f} rad/s, "
+              f"v_w {lat:.3f} m/s, ZMP phase {r.zmp_phase[j]:.2f}, COM lateral velocity "
+              f"{r.state_in_moving_frame[j, 3]:+.3f} m/s")
+    for e in r.events:
+        if e.time_s >= 2.4 and e.kind in ("touch-down", "lift-off", "fall"):
+            j = min(int(np.searchsorted(r.time_s, e.time_s)), r.n - 1)
+            h, (cx, cy) = r.reference_pose_in_world[j, 2], r.com_position_in_world[j]
+            where = ""
+            if "x" in e.data:
+                dx, dy = e.data["x"] - cx, e.data["y"] - cy
+                ahead, left = dx * math.cos(h) + dy * math.sin(h), -dx * math.sin(h) + dy * math.cos(h)
+                where = f" at {ahead:+.3f} m ahead, {left:+.3f} m left"
+            print(f"{e.time_s:6.3f} s {e.kind} {e.foot or ''}{where} {e.data.get('reason', '')}")
+    return 0
+
+
 def _fractions(text: str) -> list[float]:
     return [float(x) for x in text.split(",") if x.strip()]
 
@@ -255,12 +302,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--first-seed", type=int, default=0, help="first seed of --joint (0)")
     parser.add_argument("--capacity", action="store_true", help="scan lateral speeds alone beyond the limit")
     parser.add_argument("--response", action="store_true", help="response times of command steps")
+    parser.add_argument("--corners", type=int, default=0, help="held corners after N disturbed starts each")
+    parser.add_argument("--trace", action="store_true", help="one transition step by step")
     parser.add_argument("--backend", default="auto", help="batch backend (auto, serial, processes)")
     args = parser.parse_args(argv)
     if args.capacity:
         return capacity(args.backend)
     if args.response:
         return responses(args.backend)
+    if args.corners:
+        return corners(args.corners, args.backend)
+    if args.trace:
+        return trace(args.backend)
     falls = 0
     if args.speeds and args.laterals:
         wall = time.perf_counter()
