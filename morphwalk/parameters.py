@@ -164,7 +164,9 @@ class CommandLimits(_Validated):
     max_speed_m_s: float = _p(0.30, 0.0, 5.0, lo_open=True, unit="m/s", doc="|v_u^d| bound")
     max_acceleration_m_s2: float = _p(0.5, 0.0, 100.0, lo_open=True, unit="m/s^2", doc="rate limit of v_u^d")
     max_curvature_rate_1_m_s: float = _p(4.0, 0.0, 1000.0, lo_open=True, unit="1/(m s)", doc="rate limit of κ")
-    max_turn_rate_rad_s: float = _p(0.8, 0.0, 20.0, lo_open=True, unit="rad/s", doc="bound of |κ v|")
+    max_turn_rate_rad_s: float = _p(0.8, 0.0, 20.0, lo_open=True, unit="rad/s",
+                                    doc="bound of |κ v + yaw_rate| up to 5/6 max_speed, 1/4 of it at max_speed "
+                                        "(turn_rate_bound)")
     curvature_margin: float = _p(0.2, 0.0, 1.0, lo_open=True, hi_open=True,
                                  doc="keep |κ|·max(|Δw|, l) <= 1 - margin")
     max_yaw_rate_rad_s: float = _p(0.6, 0.0, 20.0, lo_open=True, unit="rad/s",
