@@ -75,11 +75,14 @@ def test_arcs_turn_the_right_way_and_close_the_circle() -> None:
 
 def test_side_step_moves_left_then_right() -> None:
     """side-step goes about 0.5 m to the left (0.1 m/s for 5 s), then back (−0.1 m/s for 5 s), barely
-    moving forward and keeping its heading."""
+    moving forward and keeping its heading. The lateral speed ramps in τ = 0.1 m/s / 0.1 m/s² = 1 s
+    (docs/sidestep.md, "Changing commands"): the start and the stop each lose 0.05 τ, the reversal
+    gains 0.2 τ on the way back, so the robot stops 0.1 τ = 0.1 m short of where it started."""
     result = _run("side-step")
     y = result.com_position_in_world[:, 1]
+    tau = 0.1 / result.parameters.limits.max_lateral_acceleration_m_s2
     assert float(np.max(y)) == pytest.approx(0.5, abs=0.05)
-    assert y[-1] == pytest.approx(0.0, abs=0.05)
+    assert y[-1] == pytest.approx(0.1 * tau, abs=0.05)
     assert float(np.max(np.abs(result.com_position_in_world[:, 0]))) < 0.05
     assert float(np.max(np.abs(result.left_foot_pose_in_world[:, 2]))) < 1e-9
 
