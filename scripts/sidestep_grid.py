@@ -18,6 +18,11 @@ applied at the end [m/s], or the fall time [s]; then the number of falls (0 expe
 ``--random N`` it also runs N robots whose four command fields jump every 0.5–2 s to random values in
 ±1.2 times their bounds (seeds 0..N−1), to check the transitions between the grid's points, and
 the same schedules without yaw rate, without lateral speed, and with neither.
+``--joint N`` runs N robots (seeds ``--first-seed`` …) whose four fields jump every 1–5 s to commands
+inside the advertised joint limits, 30 % of the jumps to a corner (``--set key=value`` overrides a
+parameter for them). ``--corners N`` holds each corner command after N disturbed starts, ``--trace``
+prints one transition step by step and ``--response`` the response times of command steps
+(``docs/sidestep.md``, "Changing commands").
 ``--capacity`` instead scans lateral speeds alone (from rest, 20 s each, the limit raised to what
 the geometry allows) to find what the controller really carries sideways.
 
@@ -26,6 +31,7 @@ Usage (from the repository root)::
     PYTHONPATH=. python scripts/sidestep_grid.py                  # the full grid, 30 s each
     PYTHONPATH=. python scripts/sidestep_grid.py --duration 4 --speeds=-1,0,1 --laterals=-1,1
     PYTHONPATH=. python scripts/sidestep_grid.py --random 40 --speeds= --laterals=   # random schedules only
+    PYTHONPATH=. python scripts/sidestep_grid.py --joint 100 --speeds= --laterals=   # abrupt changes, 0 falls
 """
 
 from __future__ import annotations
