@@ -139,3 +139,14 @@ def test_push_standing_steps_after_each_hard_push_and_stands_again_feet_abreast(
     paper = load_scenario("push-standing", overrides=[parse_override("parameters.preset=paper")])
     fallen = paper.simulator().run(paper.duration_s)
     assert fallen.fell and fallen.fall_time_s < pushes[1]
+
+
+@pytest.mark.parametrize("name", [n for n in builtin_names() if not load_scenario(n).pushes])
+def test_recovery_beyond_the_paper_leaves_every_unpushed_builtin_unchanged(name: str) -> None:
+    """The stepping reflex and the steps from standing (on by default) never act on an undisturbed run:
+    every built-in scenario without pushes walks exactly as with the ``paper`` preset (docs/pushmap.md)."""
+    ours = _run(name)
+    paper = load_scenario(name, overrides=[parse_override("parameters.preset=paper")])
+    theirs = paper.simulator().run(paper.duration_s)
+    assert [(e.time_s, e.kind, e.foot) for e in ours.events] == [(e.time_s, e.kind, e.foot) for e in theirs.events]
+    assert np.array_equal(ours.com_position_in_world, theirs.com_position_in_world)
