@@ -232,6 +232,28 @@ def _an_edge_separates(px: np.ndarray, py: np.ndarray, n: int, ax: np.ndarray, a
     return False
 
 
+@njit
+def soles_overlap_xy(ax: float, ay: float, a_cos: float, a_sin: float, bx: float, by: float, b_cos: float,
+                     b_sin: float, length: float, width: float, clearance: float) -> bool:
+    """:func:`polygons_overlap_xy` of two soles of the same size (rectangles), from their centres [m] and
+    the cosine and sine of their yaws, without building their corners.
+
+    The candidate separating axes are the soles' own axes (a rectangle's edge normals are its
+    heading and the normal to it); along a unit axis ``n`` a sole whose axes are ``t`` (heading) and
+    ``t⊥`` spans ``±(½ length |n·t| + ½ width |n·t⊥|)`` about its centre, and the two are apart along
+    ``n`` when the centres' distance along ``n`` is at least both spans plus ``clearance`` [m].
+    """
+    dx, dy = bx - ax, by - ay
+    dot = a_cos * b_cos + a_sin * b_sin           # cos of the yaw difference
+    cross = a_cos * b_sin - a_sin * b_cos         # its sine
+    hl, hw = 0.5 * length, 0.5 * width
+    # along a sole's heading and across it, the other's span is hl|cos| + hw|sin| and hl|sin| + hw|cos|
+    along = hl + hl * abs(dot) + hw * abs(cross) + clearance
+    across = hw + hl * abs(cross) + hw * abs(dot) + clearance
+    return not (abs(a_cos * dx + a_sin * dy) >= along or abs(-a_sin * dx + a_cos * dy) >= across
+                or abs(b_cos * dx + b_sin * dy) >= along or abs(-b_sin * dx + b_cos * dy) >= across)
+
+
 def polygons_overlap(a: Polygon, b: Polygon, clearance: float = 0.0) -> bool:
     """Separating-axis test of two convex polygons; ``clearance`` [m] is a gap they must keep."""
     ax, ay = _arrays(a)

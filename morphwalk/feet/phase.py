@@ -43,6 +43,17 @@ def zmp_phase_point(w_z: Real, delta_w: Real, v_w: Real, *, zeta: float, q_w: fl
     return complex(real, imag)
 
 
+def ccw_angle(angle: float) -> float:
+    """``angle % 2π`` [rad] for an angle in [−2π, 2π] (a sum or difference of two angles of [−π, π]):
+    the counter-clockwise angle in [0, 2π), by one addition instead of a floating-point remainder
+    (the same result: on that range the remainder is exact)."""
+    if angle < 0.0:
+        return angle + TWO_PI
+    if angle >= TWO_PI:
+        return angle - TWO_PI
+    return angle
+
+
 def zmp_phase_of(re: float, im: float, a: float, side_sign: float) -> float:
     """:func:`zmp_phase` of ``c_Z = re + i im`` for one sole, the side as a sign (``+1`` left, ``−1`` right)."""
     chord2 = re * re + im * im - a * a
@@ -53,9 +64,9 @@ def zmp_phase_of(re: float, im: float, a: float, side_sign: float) -> float:
     beta = math.atan2(math.sqrt(chord2), a)
     theta = math.atan2(im, re)
     if side_sign > 0.0:
-        phi = ((theta + beta) % TWO_PI) / (2.0 * beta)
+        phi = ccw_angle(theta + beta) / (2.0 * beta)
     else:
-        phi = ((theta - beta) % TWO_PI) / (TWO_PI - 2.0 * beta)
+        phi = ccw_angle(theta - beta) / (TWO_PI - 2.0 * beta)
     return 0.0 if phi < 0.0 else (1.0 if phi > 1.0 else phi)
 
 

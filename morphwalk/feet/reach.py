@@ -6,14 +6,17 @@ import math
 
 from morphwalk.engine.jit import njit
 from morphwalk.parameters import RobotParameters
-from morphwalk.support import polygons_overlap_xy, sole_xy
+from morphwalk.support import soles_overlap_xy
 
 #: Gap [m] kept between the soles when a target is pushed out of an overlap.
 SOLE_CLEARANCE_M = 0.004
 
 
+@njit
 def wrap_angle(angle: float) -> float:
-    """Angle wrapped to (−π, π]."""
+    """Angle wrapped to (−π, π] (as is when it already lies there, the usual case)."""
+    if -math.pi < angle <= math.pi:
+        return angle
     return math.atan2(math.sin(angle), math.cos(angle))
 
 
@@ -31,16 +34,16 @@ def limit_to_reach_of(side_sign: float, target_x: float, target_y: float, target
     side = side_sign
     forward = min(max(forward, -max_step_backward), max_step_forward)
     width = min(max(side * lateral, min_step_width), max_step_width)
-    dyaw = math.atan2(math.sin(target_yaw - support_yaw), math.cos(target_yaw - support_yaw))
+    dyaw = wrap_angle(target_yaw - support_yaw)
     dyaw = min(max(dyaw, -max_step_yaw), max_step_yaw)
     yaw = support_yaw + dyaw
-    sx, sy = sole_xy(support_x, support_y, support_yaw, sole_length, sole_width)
+    yaw_c, yaw_s = math.cos(yaw), math.sin(yaw)     # the landing sole turns with the target only
     x, y = support_x, support_y
     for _ in range(64):
         x = support_x + c * forward - s * side * width
         y = support_y + s * forward + c * side * width
-        kx, ky = sole_xy(x, y, yaw, sole_length, sole_width)
-        if not polygons_overlap_xy(kx, ky, 4, sx, sy, 4, SOLE_CLEARANCE_M):
+        if not soles_overlap_xy(x, y, yaw_c, yaw_s, support_x, support_y, c, s, sole_length, sole_width,
+                                SOLE_CLEARANCE_M):
             break
         width += 0.002
     return x, y, yaw
