@@ -33,9 +33,12 @@ DISABLED: bool = bool(numba.config.DISABLE_JIT)
 def njit(func: Callable[..., Any] | None = None, **options: Any) -> Any:
     """``numba.njit`` with the engine's defaults: ``cache=True``; no fastmath (results equal Python's);
     no reference counting of arrays (the engine allocates nothing inside compiled code: scratch arrays
-    are passed in), which spares the atomic increments at every call with an array argument."""
+    are passed in), which spares the atomic increments at every call with an array argument; numpy's
+    error model (a division by zero gives ±inf or NaN, as in numpy, instead of a check before every
+    division that raises ``ZeroDivisionError``: the equations never divide by zero on valid states)."""
     options.setdefault("cache", True)
     options.setdefault("_nrt", False)
+    options.setdefault("error_model", "numpy")
     if func is None:
         return lambda f: numba.njit(f, **options)
     return numba.njit(func, **options)

@@ -263,8 +263,9 @@ def com_controller(s, p, delta_u: float, v_w: float, time_s: float) -> bool:
 
 # -- support region ----------------------------------------------------------------------------------
 @njit
-def update_support(s, p, work) -> None:
-    """The support region S (3): the convex hull of the soles in contact (rebuilt when they change)."""
+def update_support(s, p, work) -> bool:
+    """The support region S (3): the convex hull of the soles in contact (rebuilt when they change).
+    Returns whether it was rebuilt."""
     lc, rc = in_contact(s, p, LEFT), in_contact(s, p, RIGHT)
     key = s.poly_key
     same = key[0] == (1.0 if lc else 0.0) and key[1] == (1.0 if rc else 0.0)
@@ -274,7 +275,7 @@ def update_support(s, p, work) -> None:
         same = same and key[o] == (s.foot_x[foot] if down else 0.0) \
             and key[o + 1] == (s.foot_y[foot] if down else 0.0) and key[o + 2] == (s.foot_yaw[foot] if down else 0.0)
     if same:
-        return
+        return False
     n = 0
     if lc:
         sole_into(s, p, LEFT, work[0], work[1], 0)
@@ -294,6 +295,7 @@ def update_support(s, p, work) -> None:
         key[o] = s.foot_x[foot] if down else 0.0
         key[o + 1] = s.foot_y[foot] if down else 0.0
         key[o + 2] = s.foot_yaw[foot] if down else 0.0
+    return True
 
 
 @njit
@@ -306,10 +308,12 @@ def clamp_zmp(s, p, x: float, y: float) -> tuple[float, float]:
 
 
 @njit
-def support_region(s, p, work) -> None:
-    """S after foot control, and the ZMP applied to the dynamics."""
-    update_support(s, p, work)
-    s.zmp_x, s.zmp_y = clamp_zmp(s, p, s.zmp_desired_x, s.zmp_desired_y)
+def support_region(s, p, work, zmp_x: float, zmp_y: float) -> None:
+    """S after foot control, and the ZMP applied to the dynamics: ``(zmp_x, zmp_y)``, the desired ZMP
+    clamped to S before foot control, unless a foot's contact or pose changed S."""
+    if update_support(s, p, work):
+        zmp_x, zmp_y = clamp_zmp(s, p, s.zmp_desired_x, s.zmp_desired_y)
+    s.zmp_x, s.zmp_y = zmp_x, zmp_y
 
 
 @njit
@@ -423,7 +427,7 @@ def step(s, p, ev, log, work, paths, schedules, pushes, use_schedule: bool, log_
     update_support(s, p, work)
     zx, zy = clamp_zmp(s, p, s.zmp_desired_x, s.zmp_desired_y)
     foot_control(s, p, ev, work, t, delta_u, v_w, zx, zy)
-    support_region(s, p, work)
+    support_region(s, p, work, zx, zy)
     if monitor_every > 0 and s.step_index % monitor_every == 0:
         monitor(s, p, work)
     external_force(s, p, ev, pushes, t)

@@ -52,6 +52,16 @@ def event_capacity(n_robots: int) -> int:
     """Events per robot between drains: 256 for one robot, down to 8 for a million (~4 MB each way)."""
     return int(min(EVENT_CAPACITY, max(8, (1 << 22) // (EVENT.itemsize * max(n_robots, 1)) * 8)))
 
+#: Chunks of robots each thread takes in turn in the parallel run, per thread (:func:`parallel_chunk`).
+CHUNKS_PER_THREAD = 32
+
+
+def parallel_chunk(n_robots: int, threads: int) -> int:
+    """Robots per chunk of the parallel run: a thread takes the next chunk when it is done with its
+    own, so a thread slowed down (a core shared with other work, robots that fall early) no longer
+    holds back the others, as one equal block per thread did."""
+    return max(1, n_robots // (threads * CHUNKS_PER_THREAD))
+
 #: A log sink: called with each drained chunk (robot index per sample, samples as LOG records).
 LogSink = Callable[["LogChunk"], None]
 
@@ -262,10 +272,12 @@ class Robots:
         """
         new: list[list[Event]] = [[] for _ in self.inputs]
         run = kernel.run_parallel if parallel else kernel.run_serial
+        chunk = parallel_chunk(len(self.inputs), numba.get_num_threads()) if parallel else 0
         while True:
             states, params, events, logs = self.views()
-            run(states, params, events, logs, *self.tables, self.scratch, end_step, use_schedule, log_every,
-                monitor_every)
+            with numba.parallel_chunksize(chunk):
+                run(states, params, events, logs, *self.tables, self.scratch, end_step, use_schedule, log_every,
+                    monitor_every)
             self.drain(new, sink)
             s = self.states
             if not np.any((s["step_index"] < end_step) & ~s["fell"]):
