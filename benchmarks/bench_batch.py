@@ -225,6 +225,10 @@ def main() -> None:
               "The compiled code is cached on disk next to the sources (`__pycache__`), or in "
               "`NUMBA_CACHE_DIR` (`~/.cache/morphwalk/numba` when the installed package folder is read-only).", ""]
     args.out.parent.mkdir(parents=True, exist_ok=True)
+    old = args.out.read_text(encoding="utf-8") if args.out.exists() else ""
+    begin, end = "<!-- bench_compare: begin -->", "<!-- bench_compare: end -->"
+    if begin in old and end in old:                           # keep benchmarks/bench_compare.py's section
+        lines += [old[old.index(begin): old.index(end) + len(end)], ""]
     args.out.write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"wrote {args.out}")
 
