@@ -51,6 +51,7 @@ def worker(tree: Path, n: int, steps: int) -> None:
 
 def export(rev: str, folder: Path) -> Path:
     """The files of git revision ``rev`` in ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], check=True, capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
     return folder
