@@ -226,9 +226,9 @@ def main() -> None:
               "`NUMBA_CACHE_DIR` (`~/.cache/morphwalk/numba` when the installed package folder is read-only).", ""]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     old = args.out.read_text(encoding="utf-8") if args.out.exists() else ""
-    begin, end = "<!-- bench_compare: begin -->", "<!-- bench_compare: end -->"
-    if begin in old and end in old:                           # keep benchmarks/bench_compare.py's section
-        lines += [old[old.index(begin): old.index(end) + len(end)], ""]
+    begin = "<!-- bench_compare: begin -->"
+    if begin in old:                 # keep benchmarks/bench_compare.py's section and the notes after it
+        lines += [old[old.index(begin):].rstrip("\n")]
     args.out.write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"wrote {args.out}")
 

@@ -19,15 +19,71 @@ when the package folder is read-only and nothing else was chosen).
 
 from __future__ import annotations
 
+import functools
 import math
 import types
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numba
 
 #: True when ``NUMBA_DISABLE_JIT=1``: everything runs as plain Python.
 DISABLED: bool = bool(numba.config.DISABLE_JIT)
+
+#: The parts of the package compiled code comes from (folders and modules of ``morphwalk``): the cache
+#: of every compiled function of the package is stamped with all of their files (see below).
+COMPILED_SOURCES = ("engine", "feet", "control", "geometry", "paths", "_xp.py", "commands.py", "dynamics.py",
+                    "support.py", "simulator.py")
+
+_PACKAGE = Path(__file__).resolve().parent.parent
+
+
+def sources_stamp(package: Path = _PACKAGE, parts: tuple[str, ...] = COMPILED_SOURCES) -> tuple[Any, ...]:
+    """Name, modification time and size of every ``.py`` file of ``parts`` of ``package``."""
+    files: list[Path] = []
+    for part in parts:
+        path = package / part
+        files += sorted(path.rglob("*.py")) if path.is_dir() else [path] if path.exists() else []
+    return tuple((str(f.relative_to(package)), f.stat().st_mtime_ns, f.stat().st_size) for f in files)
+
+
+@functools.lru_cache(maxsize=1)
+def _stamp_once() -> tuple[Any, ...]:
+    return sources_stamp()
+
+
+def _stamp_the_package_cache() -> None:
+    """numba's cache checks the file of a compiled function only, but the function's machine code holds
+    the functions it calls from other files too: after an edit of ``feet/reach.py`` alone, the cached
+    step would still run the former landing limit. So the package's functions are cached by locators
+    whose stamp adds :func:`sources_stamp` (any edit of those files recompiles the engine once).
+    Without those numba internals (another numba version) the cache is numba's own."""
+    try:
+        from numba.core import caching
+        bases = (caching.UserProvidedCacheLocator, caching.InTreeCacheLocator, caching.UserWideCacheLocator)
+        classes = caching.CacheImpl._locator_classes
+    except (ImportError, AttributeError):
+        return
+    if any(getattr(c, "morphwalk", False) for c in classes):
+        return
+
+    class _PackageStamp:
+        morphwalk = True
+
+        def get_source_stamp(self) -> Any:
+            return super().get_source_stamp(), _stamp_once()    # type: ignore[misc]
+
+        @classmethod
+        def from_function(cls, py_func: Any, py_file: str) -> Any:
+            if not Path(py_file).resolve().is_relative_to(_PACKAGE):
+                return None
+            return super().from_function(py_func, py_file)      # type: ignore[misc]
+
+    classes[:0] = [type(f"Package{base.__name__}", (_PackageStamp, base), {}) for base in bases]
+
+
+_stamp_the_package_cache()
 
 
 def njit(func: Callable[..., Any] | None = None, **options: Any) -> Any:
@@ -159,4 +215,4 @@ def recarray(array: Any) -> Any:
     return array.view(np.recarray) if DISABLED else array
 
 
-__all__ = ["DISABLED", "compiled_entry", "njit", "recarray", "twin"]
+__all__ = ["COMPILED_SOURCES", "DISABLED", "compiled_entry", "njit", "recarray", "sources_stamp", "twin"]

@@ -62,3 +62,21 @@ def test_the_counter_clockwise_angle_equals_the_remainder():
                                                                 TWO_PI - 1e-15, TWO_PI, np.nextafter(-TWO_PI, 0.0)]])
     for x in xs.tolist():
         assert ccw_angle(x) == x % TWO_PI, x
+
+
+def test_the_cache_stamp_changes_with_any_file_compiled_code_comes_from(tmp_path):
+    """An edit of a callee's file (not only of the compiled function's own file) changes the stamp the
+    package's cached functions are checked against, and the kernel's functions use those locators."""
+    from morphwalk.engine import kernel
+    from morphwalk.engine.jit import DISABLED, sources_stamp
+
+    (tmp_path / "feet").mkdir()
+    (tmp_path / "feet" / "reach.py").write_text("A = 1\n")
+    (tmp_path / "support.py").write_text("B = 1\n")
+    parts = ("feet", "support.py", "missing.py")
+    before = sources_stamp(tmp_path, parts)
+    assert [name for name, _, _ in before] == ["feet/reach.py", "support.py"]
+    (tmp_path / "feet" / "reach.py").write_text("A = 22\n")
+    assert sources_stamp(tmp_path, parts) != before
+    if not DISABLED:
+        assert getattr(type(kernel.step._cache._impl.locator), "morphwalk", False)
