@@ -29,8 +29,10 @@ def arc_angle_and_offset(u: Real, w: Real, delta_w: Real, kappa: Real) -> tuple[
     Returns:
         ``(phi_p, delta_w_p)``.
     """
-    phi_p = xp.atan2(kappa * u, 1.0 + kappa * delta_w - kappa * w)
-    delta_w_p = u * xp.tan(0.5 * phi_p) + delta_w - w
+    y, x = kappa * u, 1.0 + kappa * delta_w - kappa * w       # tan φ_P = y/x, (49)
+    phi_p = xp.atan2(y, x)
+    tan_half = y / (xp.sqrt(x * x + y * y) + x)             # tan(φ_P/2) by the half-angle identity
+    delta_w_p = u * tan_half + delta_w - w                  # (51)
     return phi_p, delta_w_p
 
 
