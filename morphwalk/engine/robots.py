@@ -59,8 +59,9 @@ CHUNKS_PER_THREAD = 32
 def parallel_chunk(n_robots: int, threads: int) -> int:
     """Robots per chunk of the parallel run: a thread takes the next chunk when it is done with its
     own, so a thread slowed down (a core shared with other work, robots that fall early) no longer
-    holds back the others, as one equal block per thread did."""
-    return max(1, n_robots // (threads * CHUNKS_PER_THREAD))
+    holds back the others, as one equal block per thread did. Fewer robots than chunks: 0, numba's
+    own split."""
+    return n_robots // (threads * CHUNKS_PER_THREAD)
 
 #: A log sink: called with each drained chunk (robot index per sample, samples as LOG records).
 LogSink = Callable[["LogChunk"], None]
