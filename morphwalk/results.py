@@ -7,7 +7,7 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,7 +59,7 @@ def _csv_columns(name: str, ncols: int) -> list[str]:
     return [f"{name}.{c}" for c in _CSV_SUFFIX[ncols]]
 
 
-@dataclass
+@dataclass(slots=True)
 class Event:
     """Something that happened at one instant: lift-off, touch-down, push, stop, walk, stand, fall."""
 
@@ -69,7 +69,7 @@ class Event:
     data: dict[str, Any] = field(default_factory=dict)
 
 
-@dataclass
+@dataclass(slots=True)
 class Footprint:
     """Where a sole stood: the initial stance and every touch-down."""
 
@@ -211,6 +211,28 @@ class LogMetrics:
             out["lateral_error_rms_m"] = out["lateral_sway_rms_m"] = None
         return out
 
+
+
+def _write_events_json(path: Path, events: Sequence[Event], rest: dict[str, Any]) -> None:
+    """``{"events": [...], **rest}`` as ``json.dumps(..., indent=1)`` writes it, one event at a time
+    (a day's walk has hundreds of thousands: no list of dicts and no whole-file string in memory),
+    under a temporary name renamed when complete."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write('{\n "events": [')
+            for k, e in enumerate(events):
+                text = json.dumps(asdict(e), indent=1, default=float).replace("\n", "\n  ")
+                fh.write(("," if k else "") + "\n  " + text)
+            fh.write("\n ]" if events else "]")
+            for key, value in rest.items():
+                text = json.dumps(value, indent=1, default=float).replace("\n", "\n ")
+                fh.write(f",\n {json.dumps(key)}: {text}")
+            fh.write("\n}")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 class SimulationResult:
     """Logs of one run, with events, footprints and summary metrics.
@@ -354,12 +376,11 @@ class SimulationResult:
         out.mkdir(parents=True, exist_ok=True)
         written = []
         p = out / "events.json"
-        atomic_write_text(p, json.dumps({
-            "events": [asdict(e) for e in self.events],
+        _write_events_json(p, self.events, {
             "fell": self.fell, "fall_time_s": self.fall_time_s, "fall_reason": self.fall_reason,
             "interrupted": self.interrupted, "wall_time_s": self.wall_time_s, "simulated_s": self.simulated_s,
             "parameters": self.parameters.to_dict(),
-        }, indent=1, default=float))
+        })
         written.append(p)
         p = out / "footprints.csv"
         lines = ["time_s,side,x,y,yaw"] + [f"{f.time_s!r},{f.side},{f.x!r},{f.y!r},{f.yaw!r}" for f in self.footprints]

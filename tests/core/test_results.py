@@ -81,3 +81,21 @@ def test_dataframe_needs_pandas_or_works(short_run):
     else:
         df = short_run.to_dataframe()
         assert len(df) == short_run.n and "zmp_in_world.x" in df.columns
+
+
+def test_events_json_is_written_one_event_at_a_time_as_json_dumps_would(tmp_path):
+    """events.json of a day's walk holds hundreds of thousands of events: it is written event by event,
+    byte for byte what ``json.dumps(..., indent=1)`` of the whole table gives (also with no events)."""
+    import json
+    from dataclasses import asdict
+
+    from morphwalk.results import _write_events_json
+
+    p = mw.Parameters()
+    r = mw.Simulator(p, mw.Command(speed=0.15), pushes=[mw.Push.from_velocity_change(1.0, 0.3, 1.0, 6.0)]).run(3.0)
+    rest = {"fell": r.fell, "fall_time_s": r.fall_time_s, "parameters": p.to_dict()}
+    for events in (r.events, []):
+        _write_events_json(tmp_path / "events.json", events, rest)
+        expected = json.dumps({"events": [asdict(e) for e in events], **rest}, indent=1, default=float)
+        assert (tmp_path / "events.json").read_text(encoding="utf-8") == expected
+    assert not list(tmp_path.glob(".*.tmp"))
