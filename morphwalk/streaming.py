@@ -48,8 +48,9 @@ WRITE_ROWS = 65_536
 FORMATS = ("csv", "parquet")
 
 #: Most samples a figure draws per curve; longer logs are decimated to this (a 10 cm wide figure at
-#: 300 dpi has about 1,200 pixel columns, so this is far below visible).
-FIGURE_MAX_SAMPLES = 200_000
+#: 300 dpi has about 1,200 pixel columns, so this is still far below visible). matplotlib takes about
+#: 2.6 kB per sample of a walking time series (180,000 samples drew at +485 MB, 50,000 at +120 MB).
+FIGURE_MAX_SAMPLES = 20_000
 #: Most footprints a streamed run's top view draws: the last ones (footprints.csv keeps every one).
 FIGURE_MAX_FOOTPRINTS = 2_000
 

@@ -52,12 +52,19 @@ def speed_along_path_m_s(result: Any) -> np.ndarray:
     return velocity[:, 0] * np.cos(heading_rad) + velocity[:, 1] * np.sin(heading_rad)
 
 
+#: Most support-phase changes a time series shades (about 17 min of walking).
+MAX_SUPPORT_BANDS = 5_000
+
+
 def draw_support_bands(ax: Axes, time_s: np.ndarray, support_phase: np.ndarray) -> None:
     """Shade the background of ``ax`` by support phase: left, right, double support.
 
     Each phase is one ``PolyCollection`` (gid ``support-left`` / ``support-right`` /
-    ``support-double``) spanning the full height of the axes.
+    ``support-double``) spanning the full height of the axes. Beyond :data:`MAX_SUPPORT_BANDS` phase
+    changes (hours of walking: bands far narrower than a pixel, and a polygon each) nothing is drawn.
     """
+    if np.count_nonzero(np.diff(support_phase)) > MAX_SUPPORT_BANDS:
+        return
     transform = ax.get_xaxis_transform()
     # Extend each sample to the next one so that bands tile the time axis without gaps.
     edges_s = np.append(time_s, time_s[-1] + (time_s[-1] - time_s[-2] if time_s.size > 1 else 0.0))

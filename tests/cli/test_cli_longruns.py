@@ -226,7 +226,7 @@ def test_a_day_long_run_streams_and_passes_the_memory_check(tmp_path: Path, monk
     assert "run 'straight': 1 robot × 86400 s simulated" in err and "streamed to disk" in err
     summary = _summary_json(out)
     assert summary["interrupted"] is True and summary["streamed"]["log_rate_hz"] == 100.0
-    assert summary["streamed"]["figures_every"] == 44
+    assert summary["streamed"]["figures_every"] == 433
 
 
 def _interrupt(fraction: float) -> None:

@@ -126,7 +126,7 @@ def test_the_estimate_of_a_streamed_day_is_below_a_gigabyte() -> None:
     from morphwalk.streaming import FIGURE_MAX_SAMPLES, WRITE_ROWS
 
     held = 2 * WRITE_ROWS + 4096 // 10 + 1
-    kept = -(-8_640_001 // 44)
+    kept = -(-8_640_001 // 433)                               # every 433rd sample of the day
     assert kept <= FIGURE_MAX_SAMPLES
     assert streamed.memory_bytes == (held * (299 + budget.SAVE_BYTES_PER_SAMPLE) + kept * 299
                                      + budget.events_bytes(86_400.0))

@@ -140,8 +140,8 @@ def test_a_reduced_result_draws_the_figures_of_the_run(tmp_path):
 
 def test_figure_decimation_and_the_streaming_sink(tmp_path):
     """figure_decimation caps the samples; StreamingLog writes both formats and keeps the figure summary."""
-    assert figure_decimation(86_400_001) == 433 and figure_decimation(1000) == 1
-    assert -(-86_400_001 // figure_decimation(86_400_001)) <= 200_000
+    assert figure_decimation(86_400_001) == 4321 and figure_decimation(1000) == 1
+    assert -(-86_400_001 // figure_decimation(86_400_001)) <= 20_000
     pytest.importorskip("pyarrow")
     res = walk()
     with StreamingLog(tmp_path, formats=("csv", "parquet"), figure_every=100) as sink:
