@@ -188,7 +188,12 @@ def plot_time_series(result: Any) -> Figure:
     axes[0].set_xlim(time_s[0], time_s[-1])
 
     # One legend for the background bands and the event lines.
-    handles: list[Any] = [Patch(facecolor=colour, label=label) for _value, _gid, label, colour in _style.SUPPORT_BANDS]
+    shaded = np.count_nonzero(np.diff(support_phase)) <= MAX_SUPPORT_BANDS
+    handles: list[Any] = [Patch(facecolor=colour, label=label) for _value, _gid, label, colour in _style.SUPPORT_BANDS
+                          if shaded]
+    if not shaded:
+        handles.append(Patch(facecolor="none", edgecolor="none",
+                             label=f"support phases not shaded (more than {MAX_SUPPORT_BANDS:,} changes)"))
     if _style.pushes(result):
         handles.append(Line2D([], [], color=_style.PUSH_COLOUR, linewidth=1.3, label="push"))
     if _style.fall_point_m(result) is not None:
