@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import math
 import os
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -80,13 +81,15 @@ class Footprint:
     yaw: float
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write a text file atomically (temp file in the same folder, then rename)."""
+@contextlib.contextmanager
+def atomic_text_file(path: Path) -> Iterator[TextIO]:
+    """A text file opened for writing that appears at ``path`` whole or not at all (a temporary file
+    in the same folder, renamed when the ``with`` block ends; removed if it raises)."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
+            yield fh
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)                 # mkstemp makes 0600; give the usual mode
@@ -95,6 +98,12 @@ def atomic_write_text(path: Path, text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write a text file atomically (temp file in the same folder, then rename)."""
+    with atomic_text_file(path) as fh:
+        fh.write(text)
 
 
 def speed_along_heading(velocity_in_world: np.ndarray, heading_rad: np.ndarray) -> np.ndarray:
@@ -216,23 +225,18 @@ class LogMetrics:
 def _write_events_json(path: Path, events: Sequence[Event], rest: dict[str, Any]) -> None:
     """``{"events": [...], **rest}`` as ``json.dumps(..., indent=1)`` writes it, one event at a time
     (a day's walk has hundreds of thousands: no list of dicts and no whole-file string in memory),
-    under a temporary name renamed when complete."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write('{\n "events": [')
-            for k, e in enumerate(events):
-                text = json.dumps(asdict(e), indent=1, default=float).replace("\n", "\n  ")
-                fh.write(("," if k else "") + "\n  " + text)
-            fh.write("\n ]" if events else "]")
-            for key, value in rest.items():
-                text = json.dumps(value, indent=1, default=float).replace("\n", "\n ")
-                fh.write(f",\n {json.dumps(key)}: {text}")
-            fh.write("\n}")
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    atomically (:func:`atomic_text_file`)."""
+    with atomic_text_file(path) as fh:
+        fh.write('{\n "events": [')
+        for k, e in enumerate(events):
+            text = json.dumps(asdict(e), indent=1, default=float).replace("\n", "\n  ")
+            fh.write(("," if k else "") + "\n  " + text)
+        fh.write("\n ]" if events else "]")
+        for key, value in rest.items():
+            text = json.dumps(value, indent=1, default=float).replace("\n", "\n ")
+            fh.write(f",\n {json.dumps(key)}: {text}")
+        fh.write("\n}")
+
 
 class SimulationResult:
     """Logs of one run, with events, footprints and summary metrics.
