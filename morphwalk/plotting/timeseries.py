@@ -56,15 +56,16 @@ def speed_along_path_m_s(result: Any) -> np.ndarray:
 MAX_SUPPORT_BANDS = 5_000
 
 
-def draw_support_bands(ax: Axes, time_s: np.ndarray, support_phase: np.ndarray) -> None:
+def draw_support_bands(ax: Axes, time_s: np.ndarray, support_phase: np.ndarray) -> bool:
     """Shade the background of ``ax`` by support phase: left, right, double support.
 
     Each phase is one ``PolyCollection`` (gid ``support-left`` / ``support-right`` /
     ``support-double``) spanning the full height of the axes. Beyond :data:`MAX_SUPPORT_BANDS` phase
     changes (hours of walking: bands far narrower than a pixel, and a polygon each) nothing is drawn.
+    Returns whether the bands were drawn.
     """
     if np.count_nonzero(np.diff(support_phase)) > MAX_SUPPORT_BANDS:
-        return
+        return False
     transform = ax.get_xaxis_transform()
     # Extend each sample to the next one so that bands tile the time axis without gaps.
     edges_s = np.append(time_s, time_s[-1] + (time_s[-1] - time_s[-2] if time_s.size > 1 else 0.0))
@@ -77,6 +78,7 @@ def draw_support_bands(ax: Axes, time_s: np.ndarray, support_phase: np.ndarray) 
             step_t, 0.0, 1.0, where=mask, transform=transform, color=colour, linewidth=0.0, zorder=0
         )
         band.set_gid(gid)
+    return True
 
 
 def _mark_events(ax: Axes, result: Any) -> None:
@@ -120,7 +122,7 @@ def plot_time_series(result: Any) -> Figure:
     figure = _style.new_figure((11.0, 11.0), layout="constrained")
     axes = figure.subplots(5, 1, sharex=True)
     for ax in axes:
-        draw_support_bands(ax, time_s, support_phase)
+        shaded = draw_support_bands(ax, time_s, support_phase)
         _mark_events(ax, result)
         ax.grid(True, linewidth=0.4, alpha=0.6)
 
@@ -188,7 +190,6 @@ def plot_time_series(result: Any) -> Figure:
     axes[0].set_xlim(time_s[0], time_s[-1])
 
     # One legend for the background bands and the event lines.
-    shaded = np.count_nonzero(np.diff(support_phase)) <= MAX_SUPPORT_BANDS
     handles: list[Any] = [Patch(facecolor=colour, label=label) for _value, _gid, label, colour in _style.SUPPORT_BANDS
                           if shaded]
     if not shaded:
