@@ -44,6 +44,7 @@ from morphwalk.engine.layout import (
     WALKING,
 )
 from morphwalk.feet.controller import add_event, foot_control, in_contact, sole_into
+from morphwalk.feet.reach import wrap_angle
 from morphwalk.geometry.frames import moving_frame_coordinates, moving_to_world, singular_radius_ratio
 from morphwalk.paths.arcs import advance_on_arc
 from morphwalk.paths.given import pose_on_segments
@@ -120,14 +121,20 @@ def start_walking(s, p, ev, time_s: float) -> None:
 
 
 @njit
+def mean_foot_heading(s) -> float:
+    """The mean heading of the two feet [rad] (of their unit vectors): the stance's heading."""
+    return math.atan2(math.sin(s.foot_yaw[LEFT]) + math.sin(s.foot_yaw[RIGHT]),
+                      math.cos(s.foot_yaw[LEFT]) + math.cos(s.foot_yaw[RIGHT]))
+
+
+@njit
 def start_standing(s, ev, time_s: float) -> None:
     s.mode = STANDING
     s.rho = 0.0
     s.recovering = False
     s.stand_x = 0.5 * (s.foot_x[LEFT] + s.foot_x[RIGHT])
     s.stand_y = 0.5 * (s.foot_y[LEFT] + s.foot_y[RIGHT])
-    s.stand_heading = math.atan2(math.sin(s.foot_yaw[LEFT]) + math.sin(s.foot_yaw[RIGHT]),
-                                 math.cos(s.foot_yaw[LEFT]) + math.cos(s.foot_yaw[RIGHT]))
+    s.stand_heading = mean_foot_heading(s)
     s.filter_speed = s.filter_curvature = s.filter_yaw_rate = s.filter_lateral = 0.0
     add_event(s, ev, time_s, EV_STAND, -1, s.stand_x, s.stand_y, 0.0, False, -1)
 
@@ -160,11 +167,10 @@ def start_recovery(s, p, ev, time_s: float) -> None:
 def feet_abreast(s, p) -> bool:
     """Both feet down, abreast within ``simulation.stand_alignment_m`` along their mean heading and
     parallel within ``robot.max_step_yaw_rad``/4: a stance to stand in after recovery steps."""
-    heading = math.atan2(math.sin(s.foot_yaw[LEFT]) + math.sin(s.foot_yaw[RIGHT]),
-                         math.cos(s.foot_yaw[LEFT]) + math.cos(s.foot_yaw[RIGHT]))
+    heading = mean_foot_heading(s)
     dx, dy = s.foot_x[LEFT] - s.foot_x[RIGHT], s.foot_y[LEFT] - s.foot_y[RIGHT]
     along = dx * math.cos(heading) + dy * math.sin(heading)
-    dyaw = math.atan2(math.sin(s.foot_yaw[LEFT] - s.foot_yaw[RIGHT]), math.cos(s.foot_yaw[LEFT] - s.foot_yaw[RIGHT]))
+    dyaw = wrap_angle(s.foot_yaw[LEFT] - s.foot_yaw[RIGHT])
     return abs(along) <= p.stand_alignment_m and abs(dyaw) <= 0.25 * p.max_step_yaw_rad
 
 
