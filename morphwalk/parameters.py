@@ -319,6 +319,21 @@ class Parameters:
             sections[name] = sec_cls(**values)
         return cls(**sections)
 
+    @staticmethod
+    def preset_sections(name: str) -> dict[str, dict[str, Any]]:
+        """The values a named preset (:data:`PRESETS`) sets, as ``{section: {field: value}}``.
+
+        Raises:
+            ParameterError: An unknown name.
+        """
+        if not isinstance(name, str) or name not in PRESETS:
+            raise ParameterError(f"unknown parameter preset {name!r}; known: {', '.join(PRESETS)}")
+        out: dict[str, dict[str, Any]] = {}
+        for dotted, value in PRESETS[name].items():
+            section, _, key = dotted.partition(".")
+            out.setdefault(section, {})[key] = value
+        return out
+
     @classmethod
     def preset(cls, name: str) -> Parameters:
         """The parameters of a named preset (:data:`PRESETS`: ``"default"``, ``"paper"``).
@@ -326,9 +341,7 @@ class Parameters:
         Raises:
             ParameterError: An unknown name.
         """
-        if not isinstance(name, str) or name not in PRESETS:
-            raise ParameterError(f"unknown parameter preset {name!r}; known: {', '.join(PRESETS)}")
-        return cls().with_overrides(PRESETS[name])
+        return cls.from_dict(cls.preset_sections(name))
 
     def with_overrides(self, overrides: dict[str, Any]) -> Parameters:
         """A copy with dotted keys replaced, e.g. ``{"controller.q_w": 1.2}``."""

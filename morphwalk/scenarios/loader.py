@@ -567,21 +567,19 @@ class _Checker:
     # -- sections ------------------------------------------------------------------------------
     def parameters(self, table: Any) -> Parameters:
         self.keys(table, "parameters", (*PARAMETER_SECTIONS, "preset"))
-        base: dict[str, dict[str, Any]] = {name: {} for name in PARAMETER_SECTIONS}
+        base: dict[str, dict[str, Any]] = {}
         if "preset" in table:
             name = table["preset"]
             if not isinstance(name, str) or name not in PRESETS:
                 raise self.fail("parameters.preset", f"unknown preset {name!r}; known: {', '.join(PRESETS)}")
-            for dotted, value in PRESETS[name].items():
-                section, _, key = dotted.partition(".")
-                base[section][key] = value
+            base = Parameters.preset_sections(name)
         sections = {}
         for name, cls in PARAMETER_SECTIONS.items():
             values = table.get(name, {})
             where = f"parameters.{name}"
             self.keys(values, where, tuple(f.name for f in dataclasses.fields(cls)))
             try:
-                sections[name] = cls(**{**base[name], **values})
+                sections[name] = cls(**{**base.get(name, {}), **values})
             except ParameterError as exc:   # the core names the field: "controller.q_w = -1 is out of range"
                 raise self.core(exc, where, "parameters.") from exc
         try:
