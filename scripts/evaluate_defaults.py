@@ -93,7 +93,8 @@ def main() -> None:
               "walking reaches 0.325 m/s, but turning at the full turn rate falls at 0.32 m/s and walks at "
               "0.30 m/s (see `test_full_speed_at_full_turn_rate`); since abrupt command changes near full speed "
               "could still fall, the command filter lowers the heading-rate bound from 0.8 rad/s at 0.25 m/s to "
-              "0.2 rad/s at 0.3 m/s (`commands.turn_rate_bound`, docs/sidestep.md). The step reach (0.16 m forward and back, "
+              "0.2 rad/s at 0.3 m/s (`commands.turn_rate_bound`, docs/sidestep.md). "
+              "The step reach (0.16 m forward and back, "
               "0.08–0.24 m wide) covers the step length v·T/2 = 0.13 m "
               "at 0.3 m/s with room for push recovery.", "", "## All parameters", ""]
     for section, rows in mw.Parameters.describe().items():
