@@ -264,6 +264,19 @@ def ellipsoid_room(first: float, second: float) -> float:
     return math.sqrt(rest) if rest > 0.0 else 0.0
 
 
+def sidestep_ending(lateral_now: float, lateral_target: float) -> bool:
+    """Whether the applied side-step ``lateral_now`` [m/s] is being cut back: its target ``lateral_target``
+    [m/s] (already inside the joint limits) is smaller in magnitude, or has the other sign.
+
+    While it is, the speed may not grow (:func:`filter_step`): a side-step's sway is wider than walking's,
+    and a speed that rose while the side-step wound down made the gait fall at full speed
+    (``docs/sidestep.md``, "Changing commands").
+    """
+    if lateral_now == 0.0:
+        return False
+    return abs(lateral_target) < abs(lateral_now) or (lateral_target < 0.0) != (lateral_now < 0.0)
+
+
 def filter_step(speed_now: float, curvature_now: float, yaw_now: float, lateral_now: float, speed: float,
                 curvature: float, yaw_rate: float, lateral_speed: float, delta_w: float, *, max_speed: float,
                 max_turn_rate: float, max_yaw_rate: float, max_lateral_speed: float, curvature_margin: float,
@@ -274,14 +287,16 @@ def filter_step(speed_now: float, curvature_now: float, yaw_now: float, lateral_
 
     Speed: bound, then acceleration; while a side-step is applied, it may not grow beyond what the
     lateral ellipsoid leaves with the applied lateral speed and heading rate (the side-step gives way
-    first, at its own rate). Curvature: rate, then the turn rate ``|κ v| <= ω(v)``
+    first, at its own rate), and not at all while the side-step is being cut back
+    (:func:`sidestep_ending`). Curvature: rate, then the turn rate ``|κ v| <= ω(v)``
     (:func:`turn_rate_bound`) and the geometric bound ``|κ| max(|Δw|, l) <= 1 − margin``. Yaw rate: the
     heading-rate joint limit ``|κ v + yaw| <= ω(v)`` (:func:`yaw_rate_bounds`) on target and applied
     value. Heading rate: never beyond both the applied one and the target's (:func:`heading_rate_cap`;
     a large κ left from walking slowly must not turn the robot fast as it speeds up), and while a
     side-step is applied not beyond what the ellipsoid leaves. Lateral speed: inside the ellipsoid of
-    :func:`lateral_speed_bound`, with the target speed and heading rate (so a side-step gives way as
-    soon as more speed or turn is asked for, at its own acceleration limit), then with the applied values.
+    :func:`lateral_speed_bound`, with the target speed and the target's own heading rate
+    (:func:`target_heading_rate`; so a side-step gives way as soon as more speed or turn is asked for,
+    at its own acceleration limit), then with the applied values.
     ``docs/sidestep.md`` ("Changing commands") measures why each rule is there.
 
     Args:
@@ -298,12 +313,17 @@ def filter_step(speed_now: float, curvature_now: float, yaw_now: float, lateral_
     """
     turn_before = curvature_now * speed_now + yaw_now
     speed = max_speed if speed > max_speed else (-max_speed if speed < -max_speed else speed)
+    lmax = lateral_speed_bound(speed, target_heading_rate(speed, curvature, yaw_rate, max_speed=max_speed,
+                                                          max_turn_rate=max_turn_rate, max_yaw_rate=max_yaw_rate),
+                               max_speed=max_speed, max_lateral_speed=max_lateral_speed, max_turn_rate=max_turn_rate)
+    lateral_speed = lmax if lateral_speed > lmax else (-lmax if lateral_speed < -lmax else lateral_speed)
     speed_before = speed_now
     speed_now = _approach(speed_now, speed, dv)
     sidestep = lateral_now != 0.0
     if sidestep:
         room = max_speed * ellipsoid_room(lateral_now / max_lateral_speed,
                                           math.sqrt(TURN_WEIGHT) * turn_before / max_turn_rate)
+        room = 0.0 if sidestep_ending(lateral_now, lateral_speed) else room
         room = room if room > abs(speed_before) else abs(speed_before)
         if abs(speed_now) > room:
             speed_now = math.copysign(room, speed_now)
@@ -328,9 +348,6 @@ def filter_step(speed_now: float, curvature_now: float, yaw_now: float, lateral_
         room = room if room > abs(turn_before) else abs(turn_before)
         cap = cap if cap < room else room
     kappa, yaw_now = heading_rate_cap(speed_now, kappa, yaw_now, cap)
-    lmax = lateral_speed_bound(speed, turn_target, max_speed=max_speed, max_lateral_speed=max_lateral_speed,
-                               max_turn_rate=max_turn_rate)
-    lateral_speed = lmax if lateral_speed > lmax else (-lmax if lateral_speed < -lmax else lateral_speed)
     lat_now = _approach(lateral_now, lateral_speed, dlat)
     lmax = lateral_speed_bound(speed_now, kappa * speed_now + yaw_now, max_speed=max_speed,
                                max_lateral_speed=max_lateral_speed, max_turn_rate=max_turn_rate)

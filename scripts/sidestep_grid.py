@@ -23,6 +23,8 @@ inside the advertised joint limits, 30 % of the jumps to a corner (``--set key=v
 parameter for them). ``--corners N`` holds each corner command after N disturbed starts, ``--trace``
 prints one transition step by step and ``--response`` the response times of command steps
 (``docs/sidestep.md``, "Changing commands").
+``--handoff N`` runs N robots that end a full side-step straight into full speed (the transition
+that still fell, ``handoff_specs``), with and without the full turn.
 ``--capacity`` instead scans lateral speeds alone (from rest, 20 s each, the limit raised to what
 the geometry allows) to find what the controller really carries sideways.
 
@@ -155,6 +157,32 @@ def joint_specs(parameters: mw.Parameters, count: int, duration_s: float, *, fir
     return specs
 
 
+def handoff_specs(parameters: mw.Parameters, count: int, *, first_seed: int = 0,
+                  turn: bool = True) -> list[RobotSpec]:
+    """Robots that end a full side-step straight into full speed: one random command inside the joint
+    limits for 1–4 s, then a side-step at ±``max_lateral_speed`` on the spot (κ −8, 0 or 8 1/m) for
+    2–5 s, then ±``max_speed`` with the full heading rate ``turn_rate_bound(v_max)`` by curvature or
+    by yaw rate (``turn=True``) or straight; seeds ``first_seed`` …, labelled ``"handoff:seed"``."""
+    lim = parameters.limits
+    specs = []
+    for seed in range(first_seed, first_seed + count):
+        rng = random.Random(seed)
+        t0 = rng.uniform(1.0, 4.0)
+        first = joint_sample(rng, parameters, False)
+        lateral = rng.choice((-1.0, 1.0)) * lim.max_lateral_speed_m_s
+        kappa = rng.choice((-1.0, 0.0, 1.0)) * parameters.max_curvature_1_m
+        side = mw.Command(curvature=kappa, lateral_speed=lateral, step=True)
+        t1 = t0 + rng.uniform(2.0, 5.0)
+        v = rng.choice((-1.0, 1.0)) * lim.max_speed_m_s
+        w = rng.choice((-1.0, 1.0)) * lim.turn_rate_bound(v) * (1.0 if turn else 0.0)
+        by_curvature = rng.random() < 0.5
+        last = mw.Command(speed=v, curvature=w / v if by_curvature else 0.0,
+                          yaw_rate=0.0 if by_curvature else w, step=True)
+        schedule = mw.CommandSchedule([(0.0, first), (t0, side), (t1, last)])
+        specs.append(RobotSpec(parameters=parameters, commands=schedule, label=f"handoff:{seed}"))
+    return specs
+
+
 def _without(specs: Sequence[RobotSpec], name: str) -> list[RobotSpec]:
     """The same robots with the command field ``name`` set to 0 in every entry."""
     out = []
@@ -212,6 +240,8 @@ RESPONSES = {
     "speed 0.1 → 0.3 m/s, κ = 2 1/m": (mw.Command(speed=0.1, curvature=2.0), mw.Command(speed=0.3, curvature=2.0),
                                        "speed"),
     "lateral 0 → 0.1 m/s": (mw.Command(step=True), mw.Command(lateral_speed=0.1, step=True), "lateral"),
+    "side-step 0.1 m/s → speed 0.3 m/s": (mw.Command(lateral_speed=0.1, step=True), mw.Command(speed=0.3, step=True),
+                                          "speed"),
 }
 
 
@@ -303,6 +333,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--random", type=int, default=0, help="also run this many random schedules")
     parser.add_argument("--joint", type=int, default=0,
                         help="also run this many schedules jumping every 1-5 s inside the advertised joint limits")
+    parser.add_argument("--handoff", type=int, default=0,
+                        help="also run this many side-steps at the limit ended straight into full speed "
+                             "(with and without the full turn)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="parameter override for --joint, e.g. limits.max_lateral_acceleration_m_s2=0.25")
     parser.add_argument("--first-seed", type=int, default=0, help="first seed of --joint (0)")
@@ -354,6 +387,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"joint-limit schedules: {len(specs)} robots x {args.duration:g} s: {len(fell)} falls "
               f"({where}; wall {time.perf_counter() - wall:.0f} s)")
         falls += len(fell)
+    if args.handoff:
+        wall = time.perf_counter()
+        overrides = {k: float(v) for k, v in (item.split("=", 1) for item in args.set)}
+        p = mw.Parameters().with_overrides(overrides)
+        for turn in (True, False):
+            specs = handoff_specs(p, args.handoff, first_seed=args.first_seed, turn=turn)
+            result = BatchSimulator(specs, backend=args.backend).run(16.0)
+            fell = [s.label.split(":")[1] for s, f in zip(specs, result.fell, strict=True) if f]
+            print(f"side-step then full speed {'with the full turn' if turn else 'straight'}: {len(specs)} robots "
+                  f"x 16 s: {len(fell)} falls (seeds {', '.join(fell[:12]) or '-'}{' ...' if len(fell) > 12 else ''})")
+            falls += len(fell)
+        print(f"(wall {time.perf_counter() - wall:.0f} s)")
     return 1 if falls else 0
 
 

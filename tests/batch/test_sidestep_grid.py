@@ -68,6 +68,31 @@ def test_random_abrupt_changes_inside_the_advertised_limits_do_not_fall():
         assert np.all((ellipsoid <= 1 + 1e-9) | (lat == 0.0))
 
 
+#: Hand-overs that fell before a side-step being cut back held the speed (``--handoff 1000`` on the
+#: earlier filter: 66 of 1000 with the full turn, 100 of 1000 straight; these are the first of them).
+HANDOFF_FELL_WITH_TURN = (17, 24, 49, 66, 68, 71, 72, 73)
+HANDOFF_FELL_STRAIGHT = (19, 22, 25, 33, 63, 69, 81, 82)
+
+
+def test_a_full_side_step_ended_straight_into_full_speed_does_not_fall():
+    """Short form of ``scripts/sidestep_grid.py --handoff 1000``: a side-step at 0.1 m/s on the spot,
+    then ±0.3 m/s with the full heading rate or straight, at once; 16 s each."""
+    p = mw.Parameters()
+    specs = [s for seed in HANDOFF_FELL_WITH_TURN for s in grid.handoff_specs(p, 1, first_seed=seed)]
+    specs += [s for seed in HANDOFF_FELL_STRAIGHT for s in grid.handoff_specs(p, 1, first_seed=seed, turn=False)]
+    result = mw.batch.BatchSimulator(specs, backend="serial").run(16.0, log_every=10)
+    assert not result.fell.any(), [s.label for s, f in zip(specs, result.fell, strict=True) if f]
+    for i, spec in enumerate(specs):
+        r = result.result(i)
+        applied = r.command_applied
+        command = spec.commands.commands[-1]
+        assert applied[-1, 0] == pytest.approx(command.speed)               # it does reach full speed
+        assert applied[-1, 3] == 0.0
+        v, lat = applied[:, 0], applied[:, 3]
+        ending = (np.abs(lat) > 0.0) & (r.time_s > spec.commands.times_s[-1] + 0.02)
+        assert np.all(np.abs(v[ending]) <= np.abs(v[ending][0]) + 1e-12)    # no speed while it ends
+
+
 @pytest.mark.long
 @pytest.mark.skipif(not LONG, reason="long run: set MORPHWALK_LONG=1")
 def test_a_hundred_random_sequences_of_abrupt_changes_do_not_fall():

@@ -5,7 +5,7 @@ import math
 import pytest
 
 import morphwalk as mw
-from morphwalk.commands import CommandFilter, heading_rate_cap, target_heading_rate, turn_rate_bound
+from morphwalk.commands import CommandFilter, heading_rate_cap, sidestep_ending, target_heading_rate, turn_rate_bound
 
 
 def _settle(f: CommandFilter, command: tuple[float, float, float, float], steps: int) -> None:
@@ -78,6 +78,62 @@ def test_while_a_side_step_ends_speed_and_turn_wait_for_it():
     assert steps * p.simulation.dt_s == pytest.approx(0.1 / lim.max_lateral_acceleration_m_s2, abs=2e-3)
     _settle(f, (0.25, 3.2, 0.0, 0.0), 2000)
     assert f.speed == pytest.approx(0.25) and f.curvature * f.speed == pytest.approx(0.8)
+
+
+def test_a_side_step_is_ending_when_its_target_is_smaller_or_reversed():
+    assert not sidestep_ending(0.0, 0.0)            # no side-step applied
+    assert not sidestep_ending(0.05, 0.1)           # growing
+    assert not sidestep_ending(0.05, 0.05)          # held
+    assert sidestep_ending(0.05, 0.04)              # smaller
+    assert sidestep_ending(-0.05, 0.05)             # reversed
+    assert sidestep_ending(-0.05, 0.0)              # stopped
+    assert not sidestep_ending(2e-173, 2e-173)      # (a product of the two would underflow to 0)
+
+
+def test_a_side_step_is_ending_also_when_the_target_ellipsoid_cuts_it():
+    """A target of 0.24 m/s leaves 0.1·√(1 − 0.64) = 0.06 m/s of side-step: from 0.1 m/s sideways the
+    side-step is cut back (the speed waits) down to 0.06 m/s, and then the speed grows."""
+    p = mw.Parameters()
+    f = CommandFilter(p)
+    _settle(f, (0.0, 0.0, 0.0, 0.1), 2000)
+    while f.lateral_speed > 0.06 + 1e-9:
+        v, _, _, _ = f.update(0.24, 0.0, 0.0, 0.1, 0.0)
+        assert v == 0.0
+    _settle(f, (0.24, 0.0, 0.0, 0.1), 3000)
+    assert f.speed == pytest.approx(0.24) and f.lateral_speed == pytest.approx(0.06)
+
+
+def test_a_side_step_cut_back_holds_the_speed_until_it_has_ended():
+    """Side-stepping at 0.1 m/s on the spot, then "0.3 m/s straight": the speed does not grow while the
+    side-step winds down (1 s at 0.1 m/s²); it rose under the ellipsoid before, and 100 of 1000 such
+    hand-overs fell (``scripts/sidestep_grid.py --handoff``); then it ramps at its acceleration limit."""
+    p = mw.Parameters()
+    dt, dv = p.simulation.dt_s, p.limits.max_acceleration_m_s2 * p.simulation.dt_s
+    f = CommandFilter(p)
+    _settle(f, (0.0, 0.0, 0.0, 0.1), 2000)
+    steps = 0
+    while f.lateral_speed != 0.0:
+        v, _, _, _ = f.update(0.3, 0.0, 0.0, 0.0, 0.0)
+        assert v == 0.0
+        steps += 1
+    assert steps * dt == pytest.approx(1.0, abs=2e-3)
+    for i in range(1, 601):
+        v, _, _, _ = f.update(0.3, 0.0, 0.0, 0.0, 0.0)
+        assert v == pytest.approx(min(0.3, i * dv))
+    # walking sideways at 0.05 m/s with 0.1 m/s forward, then 0.2 m/s forward: the speed waits too
+    f = CommandFilter(p)
+    _settle(f, (0.1, 0.0, 0.0, 0.05), 3000)
+    assert (f.speed, f.lateral_speed) == (pytest.approx(0.1), pytest.approx(0.05))
+    while f.lateral_speed != 0.0:
+        v, _, _, _ = f.update(0.2, 0.0, 0.0, 0.0, 0.0)
+        assert v == pytest.approx(0.1)
+    _settle(f, (0.2, 0.0, 0.0, 0.0), 400)
+    assert f.speed == pytest.approx(0.2)
+    # slowing down is never held back
+    f = CommandFilter(p)
+    _settle(f, (0.1, 0.0, 0.0, 0.05), 3000)
+    v, _, _, w = f.update(0.0, 0.0, 0.0, 0.0, 0.0)
+    assert v == pytest.approx(0.1 - dv) and w == pytest.approx(0.05 - 0.1 * dt)
 
 
 def test_commands_without_turn_or_side_step_keep_the_paper_limits():
