@@ -28,6 +28,9 @@ import numpy as np
 class KinematicEstimator:
     """Leg-odometry COM estimate (see the module docstring).
 
+    One update per control period: forward kinematics (``mj_kinematics``, ``mj_comPos``) on the
+    estimator's own ``MjData``, then the few three-vector sums above on plain floats.
+
     Args:
         mj_model: The compiled robot model.
         sole_sites: Site ids of the left and right sole centres.
@@ -44,6 +47,7 @@ class KinematicEstimator:
         self.model = mj_model
         self.data = mujoco.MjData(mj_model)
         self.sole_sites = sole_sites
+        self._sole_index = list(sole_sites)
         self.soles_in_world = np.array(sole_positions_in_world, dtype=float)
         self.soles_in_world[:, 2] = 0.0
         self.dt = dt
@@ -61,27 +65,40 @@ class KinematicEstimator:
         data.qpos[7:] = joint_qpos
         mujoco.mj_kinematics(self.model, data)
         mujoco.mj_comPos(self.model, data)
-        com_kin = data.subtree_com[1]
-        soles_kin = np.array([data.site_xpos[s] for s in self.sole_sites])
-        loaded = [f > self.contact_force_n for f in forces]
+        cx, cy, cz = data.subtree_com[1].tolist()
+        kin = data.site_xpos[self._sole_index].tolist()
+        # COM − sole in the kinematic frame (parallel to the world's): a loaded foot's anchor
+        rel = [(cx - p[0], cy - p[1], cz - p[2]) for p in kin]
+        soles = self.soles_in_world
+        loaded = [forces[0] > self.contact_force_n, forces[1] > self.contact_force_n]
         previous = self.com_in_world
-        for k in (0, 1):                        # a foot that lands: placed so that the COM estimate is continuous
-            if loaded[k] and not self.loaded[k] and previous is not None:
-                self.soles_in_world[k] = previous + self.velocity_in_world * self.dt - (com_kin - soles_kin[k])
-                self.soles_in_world[k, 2] = 0.0
-        weights = np.array([f if ld else 0.0 for f, ld in zip(forces, loaded, strict=True)])
-        if weights.sum() > 0.0:
-            anchors = self.soles_in_world + (com_kin - soles_kin)
-            com = weights @ anchors / weights.sum()
-        elif previous is not None:              # in the air: carry on with the last velocity
-            com = previous + self.velocity_in_world * self.dt
-        else:
-            com = self.soles_in_world.mean(axis=0) + com_kin - soles_kin.mean(axis=0)
+        dt = self.dt
         if previous is not None:
-            self.velocity_in_world = (com - previous) / self.dt
-        self.com_in_world = com
+            vx, vy, vz = self.velocity_in_world.tolist()
+            px, py, pz = previous.tolist()
+            predicted = (px + vx * dt, py + vy * dt, pz + vz * dt)
+            for k in (0, 1):                    # a foot that lands: placed so that the COM estimate is continuous
+                if loaded[k] and not self.loaded[k]:
+                    soles[k] = (predicted[0] - rel[k][0], predicted[1] - rel[k][1], 0.0)
+        weights = [forces[0] if loaded[0] else 0.0, forces[1] if loaded[1] else 0.0]
+        total = weights[0] + weights[1]
+        if total > 0.0:
+            (lx, ly, lz), (rx, ry, rz) = soles.tolist()
+            wl, wr = weights[0] / total, weights[1] / total
+            com = (wl * (lx + rel[0][0]) + wr * (rx + rel[1][0]), wl * (ly + rel[0][1]) + wr * (ry + rel[1][1]),
+                   wl * (lz + rel[0][2]) + wr * (rz + rel[1][2]))
+        elif previous is not None:              # in the air: carry on with the last velocity
+            com = predicted
+        else:
+            (lx, ly, lz), (rx, ry, rz) = soles.tolist()
+            com = (0.5 * (lx + rx) + cx - 0.5 * (kin[0][0] + kin[1][0]),
+                   0.5 * (ly + ry) + cy - 0.5 * (kin[0][1] + kin[1][1]),
+                   0.5 * (lz + rz) + cz - 0.5 * (kin[0][2] + kin[1][2]))
+        if previous is not None:
+            self.velocity_in_world = np.array(((com[0] - px) / dt, (com[1] - py) / dt, (com[2] - pz) / dt))
+        self.com_in_world = np.array(com)
         self.loaded = loaded
-        return com
+        return self.com_in_world
 
     def sole_in_world(self, side: int) -> np.ndarray:
         """The estimated world position of a sole centre (0 left, 1 right) in [m]."""

@@ -22,6 +22,7 @@ give more; unclipped, a jump of the plan made the T1's targets run tens of radia
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -64,6 +65,9 @@ class ServoFeedforward:
         self._kv = -np.array(mj_model.actuator_biasprm[:, 2], dtype=float)   # the servo's own damping
         self._limit = np.array([_torque_limit(mj_model, a) for a in range(mj_model.nu)])
         self._jac = np.zeros((3, mj_model.nv))
+        self._qvel_new = np.zeros(mj_model.nv)
+        self._point = np.zeros(3)
+        self._opt = mj_model.opt
         self.torque_n_m = np.zeros(mj_model.nu)
 
     def deflection(self, qpos: np.ndarray, dt: float, mass_kg: float, acceleration: tuple[float, float, float],
@@ -80,28 +84,32 @@ class ServoFeedforward:
         """
         mujoco, m, d = self._mujoco, self.model, self.data
         if self._previous_qpos is not None:
-            qvel = np.zeros(m.nv)
+            qvel = self._qvel_new
             mujoco.mj_differentiatePos(m, qvel, dt, self._previous_qpos, qpos)
             alpha = min(1.0, dt / self._filter_s) if self._filter_s > 0.0 else 1.0
             self._qacc += alpha * ((qvel - self._qvel) / dt - self._qacc)
-            self._qvel = qvel
-        self._previous_qpos = np.array(qpos)
+            self._qvel_new, self._qvel = self._qvel, qvel           # swap the buffers: no new arrays
+            self._previous_qpos[:] = qpos
+        else:
+            self._previous_qpos = np.array(qpos, dtype=float)
         d.qpos[:] = qpos
         d.qvel[:] = self._qvel
         d.qacc[:] = self._qacc
-        flags = m.opt.disableflags
-        m.opt.disableflags = flags | self._no_constraints   # no contacts, no friction loss: rigid-body dynamics
+        opt = self._opt
+        flags = opt.disableflags
+        opt.disableflags = flags | self._no_constraints   # no contacts, no friction loss: rigid-body dynamics
         try:
             mujoco.mj_inverse(m, d)
         finally:
-            m.opt.disableflags = flags
-        tau = np.array(d.qfrc_inverse)
-        force = mass_kg * np.asarray(acceleration, dtype=float)
+            opt.disableflags = flags
+        tau = d.qfrc_inverse.copy()
+        fx, fy, fz = mass_kg * acceleration[0], mass_kg * acceleration[1], mass_kg * acceleration[2]
+        point, jac = self._point, self._jac
         for body, share, cop in zip(self._sole_bodies, shares, cops, strict=True):
-            if share <= 0.0 or not np.isfinite(cop[0]):
+            if share <= 0.0 or not math.isfinite(cop[0]):
                 continue
-            point = np.array([cop[0], cop[1], 0.0])
-            mujoco.mj_jac(m, d, self._jac, None, point, body)
-            tau -= self._jac.T @ (share * force)
-        self.torque_n_m = np.clip(tau[self._dof] + self._kv * self._qvel[self._dof], -self._limit, self._limit)
+            point[0], point[1] = cop[0], cop[1]
+            mujoco.mj_jac(m, d, jac, None, point, body)
+            tau -= jac.T @ np.array((share * fx, share * fy, share * fz))
+        np.clip(tau[self._dof] + self._kv * self._qvel[self._dof], -self._limit, self._limit, out=self.torque_n_m)
         return self.torque_n_m / self._kp

@@ -53,6 +53,9 @@ def centre_of_pressure(forces: np.ndarray, points: np.ndarray, min_force_n: floa
 class FootForceSensor:
     """Per-foot normal forces and centres of pressure from the floor contacts of a MuJoCo model.
 
+    Called once per control period, so :meth:`read` is a plain loop over the few active contacts
+    (a handful of small NumPy calls per contact cost more than the contact arithmetic itself).
+
     Args:
         mj_model: The compiled model.
         foot_bodies: Body ids of the left and right foot (their geoms and the geoms of their children).
@@ -72,6 +75,9 @@ class FootForceSensor:
                     side[g] = k
         self._side = side
         self._world_geom = mj_model.geom_bodyid == 0
+        # per geom: the foot (0, 1) of a foot geom touching a world geom, as plain lists for read()
+        self._side_list: list[int] = side.tolist()
+        self._world_list: list[bool] = self._world_geom.tolist()
         self._pyramidal = int(mj_model.opt.cone) == int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
 
     def read(self, data: Any) -> FootForces:
@@ -79,31 +85,50 @@ class FootForceSensor:
 
         The normal force of a contact is its first constraint force (elliptic cones and frictionless
         contacts) or the sum of its pyramid's edge forces (pyramidal cones), as ``mj_contactForce``
-        computes it; contacts are on a horizontal floor, so it is vertical.
+        computes it, clipped at zero; contacts are on a horizontal floor, so it is vertical.
         """
         n = data.ncon
         nan = (math.nan, math.nan)
         if n == 0:
             return FootForces(0.0, 0.0, nan, nan, nan)
         contact = data.contact
-        g1, g2 = contact.geom1[:n], contact.geom2[:n]
-        side = np.where(self._world_geom[g1], self._side[g2], np.where(self._world_geom[g2], self._side[g1], -1))
-        keep = np.flatnonzero((side >= 0) & (contact.efc_address[:n] >= 0))
-        if keep.size == 0:
+        geoms = contact.geom[:n].tolist()
+        addresses = contact.efc_address[:n].tolist()
+        dims = contact.dim[:n].tolist()
+        points = contact.pos[:n].tolist()
+        efc = data.efc_force.tolist()
+        side_of, world = self._side_list, self._world_list
+        pyramidal = self._pyramidal
+        # per foot: Σ f, Σ f x, Σ f y
+        force = [0.0, 0.0]
+        moment_x = [0.0, 0.0]
+        moment_y = [0.0, 0.0]
+        seen = [False, False]
+        for (g1, g2), address, dim, point in zip(geoms, addresses, dims, points, strict=True):
+            if address < 0:
+                continue
+            side = side_of[g2] if world[g1] else (side_of[g1] if world[g2] else -1)
+            if side < 0:
+                continue
+            if pyramidal and dim > 1:
+                normal = sum(efc[address:address + 2 * (dim - 1)])
+            else:
+                normal = efc[address]
+            normal = max(normal, 0.0)
+            seen[side] = True
+            force[side] += normal
+            moment_x[side] += normal * point[0]
+            moment_y[side] += normal * point[1]
+        if not (seen[0] or seen[1]):
             return FootForces(0.0, 0.0, nan, nan, nan)
-        address = contact.efc_address[:n][keep]
-        dim = contact.dim[:n][keep]
-        efc = data.efc_force
-        if self._pyramidal:
-            normal = np.array([efc[a:a + 2 * (d - 1)].sum() if d > 1 else efc[a] for a, d in zip(address, dim,
-                                                                                                  strict=True)])
-        else:
-            normal = efc[address]
-        normal = np.maximum(normal, 0.0)
-        points = contact.pos[:n][keep, :2]
-        sides = side[keep]
-        left_mask, right_mask = sides == 0, sides == 1
-        left = centre_of_pressure(normal[left_mask], points[left_mask])
-        right = centre_of_pressure(normal[right_mask], points[right_mask])
-        return FootForces(float(normal[left_mask].sum()), float(normal[right_mask].sum()), left, right,
-                          centre_of_pressure(normal, points))
+        total = force[0] + force[1]
+        return FootForces(force[0], force[1], _cop(force[0], moment_x[0], moment_y[0]),
+                          _cop(force[1], moment_x[1], moment_y[1]),
+                          _cop(total, moment_x[0] + moment_x[1], moment_y[0] + moment_y[1]))
+
+
+def _cop(force_n: float, moment_x: float, moment_y: float, min_force_n: float = 1e-6) -> tuple[float, float]:
+    """``(Σ f x, Σ f y) / Σ f`` [m] of a total normal force [N]; NaN if unloaded (as :func:`centre_of_pressure`)."""
+    if force_n <= min_force_n:
+        return (math.nan, math.nan)
+    return (moment_x / force_n, moment_y / force_n)
