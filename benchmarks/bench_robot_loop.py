@@ -11,7 +11,8 @@ Prints, for one case of ``scripts/robot_table.py`` shortened to ``--seconds``:
 - the per-stage breakdown of one more run whose stages are timed (the thread's CPU time,
   ``time.thread_time``, around each call; a wrapper costs about 1 µs per call, so that run is a
   little slower): physics (``mj_step``),
-  sensing (foot forces), estimation (leg odometry), controller (``Simulator.step``), stabiliser
+  sensing (foot forces), estimation (leg odometry), controller (``Simulator.step``, and the
+  estimated state and footholds written into it), stabiliser
   (COM level and ankles), IK (targets and solve), feedforward (inverse dynamics), and the rest of the
   loop (logging, fall check, the glue), in µs per control period and as a share of the loop;
 - the IK's mean solve time and its COM and sole residuals (mean and largest over the run);
@@ -109,6 +110,8 @@ class _StageClock:
         self.wrap(estimation.KinematicEstimator, "update", "estimation")
         self.wrap(estimation.GroundTruthEstimator, "update", "estimation")
         self.wrap(Simulator, "step", "controller")
+        self.wrap(Simulator, "set_estimated_state", "controller")
+        self.wrap(Simulator, "set_foothold", "controller")
         for name in ("filter", "estimate", "command"):
             self.wrap(StabilizerState, name, "stabiliser")
         self.wrap(physics.AnkleAdmittance, "update", "stabiliser")
