@@ -255,9 +255,10 @@ class WholeBodyIK:
         """(COM, worst sole) distance to the targets in [m], computed once per configuration."""
         if self._residuals is None:
             d = self.data
-            com = np.linalg.norm(d.subtree_com[1] - self._com_target)
-            sole = np.max(np.linalg.norm(d.site_xpos[self._sole_site_list] - self._sole_targets, axis=1))
-            self._residuals = (float(com), float(sole))
+            left, right = d.site_xpos[self._sole_site_list].tolist()
+            targets = self._sole_targets.tolist()
+            self._residuals = (math.dist(d.subtree_com[1].tolist(), self._com_target.tolist()),
+                               max(math.dist(left, targets[0]), math.dist(right, targets[1])))
         return self._residuals
 
     @property
