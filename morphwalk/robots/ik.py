@@ -55,11 +55,6 @@ _COM, _LEFT, _RIGHT, _TORSO = slice(0, 3), slice(3, 9), slice(9, 15), slice(15, 
 _TASK_ROWS = 18
 
 
-def _yaw_quaternion(yaw: float) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) of a rotation by ``yaw`` [rad] about the world's z axis."""
-    return np.array([math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)])
-
-
 def joint_step_bounds(qpos: np.ndarray, qpos_address: np.ndarray, lower_rad: np.ndarray, upper_rad: np.ndarray,
                       gain: float) -> tuple[np.ndarray, np.ndarray]:
     """Bounds on one step ``Δq`` of hinge or slide joints: ``gain`` times the distance to each end of the range.
@@ -147,7 +142,8 @@ class WholeBodyIK:
             if m.jnt_type[j] == free:                   # the floating base is placed by the other tasks
                 cost[m.jnt_dofadr[j]:m.jnt_dofadr[j] + 6] = 0.0
             elif legs is not None and j not in legs:
-                cost[m.jnt_dofadr[j]] = upper_body_cost
+                width = 3 if m.jnt_type[j] == int(mujoco.mjtJoint.mjJNT_BALL) else 1
+                cost[m.jnt_dofadr[j]:m.jnt_dofadr[j] + width] = upper_body_cost
         self.posture_task = PostureTask(posture_qpos, cost)
         # per row of the stacked Jacobian: its weight
         weights = np.empty(_TASK_ROWS)
