@@ -47,7 +47,6 @@ class KinematicEstimator:
         self.model = mj_model
         self.data = mujoco.MjData(mj_model)
         self.sole_sites = sole_sites
-        self._sole_index = list(sole_sites)
         self.soles_in_world = np.array(sole_positions_in_world, dtype=float)
         self.soles_in_world[:, 2] = 0.0
         self.dt = dt
@@ -66,7 +65,8 @@ class KinematicEstimator:
         mujoco.mj_kinematics(self.model, data)
         mujoco.mj_comPos(self.model, data)
         cx, cy, cz = data.subtree_com[1].tolist()
-        kin = data.site_xpos[self._sole_index].tolist()
+        xpos = data.site_xpos
+        kin = [xpos[self.sole_sites[0]].tolist(), xpos[self.sole_sites[1]].tolist()]
         # COM − sole in the kinematic frame (parallel to the world's): a loaded foot's anchor
         rel = [(cx - p[0], cy - p[1], cz - p[2]) for p in kin]
         soles = self.soles_in_world

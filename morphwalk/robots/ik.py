@@ -181,7 +181,6 @@ class WholeBodyIK:
         self._upper = np.full(nv, 1e30)
         self._com_target = np.zeros(3)
         self._sole_targets = np.zeros((2, 3))
-        self._sole_site_list = list(self._sole_site_ids)
         self._residuals: tuple[float, float] | None = None
         self.solve_time_s = 0.0
         self.solves = 0
@@ -251,7 +250,8 @@ class WholeBodyIK:
         """(COM, worst sole) distance to the targets in [m], computed once per configuration."""
         if self._residuals is None:
             d = self.data
-            left, right = d.site_xpos[self._sole_site_list].tolist()
+            xpos = d.site_xpos
+            left, right = xpos[self._sole_site_ids[0]].tolist(), xpos[self._sole_site_ids[1]].tolist()
             targets = self._sole_targets.tolist()
             self._residuals = (math.dist(d.subtree_com[1].tolist(), self._com_target.tolist()),
                                max(math.dist(left, targets[0]), math.dist(right, targets[1])))
