@@ -235,6 +235,56 @@ def test_buttons_gamepad_and_handing_over_control(browser_page: Any) -> None:
         viewer.close()
 
 
+def test_keys_and_buttons_side_step_and_turn_on_the_spot(browser_page: Any) -> None:
+    """Q / E side-step, Z / C turn on the spot (keys and buttons), the HUD shows both, the left stick's x
+    axis side-steps; the robot really moves sideways and turns."""
+    page = browser_page
+    page.add_init_script(FAKE_GAMEPAD)
+    session = LiveSession(None)
+    lim = session.parameters.limits
+    with ServerThread(session) as live:
+        page.goto(live.url)
+        page.wait_for_function("window.morphwalk && window.morphwalk.hello && window.morphwalk.state", timeout=15000)
+        for _ in range(2):
+            page.keyboard.press("q")                        # 2 × 0.025 m/s to the left
+        wait_for(lambda: live.state()["commanded"]["lateral_speed"] == pytest.approx(0.05), 30, "the side-step")
+        t0, y0 = live.state()["time_s"], live.state()["com"][1]
+        wait_for(lambda: live.state()["time_s"] > t0 + 4.0, WAIT_S, "4 s of side-stepping")
+        state = live.state()
+        assert not state["fell"] and state["applied"]["lateral_speed"] == pytest.approx(0.05)
+        assert state["com"][1] > y0 + 0.1                   # moved left (+y) while facing +x
+        page.wait_for_function("document.getElementById('w-app').textContent === '0.050'", timeout=5000)
+        assert page.locator("#w-cmd").inner_text() == "0.050"
+        for _ in range(6):                                  # beyond the bound: the page stops at it
+            page.keyboard.press("e")
+        wait_for(lambda: live.state()["commanded"]["lateral_speed"] == pytest.approx(-0.1), 30, "the side-step right")
+        page.click("button[data-action=step-left]")
+        wait_for(lambda: live.state()["commanded"]["lateral_speed"] == pytest.approx(-0.075), 30, "the button")
+
+        page.keyboard.press("Space")                       # stop clears every field
+        wait_for(lambda: live.state()["commanded"]["lateral_speed"] == 0.0, 30, "the stop")
+        for _ in range(2):
+            page.keyboard.press("z")                        # 2 × 0.15 rad/s counter-clockwise
+        page.click("button[data-action=spin-left]")
+        wait_for(lambda: live.state()["commanded"]["yaw_rate"] == pytest.approx(0.45), 30, "the turn on the spot")
+        h0, t1 = live.state()["heading_rad"], live.state()["time_s"]
+        wait_for(lambda: live.state()["time_s"] > t1 + 3.0, WAIT_S, "3 s of turning on the spot")
+        state = live.state()
+        assert not state["fell"] and state["heading_rad"] > h0 + 0.6
+        page.wait_for_function("document.getElementById('y-cmd').textContent === '0.45'", timeout=5000)
+        for _ in range(8):
+            page.keyboard.press("c")
+        wait_for(lambda: live.state()["commanded"]["yaw_rate"] == pytest.approx(-lim.max_yaw_rate_rad_s), 30,
+                 "the clockwise bound")
+
+        page.keyboard.press("Space")
+        page.evaluate("window.__pad.axes[0] = 1.0")         # left stick right: side-step right at the bound
+        wait_for(lambda: live.state()["commanded"]["lateral_speed"] == pytest.approx(-lim.max_lateral_speed_m_s), 30,
+                 "the stick side-step")
+        page.evaluate("window.__pad.axes[0] = 0.0")
+        wait_for(lambda: live.state()["commanded"]["lateral_speed"] == 0.0, 30, "the released stick")
+
+
 def test_the_page_passes_its_token_to_the_websocket(browser_page: Any) -> None:
     """With a token (as on a non-loopback address) the page opened from the printed URL connects and steers."""
     page = browser_page

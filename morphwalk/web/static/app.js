@@ -3,6 +3,8 @@ import { SpeedChart, TopView } from "./view.js";
 
 const SPEED_STEP = 0.05;        // [m/s] per key press
 const CURVATURE_STEP = 0.5;     // [1/m] per key press
+const LATERAL_STEP = 0.025;     // [m/s] side-step speed per key press (Q / E)
+const YAW_STEP = 0.15;          // [rad/s] turn-on-the-spot rate per key press (Z / C)
 const UI_MAX_CURVATURE = 4.0;   // [1/m] keyboard / stick range (the server clamps to its own limits)
 const PUSH_ARM_MS = 2500;
 const GAMEPAD_DEADZONE = 0.15;
@@ -16,7 +18,7 @@ const app = {
   state: null,
   youControl: false,
   connected: false,
-  target: { speed: 0, curvature: 0 },
+  target: { speed: 0, curvature: 0, yaw_rate: 0, lateral_speed: 0 },
   pushArmedUntil: 0,
   retryMs: 500,
   stats: { fps: 0, frames: 0, states: 0, sent: 0, errors: 0, warnings: 0, lastError: null, lastWarning: null },
@@ -82,8 +84,9 @@ function receive(msg) {
       const gained = msg.you_control && !app.youControl;
       app.youControl = msg.you_control;
       if (gained && app.state) {
-        app.target.speed = app.state.commanded.speed;
-        app.target.curvature = app.state.commanded.curvature;
+        const c = app.state.commanded;
+        app.target = { speed: c.speed, curvature: c.curvature, yaw_rate: c.yaw_rate ?? 0,
+                       lateral_speed: c.lateral_speed ?? 0 };
       }
       updateRole();
       $("viewers").textContent = msg.viewers;
@@ -91,7 +94,7 @@ function receive(msg) {
     }
     case "notice":
       if (msg.kind === "push") view.addPush(app.state, msg);
-      if (msg.kind === "reset") { view.reset(); app.target = { speed: 0, curvature: 0 }; }
+      if (msg.kind === "reset") { view.reset(); app.target = restTarget(); }
       toast(msg.message, false);
       break;
     case "warning":
@@ -126,10 +129,14 @@ function updateRole() {
 
 // -- commands ------------------------------------------------------------------------------------
 function limits() {
-  const l = app.hello ? app.hello.limits : { max_speed_m_s: 0.35, max_curvature_1_m: 9.0 };
+  const l = app.hello ? app.hello.limits
+    : { max_speed_m_s: 0.35, max_curvature_1_m: 9.0, max_yaw_rate_rad_s: 0.6, max_lateral_speed_m_s: 0.1 };
   return { vmax: l.max_speed_m_s, vmin: -Math.min(0.15, l.max_speed_m_s),
-           kmax: Math.min(UI_MAX_CURVATURE, l.max_curvature_1_m) };
+           kmax: Math.min(UI_MAX_CURVATURE, l.max_curvature_1_m),
+           ymax: l.max_yaw_rate_rad_s, wmax: l.max_lateral_speed_m_s };
 }
+
+const restTarget = () => ({ speed: 0, curvature: 0, yaw_rate: 0, lateral_speed: 0 });
 
 const clamp = (v, lo, hi) => Math.min(hi, Math.max(lo, v));
 const round = (v, digits = 6) => Number(v.toFixed(digits)) + 0;   // 0.1 stays 0.1 (no 0.09999…), -0 -> 0
@@ -140,7 +147,8 @@ function sendTarget() {
     return;
   }
   const t = app.target;
-  send({ type: "command", speed: round(t.speed), curvature: round(t.curvature) });
+  send({ type: "command", speed: round(t.speed), curvature: round(t.curvature), yaw_rate: round(t.yaw_rate),
+         lateral_speed: round(t.lateral_speed) });
 }
 
 function act(action) {
@@ -151,8 +159,14 @@ function act(action) {
     case "slower": t.speed = clamp(round(t.speed - SPEED_STEP, 3), L.vmin, L.vmax); sendTarget(); break;
     case "left": t.curvature = clamp(round(t.curvature + CURVATURE_STEP, 3), -L.kmax, L.kmax); sendTarget(); break;
     case "right": t.curvature = clamp(round(t.curvature - CURVATURE_STEP, 3), -L.kmax, L.kmax); sendTarget(); break;
+    // side-steps (+ to the left) and turning on the spot (+ counter-clockwise); the server's command
+    // filter lowers them jointly with speed and turn (hello.limits.joint_limits) and says so
+    case "step-left": t.lateral_speed = clamp(round(t.lateral_speed + LATERAL_STEP, 4), -L.wmax, L.wmax); sendTarget(); break;
+    case "step-right": t.lateral_speed = clamp(round(t.lateral_speed - LATERAL_STEP, 4), -L.wmax, L.wmax); sendTarget(); break;
+    case "spin-left": t.yaw_rate = clamp(round(t.yaw_rate + YAW_STEP, 3), -L.ymax, L.ymax); sendTarget(); break;
+    case "spin-right": t.yaw_rate = clamp(round(t.yaw_rate - YAW_STEP, 3), -L.ymax, L.ymax); sendTarget(); break;
     case "stop":
-      app.target = { speed: 0, curvature: 0 };
+      app.target = restTarget();
       if (app.youControl) send({ type: "stop" }); else sendTarget();
       break;
     case "reset":
@@ -173,6 +187,7 @@ function push(direction) {
 const KEY_ACTIONS = {
   ArrowUp: "faster", KeyW: "faster", ArrowDown: "slower", KeyS: "slower",
   ArrowLeft: "left", KeyA: "left", ArrowRight: "right", KeyD: "right",
+  KeyQ: "step-left", KeyE: "step-right", KeyZ: "spin-left", KeyC: "spin-right",
   Space: "stop", KeyR: "reset", KeyT: "control",
 };
 const PUSH_KEYS = {
@@ -210,24 +225,25 @@ document.querySelectorAll("button[data-push]").forEach((b) => {
 });
 $("btn-control").addEventListener("click", (ev) => { act("control"); ev.target.blur(); });
 
-// -- gamepad: left stick speed, right stick curvature; A stop, Y take control ----------------------
+// -- gamepad: left stick speed (up/down) and side-step (left/right), right stick curvature; A stop, Y take control
 function pollGamepad(now) {
   const pads = navigator.getGamepads ? navigator.getGamepads() : [];
   const pad = Array.from(pads || []).find((p) => p && p.connected);
   if (!pad) return;
   const dz = (v) => (Math.abs(v) < GAMEPAD_DEADZONE ? 0 : (v - Math.sign(v) * GAMEPAD_DEADZONE) / (1 - GAMEPAD_DEADZONE));
-  const ly = dz(pad.axes[1] || 0), rx = dz(pad.axes[2] || 0);
+  const lx = dz(pad.axes[0] || 0), ly = dz(pad.axes[1] || 0), rx = dz(pad.axes[2] || 0);
   const pressed = pad.buttons.map((b) => b.pressed);
   const edge = (i) => pressed[i] && !app.gamepad.buttons[i];
   if (edge(0)) act("stop");
   if (edge(3)) act("control");
   app.gamepad.buttons = pressed;
-  const moving = ly !== 0 || rx !== 0;
+  const moving = lx !== 0 || ly !== 0 || rx !== 0;
   if (!moving && !app.gamepad.active) return;
   if (now - app.gamepad.lastSend < GAMEPAD_SEND_MS) return;
   const L = limits();
   app.target.speed = ly <= 0 ? -ly * L.vmax : -ly * -L.vmin;
   app.target.curvature = -rx * L.kmax;
+  app.target.lateral_speed = -lx * L.wmax;
   app.gamepad.active = moving;
   app.gamepad.lastSend = now;
   if (app.youControl) sendTarget();
@@ -260,6 +276,10 @@ function updateHud() {
   $("k-cmd").textContent = fmt(s.commanded.curvature);
   $("k-app").textContent = fmt(s.applied.curvature);
   $("k-ach").textContent = fmt(s.achieved.curvature);
+  $("y-cmd").textContent = fmt(s.commanded.yaw_rate);
+  $("y-app").textContent = fmt(s.applied.yaw_rate);
+  $("w-cmd").textContent = fmt(s.commanded.lateral_speed, 3);
+  $("w-app").textContent = fmt(s.applied.lateral_speed, 3);
   $("steps").textContent = s.steps;
   $("phase").textContent = s.phase;
   $("heading").textContent = `${Math.round((s.heading_rad * 180) / Math.PI)}°`;
