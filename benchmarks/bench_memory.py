@@ -56,12 +56,17 @@ def tiled(result: SimulationResult, n: int) -> SimulationResult:
 
 
 def main() -> None:
-    simulator = mw.Simulator(None, mw.Command(speed=0.2))
-    walk, held, _ = traced(lambda: simulator.run(20.0, log=False))
-    assert isinstance(walk, SimulationResult)
-    items = len(walk.events) + len(walk.footprints)
-    print(f"events + footprints of a 20 s walk at 0.2 m/s: {items} ({items / 20:.2f} per simulated second), "
-          f"{held / items:.0f} B each")
+    held_by: dict[float, tuple[int, int]] = {}
+    for duration_s in (20.0, 200.0):                 # two lengths: the difference is the cost per item
+        simulator = mw.Simulator(None, mw.Command(speed=0.2))
+        simulator.run(0.5, log=False)                # compiled and allocated before tracing
+        walk, held, _ = traced(lambda s=simulator, d=duration_s: s.run(d, log=False))
+        assert isinstance(walk, SimulationResult)
+        held_by[duration_s] = (len(walk.events) + len(walk.footprints), held)
+    (n20, h20), (n200, h200) = held_by[20.0], held_by[200.0]
+    print(f"events + footprints of a walk at 0.2 m/s: {n20} in 20 s, {n200} in 200 s "
+          f"({n200 / 200:.2f} per simulated second); {(h200 - h20) / (n200 - n20):.0f} B each "
+          f"(the difference of the two; the 20 s run holds {h20 / n20:.0f} B per item with the fixed part)")
 
     specs = [RobotSpec(commands=mw.Command(speed=0.2)) for _ in range(500)]
     _, held, peak = traced(lambda: BatchSimulator(specs, backend="serial").run(2.0))

@@ -48,7 +48,8 @@ SAVE_BYTES_PER_SAMPLE = 1_200
 ITEMS_PER_SIMULATED_S = 7.5
 
 #: Python memory of one event or footprint [B], as the simulator and its result both hold them
-#: (tracemalloc on the same walk: 432 B per item; rounded up).
+#: (tracemalloc, the difference between a 200 s and a 20 s walk: 271 B per item since events and
+#: footprints have slots; 432 B before; kept at 450 as a margin; benchmarks/bench_memory.py).
 BYTES_PER_ITEM = 450
 
 #: Batch engine state per robot without logs [B] (tracemalloc peak of 500 robots walking 2 s: 9.4 kB
