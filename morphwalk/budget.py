@@ -176,10 +176,12 @@ def run_estimate(duration_s: float, dt_s: float, log_every: int = 1, *, log: boo
                     "duration_s or a larger parameters.simulation.dt_s")
 
 
-def should_stream(duration_s: float, forced: bool = False) -> bool:
-    """Whether ``morphwalk run`` streams the run's trajectory to disk: forced, or longer than
-    :data:`STREAM_ABOVE_S` simulated."""
-    return bool(forced) or duration_s > STREAM_ABOVE_S
+def should_stream(duration_s: float, forced: bool = False, choice: bool | None = None) -> bool:
+    """Whether ``morphwalk run`` streams the run's trajectory to disk: ``forced`` (``--stream``), else the
+    scenario's ``outputs.stream`` ``choice``, else when longer than :data:`STREAM_ABOVE_S` simulated."""
+    if forced:
+        return True
+    return bool(choice) if choice is not None else duration_s > STREAM_ABOVE_S
 
 
 def streamed_run_estimate(duration_s: float, dt_s: float, log_every: int = 1, *, what: str = "run") -> Estimate:

@@ -280,7 +280,7 @@ def _run(args: argparse.Namespace) -> int:
         from morphwalk.robots import load_robot
 
         robot = load_robot(args.robot)
-    streamed = budget.should_stream(scenario.duration_s, forced=args.stream)
+    streamed = budget.should_stream(scenario.duration_s, forced=args.stream, choice=scenario.outputs.stream)
     if streamed and (args.body or args.physics):
         raise ScenarioError("--body" if args.body else "--physics", True,
                             "needs the whole trajectory in memory; not with a streamed run (--stream, or "

@@ -34,7 +34,7 @@ unless noted; unknown keys are errors)::
 
     [initial_pose]                     # x_m, y_m, heading_rad
     [outputs]                          # video, figures, speedup, fps, max_frames, compare_unpushed,
-                                       # log_rate_hz
+                                       # log_rate_hz, stream
 
 Every mistake raises :class:`~morphwalk.errors.ScenarioError` with the file, the dotted key and
 the reason. :meth:`Scenario.to_toml` writes the *resolved* scenario: every parameter value, the
@@ -110,6 +110,10 @@ class Outputs:
         log_rate_hz: Logged samples per simulated second [Hz], at most the control rate
             ``1/simulation.dt_s``; the control rate over it is rounded to a whole decimation (log one
             sample every that many control steps). ``None``: the default of :func:`default_log_rate_hz`.
+        stream: Write the trajectory to disk as the run goes (``morphwalk run``; figures from decimated
+            samples, no animation): ``True`` always, ``False`` never (the memory check then decides
+            whether the run fits), ``None`` for runs over an hour simulated (``budget.STREAM_ABOVE_S``).
+            ``--stream`` on the command line forces it.
     """
 
     video: bool = True
@@ -119,6 +123,7 @@ class Outputs:
     max_frames: int = 1500
     compare_unpushed: bool = False
     log_rate_hz: float | None = None
+    stream: bool | None = None
 
 
 #: Runs up to this long log every control step by default [s] (an hour at 1 kHz: 1.1 GB of logs).
@@ -253,6 +258,8 @@ class Scenario:
             out["path"] = dict(self.path_spec)
         out["pushes"] = [p.to_dict() for p in self.pushes]
         out["outputs"] = {**dataclasses.asdict(self.outputs), "log_rate_hz": self.log_rate_hz}
+        if self.outputs.stream is None:              # automatic: TOML has no null
+            del out["outputs"]["stream"]
         if not out["pushes"]:
             del out["pushes"]
         return out
@@ -792,7 +799,7 @@ class _Checker:
             default = getattr(defaults, key)
             if key == "log_rate_hz":
                 values[key] = self.number(value, where, lo=0.0, lo_open=True)
-            elif isinstance(default, bool):
+            elif key == "stream" or isinstance(default, bool):
                 values[key] = self.boolean(value, where)
             elif isinstance(default, int):
                 values[key] = self.integer(value, where, lo=1)

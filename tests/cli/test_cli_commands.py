@@ -82,7 +82,7 @@ def test_validate(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     captured = capsys.readouterr()
     assert captured.out.startswith("ok: ")
     assert captured.err.strip() == (f"error: {bad}: outputs.fsp: unknown key 'fsp'; did you mean 'fps'? (known: "
-                                    "video, figures, speedup, fps, max_frames, compare_unpushed, log_rate_hz)")
+                                    "video, figures, speedup, fps, max_frames, compare_unpushed, log_rate_hz, stream)")
     assert not list(tmp_path.glob("runs"))
 
 

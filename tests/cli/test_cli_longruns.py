@@ -166,6 +166,28 @@ def test_a_streamed_run_has_no_animation(tmp_path: Path) -> None:
     assert summary["skipped"]["animation"].startswith("streamed run")
 
 
+def test_the_scenario_can_ask_for_a_streamed_run(tmp_path: Path) -> None:
+    """``outputs.stream = true`` streams a short run as ``--stream`` does; the resolved scenario keeps the
+    key; ``false`` and a non-boolean are told apart; automatic (no key) stays out of the resolved file."""
+    scenario = tmp_path / "s.toml"
+    scenario.write_text('name = "s"\nduration_s = 0.5\n[commands]\nentries = [{ time_s = 0.0, speed = 0.1 }]\n'
+                        '[outputs]\nvideo = false\nstream = true\n')
+    out = tmp_path / "out"
+    assert cli.main(["run", str(scenario), "--quiet", "--out", str(out)]) == 0
+    summary = _summary_json(out)
+    assert "streamed" in summary and "stream = true" in (out / "scenario.toml").read_text()
+    assert budget.should_stream(86_400.0, choice=False) is False
+    assert budget.should_stream(1.0, forced=True, choice=False) is True
+    assert budget.should_stream(1.0, choice=True) and budget.should_stream(86_400.0, choice=None)
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "b"\n[outputs]\nstream = "yes"\n')
+    assert cli.main(["validate", str(bad)]) == 2
+    plain = tmp_path / "plain"
+    assert cli.main(["run", "stand", "--duration", "0.3", "--no-video", "--quiet", "--out", str(plain)]) == 0
+    assert "stream" not in (plain / "scenario.toml").read_text()
+    assert "streamed" not in _summary_json(plain)
+
+
 def test_an_interrupted_streamed_run_keeps_its_completed_rows(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                               capsys: pytest.CaptureFixture[str]) -> None:
     """Ctrl-C (a KeyboardInterrupt from the sink) on the engine's 6th chunk: exit 130, the directory
