@@ -11,7 +11,8 @@ Each case is a scenario run by :func:`morphwalk.robots.physics.run_robot_physics
 servos as published and the default settings (leg-odometry estimator). Printed per case: fall, steps,
 measured ZMP vs the applied desired ZMP (RMS over the whole run and outside 30 ms after each
 touch-down), measured COM vs the controller's point mass (RMS), the largest peak leg torque as a
-fraction of its limit (and which joint), the real-time factor (simulated over wall time, and over CPU
+fraction of its limit (and which joint), the share of the run the most saturated leg servo spent at
+99 % of its torque limit or more (and which), the real-time factor (simulated over wall time, and over CPU
 time) and the mean speed of the measured COM.
 """
 
@@ -86,7 +87,10 @@ def run_case(robot, spec: object, settings: RobotPhysicsSettings) -> dict:
                     if robot.mj_model.actuator_trnid[a, 0] == j)
     ratios = {name: result.peak_joint_torque_n_m[name] / result.torque_limit_n_m[name] for name in legs
               if math.isfinite(result.torque_limit_n_m[name])}
-    worst = max(ratios, key=ratios.get) if ratios else None
+    at_limit = {name: result.saturated_time_s[name] for name in legs}
+    # ties at the limit (several servos reach 1.00): the one that stayed there longest
+    worst = max(ratios, key=lambda name: (round(ratios[name], 2), at_limit[name])) if ratios else None
+    longest = max(at_limit, key=at_limit.get) if at_limit else None
     # mean speed: the COM path sampled at the left foot's touch-downs (once per gait cycle: no sway)
     touch = [e.time_s for e in result.events if e.kind == "touch-down" and e.foot == "left"]
     index = np.searchsorted(result.time_s, touch) if touch else np.zeros(0, dtype=int)
@@ -98,6 +102,8 @@ def run_case(robot, spec: object, settings: RobotPhysicsSettings) -> dict:
     return {**result.outcome(), "simulated_s": result.simulated_s, "duration_s": scenario.duration_s,
             "real_time_factor_cpu": result.real_time_factor_cpu,
             "peak_torque_fraction": ratios[worst] if worst else math.nan, "peak_torque_joint": worst,
+            "saturated_fraction": at_limit[longest] / result.simulated_s if longest and result.simulated_s > 0
+            else 0.0, "saturated_joint": longest,
             "mean_speed_m_s": distance / span if span > 0 else 0.0,
             "max_planned_speed_m_s": float(np.max(speeds)) if speeds.size else math.nan,
             "ik_solve_ms": result.ik_mean_solve_time_s * 1e3}
@@ -108,13 +114,15 @@ def _row(name: str, r: dict) -> str:
     joint = r["peak_torque_joint"] or "-"
     return (f"| {name} | {state} | {r['steps']} | {r['zmp_rms_m'] * 1e3:.1f} "
             f"| {r['zmp_rms_excluding_impacts_m'] * 1e3:.1f} | {r['com_rms_m'] * 1e3:.1f} "
-            f"| {r['peak_torque_fraction']:.2f} ({joint}) | "
+            f"| {r['peak_torque_fraction']:.2f} ({joint}) | {100 * r['saturated_fraction']:.1f} % "
+            f"({r['saturated_joint'] or '-'}) | "
             f"{r['real_time_factor']:.1f}x / {r['real_time_factor_cpu']:.1f}x | {r['mean_speed_m_s']:.3f} |")
 
 
 HEADER = ("| case | fell | steps | ZMP RMS [mm] | ZMP RMS outside impacts [mm] | COM RMS to point mass [mm] | "
-          "peak leg torque / limit (joint) | real time (wall / CPU) | mean COM speed [m/s] |\n"
-          "| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "peak leg torque / limit (joint) | time at the torque limit, most (joint) | real time (wall / CPU) | "
+          "mean COM speed [m/s] |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -159,6 +159,7 @@ class PhysicsResult:
         simulated_s: Simulated time in [s] (without the settling).
         pushes: The pushes applied.
         peak_joint_torque_n_m: Largest actuator torque of each joint over the run in [N m].
+        saturated_time_s: Time each actuator spent at 99 % of its torque limit or more in [s] (robot runs).
         video_time_s: Times of the recorded MuJoCo states in [s], shape (M,).
         video_qpos: MuJoCo ``qpos`` at those times (for :func:`~morphwalk.body.render.render_body_video`),
             shape (M, 19).
@@ -182,6 +183,7 @@ class PhysicsResult:
         self.simulated_s = 0.0
         self.pushes: tuple[Push, ...] = ()
         self.peak_joint_torque_n_m: dict[str, float] = {}
+        self.saturated_time_s: dict[str, float] = {}
         self.video_time_s = np.zeros(0)
         self.video_qpos = np.zeros((0, 19))
 

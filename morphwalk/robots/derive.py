@@ -140,6 +140,14 @@ class Robot:
             return self.file.max_speed_m_s
         return round(REFERENCE_MAX_SPEED_M_S * math.sqrt(self.com_height_m / REFERENCE_COM_HEIGHT_M), 3)
 
+    @property
+    def stabilizer(self) -> Any:
+        """The COM-level stabiliser gains of this robot: :class:`~morphwalk.body.stabilizer.Stabilizer`'s
+        defaults with the robot file's ``[stabilizer]`` table."""
+        from morphwalk.body.stabilizer import Stabilizer
+
+        return Stabilizer(**dict(self.file.stabilizer))
+
     def max_lateral_speed_m_s(self, controller: ControllerParameters | None = None) -> float:
         """Side-step speed bound in [m/s]: the point mass's 0.1 m/s, or less where this robot's reach box
         or ZMP swing cannot carry it (:func:`morphwalk.feet.sidestep.max_sidestep_speed`, 5 % margin)."""
@@ -195,6 +203,7 @@ class Robot:
                             "armature_kg_m2": j.armature_kg_m2, "frictionloss_n_m": j.frictionloss_n_m,
                             "stance_rad": j.stance_rad} for j in self.legs],
             "controller": self.controller_overrides(),
+            "stabilizer": dict(self.file.stabilizer),
         }
 
 

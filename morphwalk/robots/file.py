@@ -110,6 +110,8 @@ class RobotFile:
         knee_bend_rad: Knee bend of the stance in [rad] (None: from ``com_height_m``).
         foot_distance_m: Lateral distance of the sole centres in [m] (None: the model's at the zero posture).
         max_speed_m_s: Top walking speed the controller is limited to in [m/s] (None: derived).
+        stabilizer: Gains of the COM-level stabiliser chosen for this robot (table ``[stabilizer]``,
+            keys of :class:`~morphwalk.body.stabilizer.Stabilizer`; the others keep its defaults).
         source: The file, for messages.
         folder: Folder relative paths are read from.
     """
@@ -127,6 +129,7 @@ class RobotFile:
     knee_bend_rad: float | None = None
     foot_distance_m: float | None = None
     max_speed_m_s: float | None = None
+    stabilizer: tuple[tuple[str, float], ...] = ()
     source: str = "<robot>"
     folder: str = "."
 
@@ -207,7 +210,7 @@ def load_robot_file(source: str | os.PathLike[str]) -> RobotFile:
     return loads_robot_file(text, file=str(path), folder=str(path.parent), default_name=path.stem)
 
 
-_TOP = ("name", "description", "model", "feet", "legs", "stance", "limits")
+_TOP = ("name", "description", "model", "feet", "legs", "stance", "limits", "stabilizer")
 _MODEL = ("mjcf", "base", "torso")
 _FOOT = ("body", "sole")
 _SOLE = ("center", "size")
@@ -331,4 +334,26 @@ def loads_robot_file(text: str, *, file: str = "<robot>", folder: str = ".", def
     return RobotFile(name=name, description=description, mjcf=mjcf, base=base, torso=torso,
                      left_foot=parsed_feet[0], right_foot=parsed_feet[1], left_leg=leg["left"], right_leg=leg["right"],
                      com_height_m=com_height, knee_bend_rad=knee_bend, foot_distance_m=foot_distance,
-                     max_speed_m_s=max_speed, source=file, folder=folder)
+                     max_speed_m_s=max_speed, stabilizer=_stabilizer(check, data), source=file, folder=folder)
+
+
+def _stabilizer(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
+    """The ``[stabilizer]`` table: each key a gain of :class:`~morphwalk.body.stabilizer.Stabilizer`,
+    checked against its range one by one (so the message names the key)."""
+    from dataclasses import fields
+
+    from morphwalk.body.stabilizer import Stabilizer
+    from morphwalk.errors import ParameterError
+
+    known = tuple(f.name for f in fields(Stabilizer))
+    table = check.table(data, "stabilizer", known, required=False)
+    out = []
+    for key, value in table.items():
+        number = check.number(value, f"stabilizer.{key}")
+        try:
+            Stabilizer(**{key: number})
+        except ParameterError as exc:
+            reason = str(exc).split(" = ", 1)[-1]
+            raise check.fail(f"stabilizer.{key}", reason) from None
+        out.append((key, number))
+    return tuple(out)

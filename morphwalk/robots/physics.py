@@ -54,6 +54,8 @@ from .sensing import FootForceSensor
 from .stabilization import AnkleAdmittance, AnkleAdmittanceGains, cop_error_in_foot, distribute_zmp
 
 ESTIMATORS = ("kinematic", "ground-truth")
+#: An actuator whose torque reaches this fraction of its limit counts as saturated (``saturated_time_s``).
+SATURATION_FRACTION = 0.99
 
 
 @dataclass(frozen=True)
@@ -62,7 +64,9 @@ class RobotPhysicsSettings:
 
     Attributes:
         timestep_s: MuJoCo time step in [s].
-        stabilizer: COM-level stabiliser gains (:class:`~morphwalk.body.stabilizer.Stabilizer`).
+        stabilizer: COM-level stabiliser gains (:class:`~morphwalk.body.stabilizer.Stabilizer`);
+            None: the robot's (:attr:`~morphwalk.robots.derive.Robot.stabilizer`, its file's
+            ``[stabilizer]`` table over the defaults).
         ankle: Ankle admittance gains.
         feedforward: Add the servo deflection of the expected joint torques to the targets
             (:class:`~morphwalk.robots.feedforward.ServoFeedforward`).
@@ -80,7 +84,7 @@ class RobotPhysicsSettings:
     """
 
     timestep_s: float = 0.001
-    stabilizer: Stabilizer = field(default_factory=Stabilizer)
+    stabilizer: Stabilizer | None = None
     ankle: AnkleAdmittanceGains = field(default_factory=AnkleAdmittanceGains)
     feedforward: bool = True
     estimator: str = "kinematic"
@@ -145,7 +149,8 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
                       initial_pose: tuple[float, float, float] | None = None,
                       settings: RobotPhysicsSettings | None = None,
                       progress: Callable[[float], None] | None = None,
-                      scale_pushes: bool = True) -> PhysicsResult:
+                      scale_pushes: bool = True,
+                      observer: Callable[[float, Any, Any], None] | None = None) -> PhysicsResult:
     """Walk a robot in MuJoCo with the point-mass controller (see the module docstring).
 
     Args:
@@ -161,6 +166,8 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
         progress: Called with the fraction done, about a hundred times.
         scale_pushes: Scale the pushes' forces by robot mass / ``parameters.robot.mass_kg``, so a push
             given as a velocity change keeps its Δv.
+        observer: Called after every control period with the time [s], the ``mujoco.MjData`` and the
+            :class:`~morphwalk.simulator.Simulator` (diagnostics: read only).
 
     Returns:
         The :class:`~morphwalk.body.physics.PhysicsResult` (``robot`` is the robot's name).
@@ -246,8 +253,9 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     forces = forces_sensor.read(data)
     measured = measure(forces)
     sim.set_estimated_state(measured[0], measured[1], 0.0, 0.0)
-    stabilizer = StabilizerState(settings.stabilizer, parameters.controller.zeta, dt)
-    foot_blend = settings.stabilizer.foot_blend
+    gains = robot.stabilizer if settings.stabilizer is None else settings.stabilizer
+    stabilizer = StabilizerState(gains, parameters.controller.zeta, dt)
+    foot_blend = gains.foot_blend
     ankles = _ankle_joints(robot, m)
     ankle_kp = float(np.mean([j.kp_n_m_rad for j in robot.legs]))
     admittance = AnkleAdmittance(settings.ankle, ankle_kp, dt)
@@ -262,6 +270,8 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     video_times: list[float] = []
     video_qpos: list[np.ndarray] = []
     peak_torque = np.zeros(m.nu)
+    saturated = np.zeros(m.nu, dtype=int)         # control periods at the torque limit, per actuator
+    torque_limit = np.array([actuator_torque_limit(m, i) for i in range(m.nu)])
     actuator_dof = np.array([m.jnt_dofadr[int(m.actuator_trnid[a, 0])] for a in range(m.nu)], dtype=int)
     joint_targets = data.ctrl.copy()
     target = (sim.com_x, sim.com_y)
@@ -325,7 +335,11 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
             mujoco.mj_step(m, data)
         forces = forces_sensor.read(data)
         measured = measure(forces)
-        np.maximum(peak_torque, np.abs(data.qfrc_actuator[actuator_dof]), out=peak_torque)   # after joint clamps
+        applied = np.abs(data.qfrc_actuator[actuator_dof])                                  # after joint clamps
+        np.maximum(peak_torque, applied, out=peak_torque)
+        saturated += applied >= SATURATION_FRACTION * torque_limit
+        if observer is not None:
+            observer(sim.time_s, data, sim)
         if video_every and k % video_every == 0:
             video_times.append(sim.time_s)
             video_qpos.append(data.qpos.copy())
@@ -363,6 +377,7 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
         result.video_time_s, result.video_qpos = np.array(video_times), np.array(video_qpos)
     result.peak_joint_torque_n_m = dict(zip((m.actuator(i).name for i in range(m.nu)), peak_torque.tolist(),
                                             strict=True))
-    result.torque_limit_n_m = {m.actuator(i).name: actuator_torque_limit(m, i) for i in range(m.nu)}
+    result.torque_limit_n_m = {m.actuator(i).name: float(torque_limit[i]) for i in range(m.nu)}
+    result.saturated_time_s = {m.actuator(i).name: float(saturated[i] * dt) for i in range(m.nu)}
     record_outcome(result, sim, fall)
     return result

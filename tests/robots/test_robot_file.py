@@ -49,6 +49,20 @@ def test_a_good_file() -> None:
     assert not robot.right_foot.sole.from_geoms
     assert robot.right_foot.sole.length_m == 0.1 and robot.right_foot.sole.center_in_foot == (0.0, 0.0, -0.03)
     assert robot.com_height_m == 0.26 and robot.knee_bend_rad is None and robot.foot_distance_m is None
+    assert robot.stabilizer == ()
+
+
+def test_stabilizer_gains_of_a_robot() -> None:
+    from morphwalk.body.stabilizer import Stabilizer
+
+    robot = loads_robot_file(GOOD + "[stabilizer]\nlead_s = 0.0\ndcm_gain = 0.25\n", file="good.toml")
+    assert robot.stabilizer == (("lead_s", 0.0), ("dcm_gain", 0.25))
+    gains = Stabilizer(**dict(robot.stabilizer))
+    assert gains.lead_s == 0.0 and gains.dcm_gain == 0.25
+    assert gains.blend == Stabilizer().blend          # the keys not given keep the defaults
+    # the OP3's file sets its own (docs/robots.md); the T1 and the humanoid keep the defaults
+    assert dict(load_robot_file("op3").stabilizer) == {"lead_s": 0.0, "dcm_gain": 0.25}
+    assert load_robot_file("t1").stabilizer == () and load_robot_file("humanoid").stabilizer == ()
 
 
 @pytest.mark.parametrize(("change", "key", "reason"), [
@@ -67,6 +81,10 @@ def test_a_good_file() -> None:
     (("com_height_m = 0.26", "knee_bend_rad = 2.0"), "stance.knee_bend_rad", "must be < pi/2"),
     (("com_height_m = 0.26", "foot_distance_m = 0.1"), "stance", "missing com_height_m or knee_bend_rad"),
     (("[stance]", "[limits]\nmax_speed_m_s = 9.0\n[stance]"), "limits.max_speed_m_s", "out of range"),
+    (("[stance]", "[stabilizer]\nlead = 0.0\n[stance]"), "stabilizer.lead", "did you mean 'lead_s'?"),
+    (("[stance]", "[stabilizer]\ndcm_gain = -0.5\n[stance]"), "stabilizer.dcm_gain",
+     "out of range: must be in [0, 20]"),
+    (("[stance]", "[stabilizer]\nlead_s = true\n[stance]"), "stabilizer.lead_s", "must be a number"),
 ])
 def test_mistakes_name_file_key_and_reason(change: tuple[str, str], key: str, reason: str) -> None:
     old, new = change

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import itertools
 import math
 
 import numpy as np
@@ -42,9 +43,20 @@ def _check_walk(result, *, min_steps: int) -> None:
 
 @needs_assets
 def test_op3_steps_in_place_with_its_servos(op3) -> None:
+    seen: list[float] = []
     result = run_robot_physics(op3, None, mw.Command(step=True), duration_s=3.0,
-                               settings=RobotPhysicsSettings(video_fps=0.0))
+                               settings=RobotPhysicsSettings(video_fps=0.0),
+                               observer=lambda t, data, sim: seen.append(t))
     _check_walk(result, min_steps=5)
+    # the observer sees every control period, in order, ending at the simulated time
+    assert len(seen) == result.n
+    assert seen[-1] == pytest.approx(result.simulated_s, abs=1e-9)
+    assert all(b > a for a, b in itertools.pairwise(seen))
+    # time at the torque limit: within the run, and none for a servo that never came near its limit
+    for name, at_limit in result.saturated_time_s.items():
+        assert 0.0 <= at_limit <= result.simulated_s + 1e-9
+        if result.peak_joint_torque_n_m[name] < 0.99 * result.torque_limit_n_m[name]:
+            assert at_limit == 0.0
     assert result.robot == "op3"
     assert result.com_rms_difference_m < 0.006
     # the servos are the published ones: no torque beyond ±5 N m ever
