@@ -27,8 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
+from morphwalk.body.stabilizer import Stabilizer
 from morphwalk.robots import load_robot
 from morphwalk.robots.physics import RobotPhysicsSettings, run_robot_physics
+from morphwalk.robots.stabilization import AnkleAdmittanceGains
 from morphwalk.scenarios import load_scenario
 from morphwalk.scenarios.loader import Override, loads_scenario
 
@@ -45,6 +47,7 @@ def cases(duration: float, top_speed: float) -> dict[str, object]:
             _walk("step-in-place", duration, step=True),
             _walk("straight-0.1", duration, speed=0.1),
             _walk("straight-0.2", duration, speed=0.2),
+            _walk("straight-0.25", duration, speed=0.25),
             _walk("straight-0.3", duration, speed=0.3),
             _walk("backward-0.1", duration, speed=-0.1),
             _walk("arc+1", duration, speed=0.2, curvature=1.0),
@@ -138,16 +141,26 @@ def main(argv: list[str] | None = None) -> int:
                         help="walking speed of the push cases [m/s] (0: pushed while standing)")
     parser.add_argument("--estimator", default="kinematic", choices=("kinematic", "ground-truth"))
     parser.add_argument("--max-speed", type=float, help="lift or lower the robot's top speed [m/s]")
+    parser.add_argument("--stabilizer", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="stabiliser gains over the robot's (e.g. lead_s=0.015 dcm_gain=0.5)")
+    parser.add_argument("--ankle", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="ankle admittance gains (e.g. response_s=0.1; off by default)")
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="controller parameters over the robot's derived ones (e.g. robot.max_lift_height_m=0.018)")
     parser.add_argument("--json", type=Path, help="write the numbers here")
     args = parser.parse_args(argv)
     robot = load_robot(args.robot)
-    settings = RobotPhysicsSettings(estimator=args.estimator, video_fps=0.0, max_speed_m_s=args.max_speed)
+    stabilizer = Stabilizer(**{**dict(robot.file.stabilizer), **_pairs(parser, args.stabilizer)})
+    settings = RobotPhysicsSettings(estimator=args.estimator, video_fps=0.0, max_speed_m_s=args.max_speed,
+                                    stabilizer=stabilizer, ankle=AnkleAdmittanceGains(**_pairs(parser, args.ankle)),
+                                    parameter_overrides=tuple(_pairs(parser, args.set).items()))
     table = cases(args.duration, robot.max_speed_m_s)
     chosen = args.cases if args.cases else [*table, "push"]
     results: dict[str, dict] = {}
     top = robot.max_speed_m_s if args.max_speed is None else args.max_speed
     print(f"robot {robot.name}: {robot.mass_kg:.2f} kg, COM height {robot.com_height_m:.3f} m, top speed "
-          f"{top:g} m/s, estimator {args.estimator}", flush=True)
+          f"{top:g} m/s, estimator {args.estimator}, {stabilizer}"
+          + (f", {settings.ankle}" if args.ankle else "") + (f", {' '.join(args.set)}" if args.set else ""), flush=True)
     print(HEADER, flush=True)
     t0 = time.perf_counter()
     for name in chosen:
@@ -168,6 +181,20 @@ def main(argv: list[str] | None = None) -> int:
         _save(args.json, robot.name, args.estimator, results)
     print(f"({time.perf_counter() - t0:.0f} s wall)", file=sys.stderr)
     return 0
+
+
+def _pairs(parser: argparse.ArgumentParser, items: list[str]) -> dict[str, float]:
+    """``KEY=VALUE`` arguments as a dict of numbers."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            out[key] = float(value)
+        except ValueError:
+            parser.error(f"{item!r}: expected KEY=NUMBER")
+        if not sep or not key:
+            parser.error(f"{item!r}: expected KEY=NUMBER")
+    return out
 
 
 def _save(path: Path | None, robot_name: str, estimator: str, results: dict[str, dict]) -> None:

@@ -81,6 +81,8 @@ class RobotPhysicsSettings:
         video_fps: Rate of the recorded MuJoCo states for videos in [1/s] (0: none).
         max_speed_m_s: Top speed the controller is limited to in [m/s]; None: the robot's
             (:attr:`~morphwalk.robots.derive.Robot.max_speed_m_s`).
+        parameter_overrides: Controller parameters set over the ones derived from the robot, as
+            ``(dotted key, value)`` pairs (e.g. ``(("robot.max_lift_height_m", 0.018),)``; for experiments).
     """
 
     timestep_s: float = 0.001
@@ -96,6 +98,7 @@ class RobotPhysicsSettings:
     log_every: int = 1
     video_fps: float = 30.0
     max_speed_m_s: float | None = None
+    parameter_overrides: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
@@ -184,6 +187,8 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     cap = settings.max_speed_m_s
     if cap is not None:
         parameters = parameters.with_overrides({"limits.max_speed_m_s": cap})
+    if settings.parameter_overrides:
+        parameters = parameters.with_overrides(dict(settings.parameter_overrides))
     pushes = _robot_pushes(pushes, base_parameters, robot) if scale_pushes else tuple(pushes)
     dt = parameters.simulation.dt_s
     substeps = round(dt / settings.timestep_s)
