@@ -109,6 +109,21 @@ def test_own_humanoid_steps_in_place_with_its_default_servos() -> None:
     _check_walk(result, min_steps=3)
 
 
+def test_settings_override_the_derived_parameters_and_the_robot_gains() -> None:
+    from morphwalk.body.stabilizer import Stabilizer
+    from morphwalk.errors import ParameterError
+
+    robot = load_robot("humanoid")
+    assert robot.stabilizer == Stabilizer(lead_s=0.0, dcm_gain=0.25)      # its file's [stabilizer]
+    settings = RobotPhysicsSettings(video_fps=0.0, parameter_overrides=(("robot.max_lift_height_m", 0.015),))
+    result = run_robot_physics(robot, None, mw.Command(step=True), duration_s=0.1, settings=settings)
+    assert result.parameters.robot.max_lift_height_m == 0.015
+    assert result.parameters.controller.com_height_m == pytest.approx(robot.com_height_m, abs=1e-4)
+    with pytest.raises(ParameterError, match="max_lift_height_m"):
+        run_robot_physics(robot, None, mw.Command(step=True), duration_s=0.1, settings=RobotPhysicsSettings(
+            video_fps=0.0, parameter_overrides=(("robot.max_lift_height_m", -1.0),)))
+
+
 @needs_assets
 def test_ik_tracks_a_moving_com_and_swing_foot(op3) -> None:
     from morphwalk.robots.derive import SOLE_SITES

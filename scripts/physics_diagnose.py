@@ -1,0 +1,111 @@
+"""Diagnose a robot's physics run: which servos saturate and why, contacts planned vs measured, ZMP and COM.
+
+Usage (from the repository root, in the README's venv)::
+
+    .venv/bin/python scripts/physics_diagnose.py --robot op3 --case straight-0.3 --max-speed 0.3 --duration 3
+    .venv/bin/python scripts/physics_diagnose.py --robot t1 --case straight-0.2 --duration 4 --every 40
+
+Runs one case of ``scripts/robot_table.py`` (same names, same options ``--stabilizer``, ``--ankle``,
+``--set``) through :func:`morphwalk.robots.physics.run_robot_physics` with an observer and prints
+
+1. the outcome, the planned lift-offs and touch-downs;
+2. per leg joint: RMS and peak actuator torque, RMS joint speed, RMS of the joint's passive torque
+   (damping and friction loss, ``qfrc_passive``) and the share of the run at 99 % of the torque limit;
+3. every ``--every`` control periods: base height, torso tilt, support planned / measured
+   (left, right), measured − desired ZMP, measured − point-mass COM, planned / measured sole heights,
+   and the servos at their torque limit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import robot_table
+
+from morphwalk.body.stabilizer import Stabilizer
+from morphwalk.robots import load_robot
+from morphwalk.robots.feedforward import _torque_limit
+from morphwalk.robots.physics import RobotPhysicsSettings, run_robot_physics
+from morphwalk.robots.stabilization import AnkleAdmittanceGains
+from morphwalk.scenarios import load_scenario
+from morphwalk.scenarios.loader import loads_scenario
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="op3", help="built-in robot or robot TOML")
+    parser.add_argument("--case", default="step-in-place", help="a case of scripts/robot_table.py")
+    parser.add_argument("--duration", type=float, default=3.0, help="simulated time [s]")
+    parser.add_argument("--max-speed", type=float, help="lift or lower the robot's top speed [m/s]")
+    parser.add_argument("--every", type=int, default=20, help="print one line every this many control periods")
+    parser.add_argument("--stabilizer", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--ankle", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
+    args = parser.parse_args(argv)
+    robot = load_robot(args.robot)
+    table = robot_table.cases(args.duration, robot.max_speed_m_s if args.max_speed is None else args.max_speed)
+    if args.case not in table:
+        parser.error(f"unknown case {args.case!r} (known: {', '.join(table)})")
+    spec = table[args.case]
+    scenario = load_scenario(spec[0], spec[1]) if isinstance(spec, tuple) else loads_scenario(str(spec), file="<case>")
+    pairs = robot_table._pairs
+    settings = RobotPhysicsSettings(
+        video_fps=0.0, max_speed_m_s=args.max_speed,
+        stabilizer=Stabilizer(**{**dict(robot.file.stabilizer), **pairs(parser, args.stabilizer)}),
+        ankle=AnkleAdmittanceGains(**pairs(parser, args.ankle)),
+        parameter_overrides=tuple(pairs(parser, args.set).items()))
+    m = robot.mj_model
+    names = [m.actuator(i).name for i in range(m.nu)]
+    limit = np.array([_torque_limit(m, i) for i in range(m.nu)])
+    dof = np.array([m.jnt_dofadr[int(m.actuator_trnid[i, 0])] for i in range(m.nu)])
+    legs = [a for a in range(m.nu) if int(m.actuator_trnid[a, 0]) in {m.joint(j.name).id for j in robot.legs}]
+    torque, speed, passive, at_limit = [], [], [], []
+
+    def observe(time_s: float, data, sim) -> None:
+        applied = data.qfrc_actuator[dof]
+        torque.append(applied.copy())
+        speed.append(data.qvel[dof].copy())
+        passive.append(data.qfrc_passive[dof].copy())
+        at_limit.append([names[i] for i in legs if abs(applied[i]) >= 0.99 * limit[i]])
+
+    r = run_robot_physics(robot, scenario.parameters, scenario.commands, path=scenario.build_path(),
+                          pushes=scenario.pushes, duration_s=scenario.duration_s,
+                          initial_pose=scenario.resolved_initial_pose(), settings=settings, observer=observe)
+    outcome = r.outcome()
+    print(f"{robot.name} {args.case}: fell {outcome['fell']} at {outcome['fall_time_s']} s "
+          f"({outcome['fall_reason']}), {outcome['steps']} steps, ZMP {1e3 * outcome['zmp_rms_m']:.1f} mm "
+          f"({1e3 * outcome['zmp_rms_excluding_impacts_m']:.1f} outside impacts), "
+          f"COM {1e3 * outcome['com_rms_m']:.1f} mm")
+    print("events:", ", ".join(f"{e.time_s:.3f} {e.kind} {e.foot or ''}".strip() for e in r.events
+                               if e.kind in ("lift-off", "touch-down", "fall")))
+    tq, qd, pa = np.array(torque), np.array(speed), np.array(passive)
+    print(f"{'joint':>22} {'limit':>7} {'rms tq':>7} {'peak tq':>7} {'rms vel':>8} {'rms passive':>11} {'at limit':>8}")
+    for i in legs:
+        share = sum(names[i] in row for row in at_limit) / max(1, len(at_limit))
+        print(f"{names[i]:>22} {limit[i]:7.2f} {np.sqrt(np.mean(tq[:, i] ** 2)):7.2f} {np.max(np.abs(tq[:, i])):7.2f} "
+              f"{np.sqrt(np.mean(qd[:, i] ** 2)):8.2f} {np.sqrt(np.mean(pa[:, i] ** 2)):11.2f} {100 * share:7.1f}%")
+    print("   t [s]  base [m] tilt [deg] support planned/measured  ZMP meas-des [mm]  COM meas-pm [mm]  "
+          "sole z planned/measured L, R [mm]  at the torque limit")
+    for i in range(0, r.n, args.every):
+        zm, za = r.zmp_measured_in_world[i], r.zmp_applied_in_world[i]
+        cm, cp = r.com_measured_in_world[i], r.com_point_mass_in_world[i]
+        print(f"{r.time_s[i]:8.3f} {r.pelvis_height_m[i]:8.3f} {math.degrees(r.torso_tilt_rad[i]):9.1f}  "
+              f"{int(r.left_contact_planned[i])}{int(r.right_contact_planned[i])}/"
+              f"{int(r.left_contact_measured[i])}{int(r.right_contact_measured[i])}"
+              f"  ({1e3 * (zm[0] - za[0]):6.1f}, {1e3 * (zm[1] - za[1]):6.1f})"
+              f"  ({1e3 * (cm[0] - cp[0]):5.1f}, {1e3 * (cm[1] - cp[1]):5.1f})"
+              f"  {1e3 * r.left_foot_pose_in_world[i, 2]:4.1f}/{1e3 * r.left_sole_measured_in_world[i, 2]:4.1f}"
+              f" {1e3 * r.right_foot_pose_in_world[i, 2]:4.1f}/{1e3 * r.right_sole_measured_in_world[i, 2]:4.1f}"
+              f"  {' '.join(at_limit[i]) if i < len(at_limit) else ''}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
