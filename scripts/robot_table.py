@@ -106,7 +106,7 @@ def run_case(robot, spec: object, settings: RobotPhysicsSettings) -> dict:
             "real_time_factor_cpu": result.real_time_factor_cpu,
             "peak_torque_fraction": ratios[worst] if worst else math.nan, "peak_torque_joint": worst,
             "saturated_fraction": at_limit[longest] / result.simulated_s if longest and result.simulated_s > 0
-            else 0.0, "saturated_joint": longest,
+            else 0.0, "saturated_joint": longest if longest and at_limit[longest] > 0.0 else None,
             "mean_speed_m_s": distance / span if span > 0 else 0.0,
             "max_planned_speed_m_s": float(np.max(speeds)) if speeds.size else math.nan,
             "ik_solve_ms": result.ik_mean_solve_time_s * 1e3}
