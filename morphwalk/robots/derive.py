@@ -32,7 +32,7 @@ import math
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -41,6 +41,9 @@ from morphwalk.feet.sidestep import max_sidestep_speed
 from morphwalk.parameters import CommandLimits, ControllerParameters, Parameters
 
 from .file import OWN_HUMANOID, RobotFile, RobotFileError, load_robot_file
+
+if TYPE_CHECKING:
+    from morphwalk.body.stabilizer import Stabilizer
 
 #: Names of what :func:`load_robot` adds to a model.
 SOLE_SITES = ("morphwalk_left_sole", "morphwalk_right_sole")
@@ -141,7 +144,7 @@ class Robot:
         return round(REFERENCE_MAX_SPEED_M_S * math.sqrt(self.com_height_m / REFERENCE_COM_HEIGHT_M), 3)
 
     @property
-    def stabilizer(self) -> Any:
+    def stabilizer(self) -> Stabilizer:
         """The COM-level stabiliser gains of this robot: :class:`~morphwalk.body.stabilizer.Stabilizer`'s
         defaults with the robot file's ``[stabilizer]`` table."""
         from morphwalk.body.stabilizer import Stabilizer
