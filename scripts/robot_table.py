@@ -55,6 +55,8 @@ def cases(duration: float, top_speed: float) -> dict[str, object]:
             _walk("arc+2", duration, speed=0.2, curvature=2.0),
             _walk("arc-2", duration, speed=0.2, curvature=-2.0),
             _walk("side-step-0.05", duration, lateral_speed=0.05),
+            _walk("side-step+0.07", duration, lateral_speed=0.07),
+            _walk("side-step-0.07", duration, lateral_speed=-0.07),
             _walk("side-step+0.09", duration, lateral_speed=0.09),
             _walk("side-step-0.09", duration, lateral_speed=-0.09),
             _walk("turn-0.4", duration, yaw_rate=0.4)):
