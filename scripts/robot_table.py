@@ -11,7 +11,8 @@ Each case is a scenario run by :func:`morphwalk.robots.physics.run_robot_physics
 servos as published and the default settings (leg-odometry estimator). Printed per case: fall, steps,
 measured ZMP vs the applied desired ZMP (RMS over the whole run and outside 30 ms after each
 touch-down), measured COM vs the controller's point mass (RMS), the largest peak leg torque as a
-fraction of its limit (and which joint), the real-time factor (simulated over wall time, and over CPU
+fraction of its limit (and which joint), the share of the run the most saturated leg servo spent at
+99 % of its torque limit or more (and which), the real-time factor (simulated over wall time, and over CPU
 time) and the mean speed of the measured COM.
 """
 
@@ -26,8 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
+from morphwalk.body.stabilizer import Stabilizer
 from morphwalk.robots import load_robot
 from morphwalk.robots.physics import RobotPhysicsSettings, run_robot_physics
+from morphwalk.robots.stabilization import AnkleAdmittanceGains
 from morphwalk.scenarios import load_scenario
 from morphwalk.scenarios.loader import Override, loads_scenario
 
@@ -44,6 +47,7 @@ def cases(duration: float, top_speed: float) -> dict[str, object]:
             _walk("step-in-place", duration, step=True),
             _walk("straight-0.1", duration, speed=0.1),
             _walk("straight-0.2", duration, speed=0.2),
+            _walk("straight-0.25", duration, speed=0.25),
             _walk("straight-0.3", duration, speed=0.3),
             _walk("backward-0.1", duration, speed=-0.1),
             _walk("arc+1", duration, speed=0.2, curvature=1.0),
@@ -51,6 +55,8 @@ def cases(duration: float, top_speed: float) -> dict[str, object]:
             _walk("arc+2", duration, speed=0.2, curvature=2.0),
             _walk("arc-2", duration, speed=0.2, curvature=-2.0),
             _walk("side-step-0.05", duration, lateral_speed=0.05),
+            _walk("side-step+0.07", duration, lateral_speed=0.07),
+            _walk("side-step-0.07", duration, lateral_speed=-0.07),
             _walk("side-step+0.09", duration, lateral_speed=0.09),
             _walk("side-step-0.09", duration, lateral_speed=-0.09),
             _walk("turn-0.4", duration, yaw_rate=0.4)):
@@ -86,7 +92,10 @@ def run_case(robot, spec: object, settings: RobotPhysicsSettings) -> dict:
                     if robot.mj_model.actuator_trnid[a, 0] == j)
     ratios = {name: result.peak_joint_torque_n_m[name] / result.torque_limit_n_m[name] for name in legs
               if math.isfinite(result.torque_limit_n_m[name])}
-    worst = max(ratios, key=ratios.get) if ratios else None
+    at_limit = {name: result.saturated_time_s[name] for name in legs}
+    # ties at the limit (several servos reach 1.00): the one that stayed there longest
+    worst = max(ratios, key=lambda name: (round(ratios[name], 2), at_limit[name])) if ratios else None
+    longest = max(at_limit, key=at_limit.get) if at_limit else None
     # mean speed: the COM path sampled at the left foot's touch-downs (once per gait cycle: no sway)
     touch = [e.time_s for e in result.events if e.kind == "touch-down" and e.foot == "left"]
     index = np.searchsorted(result.time_s, touch) if touch else np.zeros(0, dtype=int)
@@ -98,6 +107,8 @@ def run_case(robot, spec: object, settings: RobotPhysicsSettings) -> dict:
     return {**result.outcome(), "simulated_s": result.simulated_s, "duration_s": scenario.duration_s,
             "real_time_factor_cpu": result.real_time_factor_cpu,
             "peak_torque_fraction": ratios[worst] if worst else math.nan, "peak_torque_joint": worst,
+            "saturated_fraction": at_limit[longest] / result.simulated_s if longest and result.simulated_s > 0
+            else 0.0, "saturated_joint": longest if longest and at_limit[longest] > 0.0 else None,
             "mean_speed_m_s": distance / span if span > 0 else 0.0,
             "max_planned_speed_m_s": float(np.max(speeds)) if speeds.size else math.nan,
             "ik_solve_ms": result.ik_mean_solve_time_s * 1e3}
@@ -108,13 +119,15 @@ def _row(name: str, r: dict) -> str:
     joint = r["peak_torque_joint"] or "-"
     return (f"| {name} | {state} | {r['steps']} | {r['zmp_rms_m'] * 1e3:.1f} "
             f"| {r['zmp_rms_excluding_impacts_m'] * 1e3:.1f} | {r['com_rms_m'] * 1e3:.1f} "
-            f"| {r['peak_torque_fraction']:.2f} ({joint}) | "
+            f"| {r['peak_torque_fraction']:.2f} ({joint}) | {100 * r['saturated_fraction']:.1f} % "
+            f"({r['saturated_joint'] or '-'}) | "
             f"{r['real_time_factor']:.1f}x / {r['real_time_factor_cpu']:.1f}x | {r['mean_speed_m_s']:.3f} |")
 
 
 HEADER = ("| case | fell | steps | ZMP RMS [mm] | ZMP RMS outside impacts [mm] | COM RMS to point mass [mm] | "
-          "peak leg torque / limit (joint) | real time (wall / CPU) | mean COM speed [m/s] |\n"
-          "| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "peak leg torque / limit (joint) | time at the torque limit, most (joint) | real time (wall / CPU) | "
+          "mean COM speed [m/s] |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -130,16 +143,26 @@ def main(argv: list[str] | None = None) -> int:
                         help="walking speed of the push cases [m/s] (0: pushed while standing)")
     parser.add_argument("--estimator", default="kinematic", choices=("kinematic", "ground-truth"))
     parser.add_argument("--max-speed", type=float, help="lift or lower the robot's top speed [m/s]")
+    parser.add_argument("--stabilizer", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="stabiliser gains over the robot's (e.g. lead_s=0.015 dcm_gain=0.5)")
+    parser.add_argument("--ankle", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="ankle admittance gains (e.g. response_s=0.1; off by default)")
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="controller parameters over the robot's derived ones (e.g. robot.max_lift_height_m=0.018)")
     parser.add_argument("--json", type=Path, help="write the numbers here")
     args = parser.parse_args(argv)
     robot = load_robot(args.robot)
-    settings = RobotPhysicsSettings(estimator=args.estimator, video_fps=0.0, max_speed_m_s=args.max_speed)
+    stabilizer = Stabilizer(**{**dict(robot.file.stabilizer), **_pairs(parser, args.stabilizer)})
+    settings = RobotPhysicsSettings(estimator=args.estimator, video_fps=0.0, max_speed_m_s=args.max_speed,
+                                    stabilizer=stabilizer, ankle=AnkleAdmittanceGains(**_pairs(parser, args.ankle)),
+                                    parameter_overrides=tuple(_pairs(parser, args.set).items()))
     table = cases(args.duration, robot.max_speed_m_s)
     chosen = args.cases if args.cases else [*table, "push"]
     results: dict[str, dict] = {}
     top = robot.max_speed_m_s if args.max_speed is None else args.max_speed
     print(f"robot {robot.name}: {robot.mass_kg:.2f} kg, COM height {robot.com_height_m:.3f} m, top speed "
-          f"{top:g} m/s, estimator {args.estimator}", flush=True)
+          f"{top:g} m/s, estimator {args.estimator}, {stabilizer}"
+          + (f", {settings.ankle}" if args.ankle else "") + (f", {' '.join(args.set)}" if args.set else ""), flush=True)
     print(HEADER, flush=True)
     t0 = time.perf_counter()
     for name in chosen:
@@ -160,6 +183,20 @@ def main(argv: list[str] | None = None) -> int:
         _save(args.json, robot.name, args.estimator, results)
     print(f"({time.perf_counter() - t0:.0f} s wall)", file=sys.stderr)
     return 0
+
+
+def _pairs(parser: argparse.ArgumentParser, items: list[str]) -> dict[str, float]:
+    """``KEY=VALUE`` arguments as a dict of numbers."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            out[key] = float(value)
+        except ValueError:
+            parser.error(f"{item!r}: expected KEY=NUMBER")
+        if not sep or not key:
+            parser.error(f"{item!r}: expected KEY=NUMBER")
+    return out
 
 
 def _save(path: Path | None, robot_name: str, estimator: str, results: dict[str, dict]) -> None:

@@ -32,7 +32,7 @@ import math
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -41,6 +41,9 @@ from morphwalk.feet.sidestep import max_sidestep_speed
 from morphwalk.parameters import CommandLimits, ControllerParameters, Parameters
 
 from .file import OWN_HUMANOID, RobotFile, RobotFileError, load_robot_file
+
+if TYPE_CHECKING:
+    from morphwalk.body.stabilizer import Stabilizer
 
 #: Names of what :func:`load_robot` adds to a model.
 SOLE_SITES = ("morphwalk_left_sole", "morphwalk_right_sole")
@@ -140,6 +143,14 @@ class Robot:
             return self.file.max_speed_m_s
         return round(REFERENCE_MAX_SPEED_M_S * math.sqrt(self.com_height_m / REFERENCE_COM_HEIGHT_M), 3)
 
+    @property
+    def stabilizer(self) -> Stabilizer:
+        """The COM-level stabiliser gains of this robot: :class:`~morphwalk.body.stabilizer.Stabilizer`'s
+        defaults with the robot file's ``[stabilizer]`` table."""
+        from morphwalk.body.stabilizer import Stabilizer
+
+        return Stabilizer(**dict(self.file.stabilizer))
+
     def max_lateral_speed_m_s(self, controller: ControllerParameters | None = None) -> float:
         """Side-step speed bound in [m/s]: the point mass's 0.1 m/s, or less where this robot's reach box
         or ZMP swing cannot carry it (:func:`morphwalk.feet.sidestep.max_sidestep_speed`, 5 % margin)."""
@@ -195,6 +206,7 @@ class Robot:
                             "armature_kg_m2": j.armature_kg_m2, "frictionloss_n_m": j.frictionloss_n_m,
                             "stance_rad": j.stance_rad} for j in self.legs],
             "controller": self.controller_overrides(),
+            "stabilizer": dict(self.file.stabilizer),
         }
 
 
