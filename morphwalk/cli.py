@@ -683,6 +683,9 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     out.write("  controller parameters derived:\n")
     for key, value in info["controller"].items():
         out.write(f"    {key} = {value:g}\n")
+    gains = info.get("stabilizer") or {}
+    out.write("  stabiliser gains set by the robot file: "
+              + (", ".join(f"{k} = {v:g}" for k, v in gains.items()) if gains else "none (the defaults)") + "\n")
     return EXIT_OK
 
 

@@ -104,3 +104,6 @@ def test_robots_and_robot_show(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["robot", "show", "humanoid"]) == 0
     text = capsys.readouterr().out
     assert "soles 100.0 x 72.0 mm" in text and "controller.com_height_m = 0.26" in text
+    assert "stabiliser gains set by the robot file: lead_s = 0, dcm_gain = 0.25" in text
+    assert cli.main(["robot", "show", "t1"]) == 0
+    assert "stabiliser gains set by the robot file: none (the defaults)" in capsys.readouterr().out
