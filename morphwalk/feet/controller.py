@@ -202,9 +202,22 @@ def reflex_foot(s, p, work, xi_x: float, xi_y: float) -> int:
 
 
 @njit
+def late_swing_lands(s, p, kick: int) -> bool:
+    """Whether the swing of ``kick`` keeps its target because it is late (beyond the paper, spec-notes
+    §12): its progress has reached 1, the stepping reflex is on (or a standing robot recovers), and
+    the robot is not side-stepping (there the tracks move with the command and the foot follows them)."""
+    return (p.stepping_reflex or s.recovering) and s.progress[kick] >= 1.0 and s.applied_lateral == 0.0
+
+
+@njit
 def retarget(s, p, kick: int, support: int, delta_u: float, v_w: float) -> None:
     """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42); while
-    side-stepping the tracks lead by ``v_w λT`` and are ``l + |v_w| T/2`` apart (:mod:`.sidestep`)."""
+    side-stepping the tracks lead by ``v_w λT`` and are ``l + |v_w| T/2`` apart (:mod:`.sidestep`).
+    Beyond the paper (the stepping reflex on, not side-stepping): a late swing, whose progress has
+    reached 1, keeps its target, so the foot lands instead of chasing a regulator point that a push
+    moves away (:func:`late_swing_lands`)."""
+    if late_swing_lands(s, p, kick):
+        return
     u_sp, w_sp = _regulator_zmp(delta_u, s.delta_w, s.v_u, v_w, s.kappa, p.zeta, p.q_u, p.q_w)
     track_w, track_distance = s.delta_w, p.foot_distance_m
     if s.applied_lateral:                      # side-stepping: the tracks lead by v_w λT, l + |v_w| T/2 apart
