@@ -65,6 +65,9 @@ from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sol
 #: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
 INSIDE_TOLERANCE_M = 1e-9
 
+#: The progress of a reflex swing flying at the foot speed bound: the end of the profile, not yet down.
+FULL_SPEED_PROGRESS = 1.0 - 1e-9
+
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
@@ -278,6 +281,19 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
         rx, ry, ryaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, elapsed)
         if math.hypot(rx - ex, ry - ey) < math.hypot(tx - ex, ty - ey):
             s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = rx, ry, ryaw
+        reflex_full_speed(s, p, kick, elapsed)
+
+
+@njit
+def reflex_full_speed(s, p, kick: int, elapsed_s: float) -> None:
+    """A reflex swing whose smooth profile would exceed the foot speed bound flies at that bound: its
+    progress goes to just below 1 (the profile's end, the foot heads straight for its target at
+    ``robot.max_foot_speed_m_s``), so it lands after ``max(floor, distance/speed)``, not later."""
+    if s.progress[kick] >= FULL_SPEED_PROGRESS:
+        return
+    rest = math.hypot(s.target_x[kick] - s.foot_x[kick], s.target_y[kick] - s.foot_y[kick])
+    if 0.5 * math.pi * rest / p.max_foot_speed_m_s >= p.reflex_swing_s - elapsed_s:
+        s.progress[kick] = FULL_SPEED_PROGRESS
 
 
 @njit
