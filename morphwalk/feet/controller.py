@@ -264,9 +264,18 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
 
 
 @njit
+def outward_of(side_sign: float, dx: float, dy: float, support_yaw: float) -> float:
+    """How far ``(dx, dy)`` [m] (ΣW) points outward, to the kicking foot's side (``side_sign``: +1
+    left), across the support foot's heading ``support_yaw`` [rad]."""
+    return side_sign * (-dx * math.sin(support_yaw) + dy * math.cos(support_yaw))
+
+
+@njit
 def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: float, xi_y: float) -> None:
     """Stepping reflex in single support: turn the swing into a reflex swing when the predicted ξ
-    misses the planned support region, and then aim it at ξ at touch-down if that lands nearer it."""
+    misses the planned support region or lies outward of the planned landing's centre (a push away
+    from the stance foot: the paper's step would leave ξ on the new sole's outer edge), and then aim
+    it at ξ at touch-down if that lands nearer it."""
     sole_into(s, p, support, work[0], work[1], 0)
     px, py, _ = nearest_point_xy(work[0], work[1], 4, xi_x, xi_y)   # p*: the ZMP's best hold on ξ
     elapsed = time_s - s.lift_time[kick]
@@ -276,7 +285,8 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
                                     p.reflex_swing_s, p.max_foot_speed_m_s)
         ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
         pose_sole_into(tx, ty, tyaw, p, work[0], work[1], 4)
-        s.reflex[kick] = hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m
+        s.reflex[kick] = hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m \
+            or outward_of(side_sign(kick), ex - tx, ey - ty, s.foot_yaw[support]) > 0.0
     if s.reflex[kick]:
         rx, ry, ryaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, elapsed)
         if math.hypot(rx - ex, ry - ey) < math.hypot(tx - ex, ty - ey):
