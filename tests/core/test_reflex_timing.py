@@ -1,0 +1,110 @@
+"""Step timing of the stepping reflex (beyond the paper; docs/spec-notes.md §12): a late swing lands,
+a reflex swing flies at the foot speed bound, a push away from the stance foot widens the step."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import morphwalk as mw
+from morphwalk.diagnostics import feet_overlap_samples, zmp_distance_outside_support
+from morphwalk.feet.controller import outward_of
+
+FAST = mw.Command(speed=0.3)
+IN_PLACE = mw.Command(step=True)
+
+
+def _right_lift_after(command: mw.Command, after_s: float = 4.0) -> float:
+    """Time [s] of the first right lift-off after ``after_s`` in the unpushed run."""
+    run = mw.Simulator(mw.Parameters(), command).run(after_s + 1.0)
+    return next(e.time_s for e in run.events if e.kind == "lift-off" and e.foot == "right" and e.time_s > after_s)
+
+
+def _pushed(params: mw.Parameters, command: mw.Command, time_s: float, delta_v: float, direction_rad: float,
+            duration_s: float = 3.0) -> mw.SimulationResult:
+    push = [mw.Push.from_velocity_change(time_s, delta_v, direction_rad, params.robot.mass_kg, 0.1)]
+    return mw.Simulator(params, command, pushes=push).run(time_s + duration_s)
+
+
+def _clean(result: mw.SimulationResult) -> bool:
+    return float(np.max(zmp_distance_outside_support(result))) <= 1e-9 and feet_overlap_samples(result) == []
+
+
+def test_outward_is_measured_across_the_support_heading_to_the_kicking_side():
+    assert outward_of(1.0, 0.0, 0.2, 0.0) == pytest.approx(0.2)           # left foot kicks, point to the left
+    assert outward_of(-1.0, 0.0, 0.2, 0.0) == pytest.approx(-0.2)         # right foot kicks: that is inward
+    assert outward_of(1.0, 0.3, 0.0, 0.0) == 0.0                          # straight ahead: neither
+    assert outward_of(-1.0, 0.1, 0.0, math.pi / 2) == pytest.approx(0.1)  # heading +y: +x is the right side
+
+
+def test_a_late_swing_keeps_its_target_and_lands_instead_of_chasing_the_regulator_point():
+    """Walking 0.3 m/s, pushed to the right by 0.1 m/s 26 ms after a right lift-off (push map phase 2/8):
+    the paper's rule keeps moving the late right foot's target outward with the regulator point and the
+    foot lands at the full step width; with the reflex the target stops when the swing's progress
+    reaches 1, the foot lands near its nominal place and the robot walks on."""
+    params = mw.Parameters()
+    t_push = _right_lift_after(FAST) + 0.026
+    push = [mw.Push.from_velocity_change(t_push, 0.1, -math.pi / 2, params.robot.mass_kg, 0.1)]
+    sim = mw.Simulator(params, FAST, pushes=push)
+    frozen: tuple[float, float, float] | None = None
+    late_steps = 0
+    while sim.time_s < t_push + 3.0 and not sim.fell:
+        kick = sim.feet.kicking
+        before = None if kick is None else (kick.side, kick.progress)
+        events = sim.step()
+        if kick is not None and before is not None and before[1] >= 1.0:
+            target = (kick.target_x, kick.target_y, kick.target_yaw)
+            if frozen is None:
+                frozen, late_steps = target, late_steps + 1
+            assert target == frozen                 # the late foot's target does not move any more
+        if any(e.kind == "touch-down" for e in events) or kick is None:
+            frozen = None
+    assert late_steps > 0 and not sim.fell
+
+    pushed = _pushed(params, FAST, t_push, 0.1, -math.pi / 2)
+    paper = _pushed(mw.Parameters.preset("paper"), FAST, t_push, 0.1, -math.pi / 2)
+
+    def first_right_width(result: mw.SimulationResult) -> float:
+        td = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
+        i = round(td.time_s / params.simulation.dt_s)
+        left = result.left_foot_pose_in_world[i]
+        return math.hypot(td.data["x"] - left[0], td.data["y"] - left[1])
+
+    max_width = params.robot.max_step_width_m
+    assert first_right_width(paper) > max_width - 0.02     # the paper's late foot chased SP to the full width
+    assert first_right_width(pushed) < 0.15                 # the reflex's landed near the nominal 0.10 m
+    assert paper.fell and not pushed.fell and _clean(pushed)
+
+
+def test_a_reflex_swing_flies_at_the_foot_speed_bound():
+    """Stepping in place, pushed toward the stance (left) foot by 0.45 m/s 26 ms after a right lift-off:
+    the right foot lands early, the left steps outward at once; that swing lasts max(floor, distance /
+    max foot speed) (the smooth profile alone would take longer), and the robot recovers (the paper's
+    rule falls)."""
+    params = mw.Parameters()
+    t_push = _right_lift_after(IN_PLACE) + 0.026
+    reflex = _pushed(params, IN_PLACE, t_push, 0.45, math.pi / 2)
+    lift = next(e for e in reflex.events if e.kind == "lift-off" and e.foot == "left" and e.data.get("reflex"))
+    land = next(e for e in reflex.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > lift.time_s)
+    distance = math.hypot(land.data["x"] - lift.data["x"], land.data["y"] - lift.data["y"])
+    robot, sim = params.robot, params.simulation
+    assert distance > sim.reflex_swing_s * robot.max_foot_speed_m_s          # the speed bound is what limits it
+    expected = max(sim.reflex_swing_s, distance / robot.max_foot_speed_m_s)
+    assert land.time_s - lift.time_s == pytest.approx(expected, abs=2 * sim.dt_s)
+    assert not reflex.fell and _clean(reflex)
+    assert _pushed(mw.Parameters.preset("paper"), IN_PLACE, t_push, 0.45, math.pi / 2).fell
+
+
+def test_a_push_away_from_the_stance_foot_turns_the_swing_into_a_reflex_step():
+    """Walking 0.3 m/s, pushed to the right by 0.3 m/s 26 ms after a right lift-off: the capture point
+    predicted at touch-down lies outward of the paper's landing, so the right swing becomes a reflex
+    swing (its touch-down says so) and the robot walks on; the paper's rule falls."""
+    params = mw.Parameters()
+    t_push = _right_lift_after(FAST) + 0.026
+    reflex = _pushed(params, FAST, t_push, 0.3, -math.pi / 2)
+    td = next(e for e in reflex.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
+    assert td.data.get("reflex") is True
+    assert not reflex.fell and _clean(reflex)
+    assert _pushed(mw.Parameters.preset("paper"), FAST, t_push, 0.3, -math.pi / 2).fell
