@@ -65,6 +65,9 @@ from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sol
 #: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
 INSIDE_TOLERANCE_M = 1e-9
 
+#: The progress of a reflex swing flying at the foot speed bound: the end of the profile, not yet down.
+FULL_SPEED_PROGRESS = 1.0 - 1e-9
+
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
@@ -202,9 +205,22 @@ def reflex_foot(s, p, work, xi_x: float, xi_y: float) -> int:
 
 
 @njit
+def late_swing_lands(s, p, kick: int) -> bool:
+    """Whether the swing of ``kick`` keeps its target because it is late (beyond the paper, spec-notes
+    §12): its progress has reached 1, the stepping reflex is on (or a standing robot recovers), and
+    the robot is not side-stepping (there the tracks move with the command and the foot follows them)."""
+    return (p.stepping_reflex or s.recovering) and s.progress[kick] >= 1.0 and s.applied_lateral == 0.0
+
+
+@njit
 def retarget(s, p, kick: int, support: int, delta_u: float, v_w: float) -> None:
     """Landing target of the kicking foot from the regulator point SP, eqs. (37)–(42); while
-    side-stepping the tracks lead by ``v_w λT`` and are ``l + |v_w| T/2`` apart (:mod:`.sidestep`)."""
+    side-stepping the tracks lead by ``v_w λT`` and are ``l + |v_w| T/2`` apart (:mod:`.sidestep`).
+    Beyond the paper (the stepping reflex on, not side-stepping): a late swing, whose progress has
+    reached 1, keeps its target, so the foot lands instead of chasing a regulator point that a push
+    moves away (:func:`late_swing_lands`)."""
+    if late_swing_lands(s, p, kick):
+        return
     u_sp, w_sp = _regulator_zmp(delta_u, s.delta_w, s.v_u, v_w, s.kappa, p.zeta, p.q_u, p.q_w)
     track_w, track_distance = s.delta_w, p.foot_distance_m
     if s.applied_lateral:                      # side-stepping: the tracks lead by v_w λT, l + |v_w| T/2 apart
@@ -248,9 +264,18 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
 
 
 @njit
+def outward_of(side_sign: float, dx: float, dy: float, support_yaw: float) -> float:
+    """How far ``(dx, dy)`` [m] (ΣW) points outward, to the kicking foot's side (``side_sign``: +1
+    left), across the support foot's heading ``support_yaw`` [rad]."""
+    return side_sign * (-dx * math.sin(support_yaw) + dy * math.cos(support_yaw))
+
+
+@njit
 def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: float, xi_y: float) -> None:
     """Stepping reflex in single support: turn the swing into a reflex swing when the predicted ξ
-    misses the planned support region, and then aim it at ξ at touch-down if that lands nearer it."""
+    misses the planned support region or lies outward of the planned landing's centre (a push away
+    from the stance foot: the paper's step would leave ξ on the new sole's outer edge), and then aim
+    it at ξ at touch-down if that lands nearer it."""
     sole_into(s, p, support, work[0], work[1], 0)
     px, py, _ = nearest_point_xy(work[0], work[1], 4, xi_x, xi_y)   # p*: the ZMP's best hold on ξ
     elapsed = time_s - s.lift_time[kick]
@@ -260,11 +285,25 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
                                     p.reflex_swing_s, p.max_foot_speed_m_s)
         ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
         pose_sole_into(tx, ty, tyaw, p, work[0], work[1], 4)
-        s.reflex[kick] = hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m
+        s.reflex[kick] = hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m \
+            or outward_of(side_sign(kick), ex - tx, ey - ty, s.foot_yaw[support]) > 0.0
     if s.reflex[kick]:
         rx, ry, ryaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, elapsed)
         if math.hypot(rx - ex, ry - ey) < math.hypot(tx - ex, ty - ey):
             s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = rx, ry, ryaw
+        reflex_full_speed(s, p, kick, elapsed)
+
+
+@njit
+def reflex_full_speed(s, p, kick: int, elapsed_s: float) -> None:
+    """A reflex swing whose smooth profile would exceed the foot speed bound flies at that bound: its
+    progress goes to just below 1 (the profile's end, the foot heads straight for its target at
+    ``robot.max_foot_speed_m_s``), so it lands after ``max(floor, distance/speed)``, not later."""
+    if s.progress[kick] >= FULL_SPEED_PROGRESS:
+        return
+    rest = math.hypot(s.target_x[kick] - s.foot_x[kick], s.target_y[kick] - s.foot_y[kick])
+    if 0.5 * math.pi * rest / p.max_foot_speed_m_s >= p.reflex_swing_s - elapsed_s:
+        s.progress[kick] = FULL_SPEED_PROGRESS
 
 
 @njit
