@@ -35,7 +35,13 @@ def sole_corner(x: float, y: float, yaw: float, length: float, width: float, k: 
 def sole_xy(x: float, y: float, yaw: float, length: float,
             width: float) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
     """The four corners of a sole as ``(xs, ys)`` tuples (see :func:`sole_corner`)."""
-    c, s = math.cos(yaw), math.sin(yaw)
+    return sole_xy_cs(x, y, math.cos(yaw), math.sin(yaw), length, width)
+
+
+@njit
+def sole_xy_cs(x: float, y: float, c: float, s: float, length: float,
+               width: float) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
+    """:func:`sole_xy` from the cosine ``c`` and sine ``s`` of the sole's yaw."""
     x0, y0 = _corner(x, y, c, s, length, width, 0)
     x1, y1 = _corner(x, y, c, s, length, width, 1)
     x2, y2 = _corner(x, y, c, s, length, width, 2)
@@ -129,7 +135,12 @@ def contains_xy(px: np.ndarray, py: np.ndarray, n: int, x: float, y: float, tole
     within ``tolerance`` [m])."""
     for i in range(n):
         j = i + 1 if i + 1 < n else 0
-        if _outside_edge(px, py, n, i, x, y, tolerance, math.hypot(px[j] - px[i], py[j] - py[i])):
+        ax, ay = px[i], py[i]
+        ex, ey = px[j] - ax, py[j] - ay
+        cross = ex * (y - ay) - ey * (x - ax)       # > 0 left of the edge (inside)
+        if cross >= 0.0 and tolerance >= 0.0:       # inside this edge: its length is not needed
+            continue
+        if cross < -tolerance * math.hypot(ex, ey):
             return False
     return True
 

@@ -45,7 +45,7 @@ from morphwalk.engine.layout import (
 )
 from morphwalk.feet.controller import add_event, foot_control, in_contact, sole_into
 from morphwalk.feet.reach import wrap_angle
-from morphwalk.geometry.frames import moving_frame_coordinates, moving_to_world, singular_radius_ratio
+from morphwalk.geometry.frames import moving_frame_axes, moving_to_world_cs, singular_radius_ratio
 from morphwalk.paths.arcs import advance_on_arc
 from morphwalk.paths.given import pose_on_segments
 from morphwalk.support import convex_hull_xy, edge_lengths_xy, nearest_point_known_xy, polygons_overlap_xy
@@ -65,9 +65,9 @@ BUFFER_FULL = 1 << 30
 _desired_zmp = twin(desired_zmp)
 _filter_step = twin(filter_step)
 _lipm_advance = twin(lipm_advance)
-_moving_frame = twin(moving_frame_coordinates)
+_moving_frame = twin(moving_frame_axes)
 _singular = twin(singular_radius_ratio)
-_moving_to_world = twin(moving_to_world)
+_moving_to_world = twin(moving_to_world_cs)
 _advance_on_arc = twin(advance_on_arc)
 _pose_on_segments = twin(pose_on_segments)
 
@@ -146,7 +146,7 @@ def capture_point_lost(s, p) -> bool:
     ``simulation.reflex_swing_s``: the ankles alone no longer hold it (spec-notes §13)."""
     xi_x, xi_y = s.com_x + s.com_vx / p.zeta, s.com_y + s.com_vy / p.zeta
     d = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, xi_x, xi_y)[2]
-    return d * math.exp(p.zeta * p.reflex_swing_s) > p.reflex_margin_m
+    return d * p.reflex_swing_growth > p.reflex_margin_m           # e^{ζ T}, T = reflex_swing_s
 
 
 @njit
@@ -292,6 +292,7 @@ def reference_and_estimate(s, p, paths: np.ndarray, time_s: float) -> tuple[bool
             delta_u = 0.0
         kappa = s.ref_kappa
     s.delta_u, s.delta_w, s.v_u, s.v_w, s.frame_heading = st[0], st[1], st[2], st[3], st[4]
+    s.frame_cos, s.frame_sin = st[6], st[7]
     s.kappa = kappa
     return True, delta_u
 
@@ -311,7 +312,7 @@ def com_controller(s, p, delta_u: float, v_w: float, time_s: float) -> bool:
         s.kick_left_s -= p.dt
     half_dt = 0.5 * p.dt
     s.zmp_desired_x, s.zmp_desired_y = _moving_to_world(u_z, w_z, s.com_x + half_dt * s.com_vx,
-                                                        s.com_y + half_dt * s.com_vy, s.frame_heading)
+                                                        s.com_y + half_dt * s.com_vy, s.frame_cos, s.frame_sin)
     return True
 
 

@@ -64,6 +64,7 @@ STATE = np.dtype([
     ("ref_x", _F), ("ref_y", _F), ("ref_heading", _F), ("ref_kappa", _F), ("path_s", _F),
     # the state in ΣM and the controller's outputs
     ("delta_u", _F), ("delta_w", _F), ("v_u", _F), ("v_w", _F), ("frame_heading", _F), ("kappa", _F),
+    ("frame_cos", _F), ("frame_sin", _F),     # cos, sin of frame_heading (computed with it)
     ("zmp_desired_x", _F), ("zmp_desired_y", _F), ("zmp_x", _F), ("zmp_y", _F),
     ("push_fx", _F), ("push_fy", _F),
     # feet
@@ -71,6 +72,7 @@ STATE = np.dtype([
     ("foot_x", _F, _FOOT), ("foot_y", _F, _FOOT), ("foot_yaw", _F, _FOOT), ("foot_z", _F, _FOOT),
     ("lift_x", _F, _FOOT), ("lift_y", _F, _FOOT), ("lift_yaw", _F, _FOOT),
     ("target_x", _F, _FOOT), ("target_y", _F, _FOOT), ("target_yaw", _F, _FOOT),
+    ("foot_cos", _F, _FOOT), ("foot_sin", _F, _FOOT), ("foot_trig_yaw", _F, _FOOT),   # cos, sin of that yaw
     ("progress", _F, _FOOT), ("lift_time", _F, _FOOT), ("reflex", np.int8, _FOOT), ("reflex_lift", np.int8, _FOOT),
     # the support polygon and what it was built from (contacts and sole poses)
     ("poly_x", _F, (MAX_VERTICES,)), ("poly_y", _F, (MAX_VERTICES,)), ("poly_n", _I),
@@ -86,11 +88,12 @@ PARAMS = np.dtype([(name, _F) for name in (
     "lipm_cosh", "lipm_sinh_over_zeta", "lipm_zeta_sinh", "lipm_zeta2",
     "mass_kg", "sole_length_m", "sole_width_m", "foot_distance_m", "max_lift_height_m", "contact_tolerance_m",
     "max_step_forward_m", "max_step_backward_m", "min_step_width_m", "max_step_width_m", "max_step_yaw_rad",
-    "max_foot_speed_m_s", "max_foot_step_m", "max_foot_turn_rad", "hover_m", "max_swing_s",
+    "max_foot_speed_m_s", "max_foot_step_m", "max_foot_step_m2", "max_foot_turn_rad", "hover_m", "max_swing_s",
     "max_speed_m_s", "max_acceleration_m_s2", "dv", "dk", "dyaw", "dlat", "max_turn_rate_rad_s",
     "curvature_margin", "max_yaw_rate_rad_s", "max_lateral_speed_m_s",
     "start_zmp_shift_m", "start_zmp_shift_duration_s", "stop_speed_threshold_m_s",
     "fall_capture_margin_m", "fall_time_s", "fall_com_distance_m", "reflex_margin_m", "reflex_swing_s",
+    "reflex_swing_growth",
     "stand_alignment_m",
     "path_segment_m", "path_length_m")] + [
     ("constrain_zmp", _B), ("stepping_reflex", _B), ("standing_steps", _B), ("path_id", _I), ("path_segments", _I),
@@ -125,6 +128,8 @@ def parameter_record(parameters: Parameters, out: np.void | None = None) -> np.n
         "max_step_backward_m": robot.max_step_backward_m, "min_step_width_m": robot.min_step_width_m,
         "max_step_width_m": robot.max_step_width_m, "max_step_yaw_rad": robot.max_step_yaw_rad,
         "max_foot_speed_m_s": robot.max_foot_speed_m_s, "max_foot_step_m": robot.max_foot_speed_m_s * dt,
+        # its square a hair (1e-9) below: a squared distance at most this is surely within the bound
+        "max_foot_step_m2": (robot.max_foot_speed_m_s * dt) ** 2 * (1.0 - 1e-9),
         "max_foot_turn_rad": robot.max_foot_yaw_rate_rad_s * dt,
         "hover_m": 2.0 * robot.contact_tolerance_m + 1e-4,   # a lagging foot is off the ground
         "max_swing_s": robot.max_swing_s,
@@ -137,6 +142,7 @@ def parameter_record(parameters: Parameters, out: np.void | None = None) -> np.n
         "stop_speed_threshold_m_s": sim.stop_speed_threshold_m_s,
         "fall_capture_margin_m": sim.fall_capture_margin_m, "fall_time_s": sim.fall_time_s,
         "fall_com_distance_m": sim.fall_com_distance_m, "reflex_margin_m": sim.reflex_margin_m,
+        "reflex_swing_growth": math.exp(zeta * sim.reflex_swing_s),
         "reflex_swing_s": sim.reflex_swing_s, "stand_alignment_m": sim.stand_alignment_m,
         "constrain_zmp": sim.constrain_zmp, "stepping_reflex": sim.stepping_reflex,
         "standing_steps": sim.standing_steps,
@@ -159,11 +165,13 @@ def initial_states(x0: np.ndarray, y0: np.ndarray, h0: np.ndarray, foot_distance
     rec["stand_x"], rec["stand_y"], rec["stand_heading"] = x0, y0, h0
     rec["ref_x"], rec["ref_y"], rec["ref_heading"] = x0, y0, h0
     rec["frame_heading"] = h0
+    rec["frame_cos"], rec["frame_sin"] = c, s
     rec["zmp_desired_x"], rec["zmp_x"] = x0, x0
     rec["zmp_desired_y"], rec["zmp_y"] = y0, y0
     rec["zmp_phase"] = math.nan
     rec["foot_x"] = np.stack([x0 - s * half, x0 + s * half], axis=1)
     rec["foot_y"] = np.stack([y0 + c * half, y0 - c * half], axis=1)
     rec["foot_yaw"] = np.stack([h0, h0], axis=1)
+    rec["foot_trig_yaw"] = math.nan           # the feet's cos, sin not computed yet
     rec["poly_key"] = math.nan                # not built yet
     return rec

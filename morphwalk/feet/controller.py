@@ -54,13 +54,13 @@ from morphwalk.engine.layout import (
 )
 from morphwalk.feet.landing import landing_target_on_side
 from morphwalk.feet.phase import inner_edge_offset, zmp_phase_coordinates, zmp_phase_of
-from morphwalk.feet.reach import limit_to_reach_of
+from morphwalk.feet.reach import limit_to_reach_of, wrap_angle
 from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
 from morphwalk.feet.sidestep import sidestep_track
 from morphwalk.feet.swing import lift_height, swing_fraction
 from morphwalk.geometry.arc import arc_angle_and_offset
-from morphwalk.geometry.frames import moving_to_world, world_to_moving
-from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_xy
+from morphwalk.geometry.frames import moving_to_world, world_to_moving_cs
+from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_xy, sole_xy_cs
 
 #: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
 INSIDE_TOLERANCE_M = 1e-9
@@ -77,12 +77,7 @@ _lift_height = twin(lift_height)
 _swing_fraction = twin(swing_fraction)
 _arc_angle_and_offset = twin(arc_angle_and_offset)
 _moving_to_world = twin(moving_to_world)
-_world_to_moving = twin(world_to_moving)
-
-
-@njit
-def _wrap(angle: float) -> float:
-    return math.atan2(math.sin(angle), math.cos(angle))
+_world_to_moving = twin(world_to_moving_cs)
 
 
 @njit
@@ -99,8 +94,15 @@ def in_contact(s, p, foot: int) -> bool:
 
 @njit
 def sole_into(s, p, foot: int, xs, ys, offset: int) -> None:
-    """The four corners of ``foot``'s sole into ``xs[offset:offset+4], ys[…]``."""
-    cx, cy = sole_xy(s.foot_x[foot], s.foot_y[foot], s.foot_yaw[foot], p.sole_length_m, p.sole_width_m)
+    """The four corners of ``foot``'s sole into ``xs[offset:offset+4], ys[…]`` (the cosine and sine of
+    the foot's yaw kept in ``s.foot_cos``, ``s.foot_sin`` until the yaw changes)."""
+    yaw = s.foot_yaw[foot]
+    key = s.foot_trig_yaw[foot]
+    if not (key == yaw and math.copysign(1.0, key) == math.copysign(1.0, yaw)):   # NaN: not computed yet
+        s.foot_cos[foot], s.foot_sin[foot] = math.cos(yaw), math.sin(yaw)
+        s.foot_trig_yaw[foot] = yaw
+    cx, cy = sole_xy_cs(s.foot_x[foot], s.foot_y[foot], s.foot_cos[foot], s.foot_sin[foot], p.sole_length_m,
+                        p.sole_width_m)
     for k in range(4):
         xs[offset + k], ys[offset + k] = cx[k], cy[k]
 
@@ -115,7 +117,13 @@ def pose_sole_into(x: float, y: float, yaw: float, p, xs, ys, offset: int) -> No
 
 @njit
 def hull_distance(work, n: int, x: float, y: float) -> tuple[float, float, float]:
-    """Nearest point and distance from ``(x, y)`` to the hull of the ``n`` points in ``work[0], work[1]``."""
+    """Nearest point and distance from ``(x, y)`` to the hull of the ``n`` points in ``work[0], work[1]``:
+    soles of four corners each, as :func:`sole_into` and :func:`pose_sole_into` write them. A point in
+    one of the soles is in the hull (the usual case: the hull is not built then, and ``work`` keeps
+    the corners)."""
+    for k in range(0, n - 3, 4):
+        if contains_xy(work[0, k:k + 4], work[1, k:k + 4], 4, x, y, 0.0):
+            return x, y, 0.0
     m = convex_hull_xy(work[0], work[1], n, work[2], work[3])
     return nearest_point_xy(work[2], work[3], m, x, y)
 
@@ -133,9 +141,8 @@ def add_event(s, ev, time_s: float, kind: int, foot: int, x: float, y: float, ya
 @njit
 def phase_in(s, p, support: int, re: float, im: float, zmp_u: float) -> float:
     """The ZMP phase φ across the sole of ``support`` (NaN when undefined)."""
-    heading = s.frame_heading
-    su, sw = _world_to_moving(s.foot_x[support], s.foot_y[support], s.com_x, s.com_y, heading)
-    yaw = s.foot_yaw[support] - heading
+    su, sw = _world_to_moving(s.foot_x[support], s.foot_y[support], s.com_x, s.com_y, s.frame_cos, s.frame_sin)
+    yaw = s.foot_yaw[support] - s.frame_heading
     if support == LEFT:
         a = _inner_edge_offset("left", su, sw, yaw, p.sole_width_m, zmp_u, s.delta_w)
     else:
@@ -293,19 +300,20 @@ def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, 
     f = _swing_fraction(progress)
     want_x = s.lift_x[kick] + (s.target_x[kick] - s.lift_x[kick]) * f
     want_y = s.lift_y[kick] + (s.target_y[kick] - s.lift_y[kick]) * f
-    want_yaw = s.lift_yaw[kick] + _wrap(s.target_yaw[kick] - s.lift_yaw[kick]) * f
+    want_yaw = s.lift_yaw[kick] + wrap_angle(s.target_yaw[kick] - s.lift_yaw[kick]) * f
     dx, dy = want_x - s.foot_x[kick], want_y - s.foot_y[kick]
-    dist = math.hypot(dx, dy)
+    # the distance only when it may pass the bound: hypot is within an ulp of the root of the squares
+    dist = math.hypot(dx, dy) if dx * dx + dy * dy > p.max_foot_step_m2 else 0.0
     if dist > p.max_foot_step_m:
         scale = p.max_foot_step_m / dist
         dx, dy = dx * scale, dy * scale
     s.foot_x[kick] += dx
     s.foot_y[kick] += dy
-    dyaw = _wrap(want_yaw - s.foot_yaw[kick])
+    dyaw = wrap_angle(want_yaw - s.foot_yaw[kick])
     s.foot_yaw[kick] += min(max(dyaw, -p.max_foot_turn_rad), p.max_foot_turn_rad)
     if progress >= 1.0 - 1e-12:
         if (math.hypot(s.target_x[kick] - s.foot_x[kick], s.target_y[kick] - s.foot_y[kick]) <= 1e-12
-                and abs(_wrap(s.target_yaw[kick] - s.foot_yaw[kick])) <= 1e-12):
+                and abs(wrap_angle(s.target_yaw[kick] - s.foot_yaw[kick])) <= 1e-12):
             s.foot_x[kick], s.foot_y[kick], s.foot_yaw[kick] = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
             s.foot_z[kick] = 0.0
             s.phase = DOUBLE_SUPPORT_PHASE
@@ -325,8 +333,7 @@ def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, 
 def foot_control(s, p, ev, work, time_s: float, delta_u: float, v_w: float, zmp_x: float, zmp_y: float) -> None:
     """One control step of the foot state machine, with the ZMP as applied in the current support
     region ``(zmp_x, zmp_y)`` [m] (ΣW), the controller's ``Δu`` and ``v_w`` relative to the path."""
-    heading = s.frame_heading
-    zmp_u, zmp_w = _world_to_moving(zmp_x, zmp_y, s.com_x, s.com_y, heading)
+    zmp_u, zmp_w = _world_to_moving(zmp_x, zmp_y, s.com_x, s.com_y, s.frame_cos, s.frame_sin)
     re, im = _zmp_phase_coordinates(zmp_w, s.delta_w, v_w, p.zeta, p.q_w)
     s.zmp_phase = math.nan
     stepping = s.mode != STANDING

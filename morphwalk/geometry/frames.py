@@ -52,6 +52,19 @@ def moving_frame_coordinates(com_x: float, com_y: float, com_vx: float, com_vy: 
     Returns:
         ``(delta_u, delta_w, v_u, v_w, frame_heading, radius_ratio)``.
     """
+    out = moving_frame_axes(com_x, com_y, com_vx, com_vy, ref_x, ref_y, ref_heading, kappa)
+    return out[0], out[1], out[2], out[3], out[4], out[5]
+
+
+def moving_frame_axes(com_x: float, com_y: float, com_vx: float, com_vy: float, ref_x: float, ref_y: float,
+                      ref_heading: float,
+                      kappa: float) -> tuple[float, float, float, float, float, float, float, float]:
+    """:func:`moving_frame_coordinates` and the cosine and sine of the frame's heading, which it
+    computes anyway (for :func:`moving_to_world_cs` and :func:`world_to_moving_cs`).
+
+    Returns:
+        ``(delta_u, delta_w, v_u, v_w, frame_heading, radius_ratio, cos_heading, sin_heading)``.
+    """
     c, s = math.cos(ref_heading), math.sin(ref_heading)
     dx, dy = com_x - ref_x, com_y - ref_y
     a = c * dx + s * dy          # COM ahead of the referential point, along its tangent [m]
@@ -65,7 +78,7 @@ def moving_frame_coordinates(com_x: float, com_y: float, com_vx: float, com_vy: 
     ch, sh = math.cos(heading), math.sin(heading)
     v_u = ch * com_vx + sh * com_vy
     v_w = -sh * com_vx + ch * com_vy
-    return delta_u, delta_w, v_u, v_w, heading, ratio
+    return delta_u, delta_w, v_u, v_w, heading, ratio, ch, sh
 
 
 def singular_radius_ratio(ratio: float) -> bool:
@@ -104,12 +117,24 @@ def moving_frame_state(com_x: float, com_y: float, com_vx: float, com_vy: float,
 
 def moving_to_world(u: float, w: float, com_x: float, com_y: float, frame_heading: float) -> tuple[float, float]:
     """A point of ΣM in ΣW [m]."""
-    c, s = math.cos(frame_heading), math.sin(frame_heading)
+    return moving_to_world_cs(u, w, com_x, com_y, math.cos(frame_heading), math.sin(frame_heading))
+
+
+def moving_to_world_cs(u: float, w: float, com_x: float, com_y: float, cos_heading: float,
+                       sin_heading: float) -> tuple[float, float]:
+    """:func:`moving_to_world` from the cosine and sine of the frame's heading [m]."""
+    c, s = cos_heading, sin_heading
     return com_x + c * u - s * w, com_y + s * u + c * w
 
 
 def world_to_moving(x: float, y: float, com_x: float, com_y: float, frame_heading: float) -> tuple[float, float]:
     """A point of ΣW in ΣM [m]."""
-    c, s = math.cos(frame_heading), math.sin(frame_heading)
+    return world_to_moving_cs(x, y, com_x, com_y, math.cos(frame_heading), math.sin(frame_heading))
+
+
+def world_to_moving_cs(x: float, y: float, com_x: float, com_y: float, cos_heading: float,
+                       sin_heading: float) -> tuple[float, float]:
+    """:func:`world_to_moving` from the cosine and sine of the frame's heading [m]."""
+    c, s = cos_heading, sin_heading
     dx, dy = x - com_x, y - com_y
     return c * dx + s * dy, -s * dx + c * dy
