@@ -113,10 +113,13 @@ def convex_hull(points: list[Point]) -> Polygon:
 
 @njit
 def edge_lengths_xy(px: np.ndarray, py: np.ndarray, n: int, out: np.ndarray) -> None:
-    """Length of each edge ``i → i+1`` of a polygon of ``n`` vertices into ``out`` [m]."""
+    """Length of each edge ``i → i+1`` of a polygon of ``n`` vertices into ``out`` [m] (the root of the
+    sum of squares: the lengths scale the tolerance of :func:`contains_known_xy`, and the edges of a
+    support region are neither tiny nor huge, so no ``hypot``)."""
     for i in range(n):
         j = i + 1 if i + 1 < n else 0
-        out[i] = math.hypot(px[j] - px[i], py[j] - py[i])
+        ex, ey = px[j] - px[i], py[j] - py[i]
+        out[i] = math.sqrt(ex * ex + ey * ey)
 
 
 @njit
@@ -138,8 +141,11 @@ def contains_xy(px: np.ndarray, py: np.ndarray, n: int, x: float, y: float, tole
         ax, ay = px[i], py[i]
         ex, ey = px[j] - ax, py[j] - ay
         cross = ex * (y - ay) - ey * (x - ax)       # > 0 left of the edge (inside)
-        if cross >= 0.0 and tolerance >= 0.0:       # inside this edge: its length is not needed
-            continue
+        if tolerance >= 0.0:                        # the edge's length only in the band where it decides:
+            if cross >= 0.0:                        # inside this edge whatever it is
+                continue
+            if cross < -tolerance * (abs(ex) + abs(ey)):   # outside even for |ex| + |ey| >= the length
+                return False
         if cross < -tolerance * math.hypot(ex, ey):
             return False
     return True

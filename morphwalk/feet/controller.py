@@ -53,11 +53,11 @@ from morphwalk.engine.layout import (
     STANDING,
 )
 from morphwalk.feet.landing import landing_target_on_side
-from morphwalk.feet.phase import inner_edge_offset, zmp_phase_coordinates, zmp_phase_of
+from morphwalk.feet.phase import inner_edge_offset_cs, zmp_phase_coordinates, zmp_phase_of
 from morphwalk.feet.reach import limit_to_reach_of, wrap_angle
 from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
 from morphwalk.feet.sidestep import sidestep_track
-from morphwalk.feet.swing import lift_height, swing_fraction
+from morphwalk.feet.swing import lift_height_of_cos, swing_fraction_of_cos
 from morphwalk.geometry.arc import arc_angle_and_offset
 from morphwalk.geometry.frames import moving_to_world, world_to_moving_cs
 from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_xy, sole_xy_cs
@@ -68,13 +68,13 @@ INSIDE_TOLERANCE_M = 1e-9
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
-_inner_edge_offset = twin(inner_edge_offset)
+_inner_edge_offset = twin(inner_edge_offset_cs)
 _zmp_phase_coordinates = twin(zmp_phase_coordinates)
 _zmp_phase_of = twin(zmp_phase_of)
 _predicted_capture_point = twin(predicted_capture_point)
 _reflex_horizon_s = twin(reflex_horizon_s)
-_lift_height = twin(lift_height)
-_swing_fraction = twin(swing_fraction)
+_lift_height_of_cos = twin(lift_height_of_cos)
+_swing_fraction_of_cos = twin(swing_fraction_of_cos)
 _arc_angle_and_offset = twin(arc_angle_and_offset)
 _moving_to_world = twin(moving_to_world)
 _world_to_moving = twin(world_to_moving_cs)
@@ -93,16 +93,21 @@ def in_contact(s, p, foot: int) -> bool:
 
 
 @njit
-def sole_into(s, p, foot: int, xs, ys, offset: int) -> None:
-    """The four corners of ``foot``'s sole into ``xs[offset:offset+4], ys[…]`` (the cosine and sine of
-    the foot's yaw kept in ``s.foot_cos``, ``s.foot_sin`` until the yaw changes)."""
+def foot_axes(s, foot: int) -> tuple[float, float]:
+    """Cosine and sine of ``foot``'s yaw, kept in ``s.foot_cos``, ``s.foot_sin`` until the yaw changes."""
     yaw = s.foot_yaw[foot]
     key = s.foot_trig_yaw[foot]
     if not (key == yaw and math.copysign(1.0, key) == math.copysign(1.0, yaw)):   # NaN: not computed yet
         s.foot_cos[foot], s.foot_sin[foot] = math.cos(yaw), math.sin(yaw)
         s.foot_trig_yaw[foot] = yaw
-    cx, cy = sole_xy_cs(s.foot_x[foot], s.foot_y[foot], s.foot_cos[foot], s.foot_sin[foot], p.sole_length_m,
-                        p.sole_width_m)
+    return s.foot_cos[foot], s.foot_sin[foot]
+
+
+@njit
+def sole_into(s, p, foot: int, xs, ys, offset: int) -> None:
+    """The four corners of ``foot``'s sole into ``xs[offset:offset+4], ys[…]``."""
+    c, sn = foot_axes(s, foot)
+    cx, cy = sole_xy_cs(s.foot_x[foot], s.foot_y[foot], c, sn, p.sole_length_m, p.sole_width_m)
     for k in range(4):
         xs[offset + k], ys[offset + k] = cx[k], cy[k]
 
@@ -141,12 +146,14 @@ def add_event(s, ev, time_s: float, kind: int, foot: int, x: float, y: float, ya
 @njit
 def phase_in(s, p, support: int, re: float, im: float, zmp_u: float) -> float:
     """The ZMP phase φ across the sole of ``support`` (NaN when undefined)."""
-    su, sw = _world_to_moving(s.foot_x[support], s.foot_y[support], s.com_x, s.com_y, s.frame_cos, s.frame_sin)
-    yaw = s.foot_yaw[support] - s.frame_heading
+    ch, sh = s.frame_cos, s.frame_sin
+    su, sw = _world_to_moving(s.foot_x[support], s.foot_y[support], s.com_x, s.com_y, ch, sh)
+    cf, sf = foot_axes(s, support)
+    c, sn = cf * ch + sf * sh, sf * ch - cf * sh      # of the sole's yaw in ΣM (foot yaw − frame heading)
     if support == LEFT:
-        a = _inner_edge_offset("left", su, sw, yaw, p.sole_width_m, zmp_u, s.delta_w)
+        a = _inner_edge_offset("left", su, sw, c, sn, p.sole_width_m, zmp_u, s.delta_w)
     else:
-        a = _inner_edge_offset("right", su, sw, yaw, p.sole_width_m, zmp_u, s.delta_w)
+        a = _inner_edge_offset("right", su, sw, c, sn, p.sole_width_m, zmp_u, s.delta_w)
     return _zmp_phase_of(re, im, a, side_sign(support))
 
 
@@ -297,7 +304,8 @@ def swing_progress(s, p, kick: int, phi: float, time_s: float) -> float:
 def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, time_s: float) -> None:
     """Where the smooth swing profile wants the foot, reached at a bounded foot speed; touch-down at
     the end of the swing when the foot is on its target."""
-    f = _swing_fraction(progress)
+    cos_pi_phase = math.cos(math.pi * progress)      # of the swing profile and, doubled, of the lift (36)
+    f = _swing_fraction_of_cos(cos_pi_phase)
     want_x = s.lift_x[kick] + (s.target_x[kick] - s.lift_x[kick]) * f
     want_y = s.lift_y[kick] + (s.target_y[kick] - s.lift_y[kick]) * f
     want_yaw = s.lift_yaw[kick] + wrap_angle(s.target_yaw[kick] - s.lift_yaw[kick]) * f
@@ -323,7 +331,8 @@ def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, 
             return
         s.foot_z[kick] = p.hover_m             # late: skim the floor until on target
         return
-    z = s.rho * _lift_height(progress, c_z_magnitude, p.max_lift_height_m, p.dbar)
+    cos_2pi_phase = 2.0 * cos_pi_phase * cos_pi_phase - 1.0
+    z = s.rho * _lift_height_of_cos(cos_2pi_phase, c_z_magnitude, p.max_lift_height_m, p.dbar)
     if (dist > p.max_foot_step_m or s.reflex[kick]) and z < p.hover_m:
         z = p.hover_m
     s.foot_z[kick] = z

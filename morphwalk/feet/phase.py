@@ -111,7 +111,14 @@ def inner_edge_offset(side: str, sole_u: float, sole_w: float, sole_yaw_in_frame
         zmp_u: ZMP u coordinate in ΣM [m].
         delta_w: Offset of the path from the COM [m].
     """
-    c, s = math.cos(sole_yaw_in_frame), math.sin(sole_yaw_in_frame)
+    return inner_edge_offset_cs(side, sole_u, sole_w, math.cos(sole_yaw_in_frame), math.sin(sole_yaw_in_frame),
+                                sole_width, zmp_u, delta_w)
+
+
+def inner_edge_offset_cs(side: str, sole_u: float, sole_w: float, c: float, s: float, sole_width: float,
+                         zmp_u: float, delta_w: float) -> float:
+    """:func:`inner_edge_offset` from the cosine ``c`` and sine ``s`` of the sole's heading relative to
+    the u axis."""
     half = 0.5 * sole_width if side == "right" else -0.5 * sole_width   # inner edge: towards the other foot
     edge_u, edge_w = sole_u - s * half, sole_w + c * half              # a point of the inner edge
     if abs(c) < 1e-9:

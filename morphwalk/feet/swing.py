@@ -17,10 +17,20 @@ def lift_height(phase: Real, c_z_magnitude: Real, *, max_height: float, dbar: fl
         max_height: ``h_max`` [m].
         dbar: d̄ [m].
     """
-    z = 0.5 * max_height * (c_z_magnitude / dbar) * (1.0 - xp.cos(2.0 * math.pi * phase))
+    return lift_height_of_cos(xp.cos(2.0 * math.pi * phase), c_z_magnitude, max_height=max_height, dbar=dbar)
+
+
+def lift_height_of_cos(cos_2pi_phase: Real, c_z_magnitude: Real, *, max_height: float, dbar: float) -> Real:
+    """:func:`lift_height` from ``cos 2πφ`` [m]."""
+    z = 0.5 * max_height * (c_z_magnitude / dbar) * (1.0 - cos_2pi_phase)
     return xp.minimum(z, max_height)
 
 
 def swing_fraction(phase: Real) -> Real:
     """Fraction of the horizontal swing done at phase φ: ``(1 − cos πφ)/2`` (zero speed at both ends)."""
-    return 0.5 * (1.0 - xp.cos(math.pi * phase))
+    return swing_fraction_of_cos(xp.cos(math.pi * phase))
+
+
+def swing_fraction_of_cos(cos_pi_phase: Real) -> Real:
+    """:func:`swing_fraction` from ``cos πφ``."""
+    return 0.5 * (1.0 - cos_pi_phase)

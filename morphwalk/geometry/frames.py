@@ -75,7 +75,10 @@ def moving_frame_axes(com_x: float, com_y: float, com_vx: float, com_vy: float, 
     phi = math.atan2(ka, one_minus_kb)           # angle of the COM about the centre, from the reference
     delta_u = -(a if kappa == 0.0 else phi / kappa)
     heading = ref_heading + phi
-    ch, sh = math.cos(heading), math.sin(heading)
+    if phi == 0.0 and math.copysign(1.0, heading) == math.copysign(1.0, ref_heading):
+        ch, sh = c, s                            # the same angle (κ = 0, or the COM abreast of the reference)
+    else:
+        ch, sh = math.cos(heading), math.sin(heading)
     v_u = ch * com_vx + sh * com_vy
     v_w = -sh * com_vx + ch * com_vy
     return delta_u, delta_w, v_u, v_w, heading, ratio, ch, sh
