@@ -27,7 +27,18 @@ def limit_to_reach_of(side_sign: float, target_x: float, target_y: float, target
                       sole_length: float, sole_width: float) -> tuple[float, float, float]:
     """:func:`limit_to_reach` with the side as a sign (``+1``: the left foot kicks) and the robot's
     reach as numbers [m, rad]."""
-    c, s = math.cos(support_yaw), math.sin(support_yaw)
+    return limit_to_reach_cs(side_sign, target_x, target_y, target_yaw, support_x, support_y, support_yaw,
+                             math.cos(support_yaw), math.sin(support_yaw), max_step_backward, max_step_forward,
+                             min_step_width, max_step_width, max_step_yaw, sole_length, sole_width)
+
+
+@njit
+def limit_to_reach_cs(side_sign: float, target_x: float, target_y: float, target_yaw: float, support_x: float,
+                      support_y: float, support_yaw: float, c: float, s: float, max_step_backward: float,
+                      max_step_forward: float, min_step_width: float, max_step_width: float, max_step_yaw: float,
+                      sole_length: float, sole_width: float) -> tuple[float, float, float]:
+    """:func:`limit_to_reach_of` with the cosine ``c`` and sine ``s`` of ``support_yaw`` given (the
+    support foot's, kept while it stands: ``feet.controller.foot_axes``)."""
     dx, dy = target_x - support_x, target_y - support_y
     forward = c * dx + s * dy
     lateral = -s * dx + c * dy
