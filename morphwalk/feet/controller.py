@@ -310,7 +310,8 @@ def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, 
     want_y = s.lift_y[kick] + (s.target_y[kick] - s.lift_y[kick]) * f
     want_yaw = s.lift_yaw[kick] + wrap_angle(s.target_yaw[kick] - s.lift_yaw[kick]) * f
     dx, dy = want_x - s.foot_x[kick], want_y - s.foot_y[kick]
-    # the distance only when it may pass the bound: hypot is within an ulp of the root of the squares
+    # the distance only when it may pass the bound: under the bound's square taken a hair low
+    # (max_foot_step_m2), hypot is surely under the bound too
     dist = math.hypot(dx, dy) if dx * dx + dy * dy > p.max_foot_step_m2 else 0.0
     if dist > p.max_foot_step_m:
         scale = p.max_foot_step_m / dist
