@@ -35,7 +35,13 @@ def sole_corner(x: float, y: float, yaw: float, length: float, width: float, k: 
 def sole_xy(x: float, y: float, yaw: float, length: float,
             width: float) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
     """The four corners of a sole as ``(xs, ys)`` tuples (see :func:`sole_corner`)."""
-    c, s = math.cos(yaw), math.sin(yaw)
+    return sole_xy_cs(x, y, math.cos(yaw), math.sin(yaw), length, width)
+
+
+@njit
+def sole_xy_cs(x: float, y: float, c: float, s: float, length: float,
+               width: float) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
+    """:func:`sole_xy` from the cosine ``c`` and sine ``s`` of the sole's yaw."""
     x0, y0 = _corner(x, y, c, s, length, width, 0)
     x1, y1 = _corner(x, y, c, s, length, width, 1)
     x2, y2 = _corner(x, y, c, s, length, width, 2)
@@ -107,10 +113,13 @@ def convex_hull(points: list[Point]) -> Polygon:
 
 @njit
 def edge_lengths_xy(px: np.ndarray, py: np.ndarray, n: int, out: np.ndarray) -> None:
-    """Length of each edge ``i → i+1`` of a polygon of ``n`` vertices into ``out`` [m]."""
+    """Length of each edge ``i → i+1`` of a polygon of ``n`` vertices into ``out`` [m] (the root of the
+    sum of squares: the lengths scale the tolerance of :func:`contains_known_xy`, and the edges of a
+    support region are neither tiny nor huge, so no ``hypot``)."""
     for i in range(n):
         j = i + 1 if i + 1 < n else 0
-        out[i] = math.hypot(px[j] - px[i], py[j] - py[i])
+        ex, ey = px[j] - px[i], py[j] - py[i]
+        out[i] = math.sqrt(ex * ex + ey * ey)
 
 
 @njit
@@ -129,7 +138,15 @@ def contains_xy(px: np.ndarray, py: np.ndarray, n: int, x: float, y: float, tole
     within ``tolerance`` [m])."""
     for i in range(n):
         j = i + 1 if i + 1 < n else 0
-        if _outside_edge(px, py, n, i, x, y, tolerance, math.hypot(px[j] - px[i], py[j] - py[i])):
+        ax, ay = px[i], py[i]
+        ex, ey = px[j] - ax, py[j] - ay
+        cross = ex * (y - ay) - ey * (x - ax)       # > 0 left of the edge (inside)
+        if tolerance >= 0.0:                        # the edge's length only in the band where it decides:
+            if cross >= 0.0:                        # inside this edge whatever it is
+                continue
+            if cross < -tolerance * (abs(ex) + abs(ey)):   # outside even for |ex| + |ey| >= the length
+                return False
+        if cross < -tolerance * math.hypot(ex, ey):
             return False
     return True
 

@@ -53,14 +53,14 @@ from morphwalk.engine.layout import (
     STANDING,
 )
 from morphwalk.feet.landing import landing_target_on_side
-from morphwalk.feet.phase import inner_edge_offset, zmp_phase_coordinates, zmp_phase_of
-from morphwalk.feet.reach import limit_to_reach_of
+from morphwalk.feet.phase import inner_edge_offset_cs, zmp_phase_coordinates, zmp_phase_of
+from morphwalk.feet.reach import limit_to_reach_of, wrap_angle
 from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
 from morphwalk.feet.sidestep import sidestep_track
-from morphwalk.feet.swing import lift_height, swing_fraction
+from morphwalk.feet.swing import lift_height_of_cos, swing_fraction_of_cos
 from morphwalk.geometry.arc import arc_angle_and_offset
-from morphwalk.geometry.frames import moving_to_world, world_to_moving
-from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_xy
+from morphwalk.geometry.frames import moving_to_world, world_to_moving_cs
+from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_xy, sole_xy_cs
 
 #: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
 INSIDE_TOLERANCE_M = 1e-9
@@ -71,21 +71,16 @@ FULL_SPEED_PROGRESS = 1.0 - 1e-9
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
-_inner_edge_offset = twin(inner_edge_offset)
+_inner_edge_offset = twin(inner_edge_offset_cs)
 _zmp_phase_coordinates = twin(zmp_phase_coordinates)
 _zmp_phase_of = twin(zmp_phase_of)
 _predicted_capture_point = twin(predicted_capture_point)
 _reflex_horizon_s = twin(reflex_horizon_s)
-_lift_height = twin(lift_height)
-_swing_fraction = twin(swing_fraction)
+_lift_height_of_cos = twin(lift_height_of_cos)
+_swing_fraction_of_cos = twin(swing_fraction_of_cos)
 _arc_angle_and_offset = twin(arc_angle_and_offset)
 _moving_to_world = twin(moving_to_world)
-_world_to_moving = twin(world_to_moving)
-
-
-@njit
-def _wrap(angle: float) -> float:
-    return math.atan2(math.sin(angle), math.cos(angle))
+_world_to_moving = twin(world_to_moving_cs)
 
 
 @njit
@@ -101,9 +96,21 @@ def in_contact(s, p, foot: int) -> bool:
 
 
 @njit
+def foot_axes(s, foot: int) -> tuple[float, float]:
+    """Cosine and sine of ``foot``'s yaw, kept in ``s.foot_cos``, ``s.foot_sin`` until the yaw changes."""
+    yaw = s.foot_yaw[foot]
+    key = s.foot_trig_yaw[foot]
+    if not (key == yaw and math.copysign(1.0, key) == math.copysign(1.0, yaw)):   # NaN: not computed yet
+        s.foot_cos[foot], s.foot_sin[foot] = math.cos(yaw), math.sin(yaw)
+        s.foot_trig_yaw[foot] = yaw
+    return s.foot_cos[foot], s.foot_sin[foot]
+
+
+@njit
 def sole_into(s, p, foot: int, xs, ys, offset: int) -> None:
     """The four corners of ``foot``'s sole into ``xs[offset:offset+4], ys[…]``."""
-    cx, cy = sole_xy(s.foot_x[foot], s.foot_y[foot], s.foot_yaw[foot], p.sole_length_m, p.sole_width_m)
+    c, sn = foot_axes(s, foot)
+    cx, cy = sole_xy_cs(s.foot_x[foot], s.foot_y[foot], c, sn, p.sole_length_m, p.sole_width_m)
     for k in range(4):
         xs[offset + k], ys[offset + k] = cx[k], cy[k]
 
@@ -118,7 +125,13 @@ def pose_sole_into(x: float, y: float, yaw: float, p, xs, ys, offset: int) -> No
 
 @njit
 def hull_distance(work, n: int, x: float, y: float) -> tuple[float, float, float]:
-    """Nearest point and distance from ``(x, y)`` to the hull of the ``n`` points in ``work[0], work[1]``."""
+    """Nearest point and distance from ``(x, y)`` to the hull of the ``n`` points in ``work[0], work[1]``:
+    soles of four corners each, as :func:`sole_into` and :func:`pose_sole_into` write them. A point in
+    one of the soles is in the hull (the usual case: the hull is not built then, and ``work`` keeps
+    the corners)."""
+    for k in range(0, n - 3, 4):
+        if contains_xy(work[0, k:k + 4], work[1, k:k + 4], 4, x, y, 0.0):
+            return x, y, 0.0
     m = convex_hull_xy(work[0], work[1], n, work[2], work[3])
     return nearest_point_xy(work[2], work[3], m, x, y)
 
@@ -136,13 +149,14 @@ def add_event(s, ev, time_s: float, kind: int, foot: int, x: float, y: float, ya
 @njit
 def phase_in(s, p, support: int, re: float, im: float, zmp_u: float) -> float:
     """The ZMP phase φ across the sole of ``support`` (NaN when undefined)."""
-    heading = s.frame_heading
-    su, sw = _world_to_moving(s.foot_x[support], s.foot_y[support], s.com_x, s.com_y, heading)
-    yaw = s.foot_yaw[support] - heading
+    ch, sh = s.frame_cos, s.frame_sin
+    su, sw = _world_to_moving(s.foot_x[support], s.foot_y[support], s.com_x, s.com_y, ch, sh)
+    cf, sf = foot_axes(s, support)
+    c, sn = cf * ch + sf * sh, sf * ch - cf * sh      # of the sole's yaw in ΣM (foot yaw − frame heading)
     if support == LEFT:
-        a = _inner_edge_offset("left", su, sw, yaw, p.sole_width_m, zmp_u, s.delta_w)
+        a = _inner_edge_offset("left", su, sw, c, sn, p.sole_width_m, zmp_u, s.delta_w)
     else:
-        a = _inner_edge_offset("right", su, sw, yaw, p.sole_width_m, zmp_u, s.delta_w)
+        a = _inner_edge_offset("right", su, sw, c, sn, p.sole_width_m, zmp_u, s.delta_w)
     return _zmp_phase_of(re, im, a, side_sign(support))
 
 
@@ -329,22 +343,25 @@ def swing_progress(s, p, kick: int, phi: float, time_s: float) -> float:
 def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, time_s: float) -> None:
     """Where the smooth swing profile wants the foot, reached at a bounded foot speed; touch-down at
     the end of the swing when the foot is on its target."""
-    f = _swing_fraction(progress)
+    cos_pi_phase = math.cos(math.pi * progress)      # of the swing profile and, doubled, of the lift (36)
+    f = _swing_fraction_of_cos(cos_pi_phase)
     want_x = s.lift_x[kick] + (s.target_x[kick] - s.lift_x[kick]) * f
     want_y = s.lift_y[kick] + (s.target_y[kick] - s.lift_y[kick]) * f
-    want_yaw = s.lift_yaw[kick] + _wrap(s.target_yaw[kick] - s.lift_yaw[kick]) * f
+    want_yaw = s.lift_yaw[kick] + wrap_angle(s.target_yaw[kick] - s.lift_yaw[kick]) * f
     dx, dy = want_x - s.foot_x[kick], want_y - s.foot_y[kick]
-    dist = math.hypot(dx, dy)
+    # the distance only when it may pass the bound: under the bound's square taken a hair low
+    # (max_foot_step_m2), hypot is surely under the bound too
+    dist = math.hypot(dx, dy) if dx * dx + dy * dy > p.max_foot_step_m2 else 0.0
     if dist > p.max_foot_step_m:
         scale = p.max_foot_step_m / dist
         dx, dy = dx * scale, dy * scale
     s.foot_x[kick] += dx
     s.foot_y[kick] += dy
-    dyaw = _wrap(want_yaw - s.foot_yaw[kick])
+    dyaw = wrap_angle(want_yaw - s.foot_yaw[kick])
     s.foot_yaw[kick] += min(max(dyaw, -p.max_foot_turn_rad), p.max_foot_turn_rad)
     if progress >= 1.0 - 1e-12:
         if (math.hypot(s.target_x[kick] - s.foot_x[kick], s.target_y[kick] - s.foot_y[kick]) <= 1e-12
-                and abs(_wrap(s.target_yaw[kick] - s.foot_yaw[kick])) <= 1e-12):
+                and abs(wrap_angle(s.target_yaw[kick] - s.foot_yaw[kick])) <= 1e-12):
             s.foot_x[kick], s.foot_y[kick], s.foot_yaw[kick] = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
             s.foot_z[kick] = 0.0
             s.phase = DOUBLE_SUPPORT_PHASE
@@ -354,7 +371,8 @@ def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, 
             return
         s.foot_z[kick] = p.hover_m             # late: skim the floor until on target
         return
-    z = s.rho * _lift_height(progress, c_z_magnitude, p.max_lift_height_m, p.dbar)
+    cos_2pi_phase = 2.0 * cos_pi_phase * cos_pi_phase - 1.0
+    z = s.rho * _lift_height_of_cos(cos_2pi_phase, c_z_magnitude, p.max_lift_height_m, p.dbar)
     if (dist > p.max_foot_step_m or s.reflex[kick]) and z < p.hover_m:
         z = p.hover_m
     s.foot_z[kick] = z
@@ -364,8 +382,7 @@ def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, 
 def foot_control(s, p, ev, work, time_s: float, delta_u: float, v_w: float, zmp_x: float, zmp_y: float) -> None:
     """One control step of the foot state machine, with the ZMP as applied in the current support
     region ``(zmp_x, zmp_y)`` [m] (ΣW), the controller's ``Δu`` and ``v_w`` relative to the path."""
-    heading = s.frame_heading
-    zmp_u, zmp_w = _world_to_moving(zmp_x, zmp_y, s.com_x, s.com_y, heading)
+    zmp_u, zmp_w = _world_to_moving(zmp_x, zmp_y, s.com_x, s.com_y, s.frame_cos, s.frame_sin)
     re, im = _zmp_phase_coordinates(zmp_w, s.delta_w, v_w, p.zeta, p.q_w)
     s.zmp_phase = math.nan
     stepping = s.mode != STANDING
