@@ -327,9 +327,8 @@ def _run(args: argparse.Namespace) -> int:
             result.save_events(staging)
         else:
             result.save(staging)
-            if importlib.util.find_spec("pyarrow") is not None and importlib.util.find_spec("pandas") is not None:
-                stage("parquet", lambda: result.to_dataframe().to_parquet(staging / "trajectory.parquet",
-                                                                          index=False))
+            if importlib.util.find_spec("pyarrow") is not None:     # pyarrow alone: no pandas import
+                stage("parquet", lambda: streaming.write_trajectory(result, staging / "trajectory.parquet"))
 
         unpushed: SimulationResult | None = None
         if compare and log is not None:

@@ -110,6 +110,27 @@ def result_chunks(result: SimulationResult, rows: int) -> list[dict[str, np.ndar
     return [{name: getattr(result, name)[lo: lo + rows] for name in CHANNELS} for lo in range(0, result.n, rows)]
 
 
+def _float_column(pa: Any, values: np.ndarray) -> Any:
+    """A float64 Arrow array of ``values`` with NaN (an undefined ZMP phase) as null, as pandas writes
+    it; built from its buffers, because ``pyarrow.array`` imports pandas (a third of a second) to check
+    its input."""
+    data = np.ascontiguousarray(values, dtype=np.float64)
+    missing = np.isnan(data)
+    nulls = int(missing.sum())
+    validity = pa.py_buffer(np.packbits(~missing, bitorder="little")) if nulls else None
+    return pa.Array.from_buffers(pa.float64(), len(data), [validity, pa.py_buffer(data)], null_count=nulls)
+
+
+def write_trajectory(result: SimulationResult, path: str | Path, fmt: str | None = None) -> Path:
+    """Write an in-memory result's trajectory as a streamed run writes it (:class:`TrajectoryWriter`, in
+    blocks of :data:`WRITE_ROWS` rows: the same file a streamed run of the same samples writes);
+    returns the path. Parquet needs pyarrow only (``pip install "morphwalk[data]"``), not pandas."""
+    with TrajectoryWriter(path, fmt) as writer:
+        for chunk in result_chunks(result, WRITE_ROWS):
+            writer.write(chunk)
+    return writer.path
+
+
 class TrajectoryWriter:
     """Writes chunks of logged rows to ``trajectory.csv`` or ``trajectory.parquet``, atomically.
 
@@ -179,8 +200,7 @@ class TrajectoryWriter:
             self._fh.writelines(text)
             self._fh.flush()
         else:
-            # NaN (an undefined ZMP phase) as null, as pandas writes the in-memory run's Parquet file
-            arrays = [self._pa.array(table[:, j], from_pandas=True) for j in range(table.shape[1])]
+            arrays = [_float_column(self._pa, table[:, j]) for j in range(table.shape[1])]
             self._fh.write_table(self._pa.Table.from_arrays(arrays, names=self._columns))
         self.rows += len(table)
         self.chunks += 1

@@ -11,6 +11,7 @@ import time
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from morphwalk import cli
@@ -276,19 +277,24 @@ def test_progress_can_be_forced_and_quiet_silences_everything(tmp_path: Path, mo
     assert captured.out == "" and captured.err == ""
 
 
-def test_parquet_is_written_when_pandas_and_pyarrow_are_there(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """With pandas and pyarrow importable the trajectory is also written as trajectory.parquet."""
-    from morphwalk import results
-
-    class FakeFrame:
-        def to_parquet(self, path: Path, index: bool) -> None:
-            Path(path).write_bytes(b"PAR1")
-
-    real_find_spec = cli.importlib.util.find_spec
-    monkeypatch.setattr(cli.importlib.util, "find_spec",
-                        lambda name: object() if name in ("pandas", "pyarrow") else real_find_spec(name))
-    monkeypatch.setattr(results.SimulationResult, "to_dataframe", lambda self: FakeFrame())
+def test_parquet_is_written_when_pyarrow_is_there(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """With pyarrow importable the trajectory is also written as trajectory.parquet, the same numbers as the
+    CSV (NaN as null), without importing pandas; without pyarrow it is left out."""
+    pq = pytest.importorskip("pyarrow.parquet")
     out = tmp_path / "out"
     assert cli.main(["run", "stand", "--duration", "0.2", "--no-video", "--quiet", "--out", str(out)]) == 0
-    assert (out / "trajectory.parquet").read_bytes() == b"PAR1"
     assert "trajectory.parquet" in _summary(out)["files"]
+    table = pq.read_table(out / "trajectory.parquet")
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    csv = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    assert table.num_rows == len(csv) == 200 and table.column_names == header      # 0.2 s at 1 kHz
+    for j, name in enumerate(header):
+        assert np.array_equal(table.column(name).to_numpy(zero_copy_only=False).astype(float), csv[:, j],
+                              equal_nan=True), name
+    assert table.column("zmp_phase").null_count == int(np.isnan(csv[:, header.index("zmp_phase")]).sum())
+    real_find_spec = cli.importlib.util.find_spec
+    monkeypatch.setattr(cli.importlib.util, "find_spec",
+                        lambda name: None if name == "pyarrow" else real_find_spec(name))
+    bare = tmp_path / "bare"
+    assert cli.main(["run", "stand", "--duration", "0.2", "--no-video", "--quiet", "--out", str(bare)]) == 0
+    assert "trajectory.parquet" not in _summary(bare)["files"] and not (bare / "trajectory.parquet").exists()
