@@ -148,6 +148,20 @@ class Robot:
 
         return Stabilizer(**dict(self.file.stabilizer))
 
+    @property
+    def torso_feedback(self) -> Any:
+        """The torso attitude feedback gains of this robot (:class:`~morphwalk.robots.posture.TorsoFeedbackGains`):
+        its file's ``[torso_feedback]`` table, off when it has none."""
+        from .posture import TorsoFeedbackGains
+
+        return TorsoFeedbackGains(**dict(self.file.torso_feedback))
+
+    @property
+    def contact_force_fraction(self) -> float | None:
+        """Share of the weight above which a foot counts as loaded, from the file's ``[sensing]`` (None: the
+        loop's default)."""
+        return self.file.contact_force_fraction
+
     def max_lateral_speed_m_s(self, controller: ControllerParameters | None = None) -> float:
         """Side-step speed bound in [m/s]: the point mass's 0.1 m/s, or less where this robot's reach box
         or ZMP swing cannot carry it (:func:`morphwalk.feet.sidestep.max_sidestep_speed`, 5 % margin)."""
@@ -204,6 +218,8 @@ class Robot:
                             "stance_rad": j.stance_rad} for j in self.legs],
             "controller": self.controller_overrides(),
             "stabilizer": dict(self.file.stabilizer),
+            "torso_feedback": dict(self.file.torso_feedback),
+            "contact_force_fraction": self.file.contact_force_fraction,
         }
 
 

@@ -112,6 +112,10 @@ class RobotFile:
         max_speed_m_s: Top walking speed the controller is limited to in [m/s] (None: derived).
         stabilizer: Gains of the COM-level stabiliser chosen for this robot (table ``[stabilizer]``,
             keys of :class:`~morphwalk.body.stabilizer.Stabilizer`; the others keep its defaults).
+        torso_feedback: Gains of the torso attitude feedback on the hips (table ``[torso_feedback]``, keys of
+            :class:`~morphwalk.robots.posture.TorsoFeedbackGains`; none: off).
+        contact_force_fraction: Share of the weight above which a foot counts as loaded (``[sensing]``;
+            None: the loop's default).
         source: The file, for messages.
         folder: Folder relative paths are read from.
     """
@@ -130,6 +134,8 @@ class RobotFile:
     foot_distance_m: float | None = None
     max_speed_m_s: float | None = None
     stabilizer: tuple[tuple[str, float], ...] = ()
+    torso_feedback: tuple[tuple[str, float], ...] = ()
+    contact_force_fraction: float | None = None
     source: str = "<robot>"
     folder: str = "."
 
@@ -210,7 +216,8 @@ def load_robot_file(source: str | os.PathLike[str]) -> RobotFile:
     return loads_robot_file(text, file=str(path), folder=str(path.parent), default_name=path.stem)
 
 
-_TOP = ("name", "description", "model", "feet", "legs", "stance", "limits", "stabilizer")
+_TOP = ("name", "description", "model", "feet", "legs", "stance", "limits", "stabilizer", "torso_feedback",
+        "sensing")
 _MODEL = ("mjcf", "base", "torso")
 _FOOT = ("body", "sole")
 _SOLE = ("center", "size")
@@ -334,7 +341,9 @@ def loads_robot_file(text: str, *, file: str = "<robot>", folder: str = ".", def
     return RobotFile(name=name, description=description, mjcf=mjcf, base=base, torso=torso,
                      left_foot=parsed_feet[0], right_foot=parsed_feet[1], left_leg=leg["left"], right_leg=leg["right"],
                      com_height_m=com_height, knee_bend_rad=knee_bend, foot_distance_m=foot_distance,
-                     max_speed_m_s=max_speed, stabilizer=_stabilizer(check, data), source=file, folder=folder)
+                     max_speed_m_s=max_speed, stabilizer=_stabilizer(check, data),
+                     torso_feedback=_torso_feedback(check, data), contact_force_fraction=_contact_fraction(check, data),
+                     source=file, folder=folder)
 
 
 def _stabilizer(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
@@ -357,3 +366,37 @@ def _stabilizer(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tuple[st
             raise check.fail(f"stabilizer.{key}", reason) from None
         out.append((key, number))
     return tuple(out)
+
+
+def _torso_feedback(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
+    """The ``[torso_feedback]`` table: each key a gain of :class:`~morphwalk.robots.posture.TorsoFeedbackGains`,
+    checked against its range one by one (so the message names the key)."""
+    from dataclasses import fields
+
+    from morphwalk.errors import ParameterError
+
+    from .posture import TorsoFeedbackGains
+
+    known = tuple(f.name for f in fields(TorsoFeedbackGains))
+    table = check.table(data, "torso_feedback", known, required=False)
+    out = []
+    for key, value in table.items():
+        number = check.number(value, f"torso_feedback.{key}")
+        try:
+            TorsoFeedbackGains(**{key: number})
+        except ParameterError as exc:
+            reason = str(exc).split(" = ", 1)[-1]
+            raise check.fail(f"torso_feedback.{key}", reason) from None
+        out.append((key, number))
+    return tuple(out)
+
+
+def _contact_fraction(check: _RobotChecker, data: Mapping[str, Any]) -> float | None:
+    """``[sensing] contact_force_fraction``: share of the weight above which a foot is loaded, in (0, 1)."""
+    table = check.table(data, "sensing", ("contact_force_fraction",), required=False)
+    if "contact_force_fraction" not in table:
+        return None
+    value = check.number(table["contact_force_fraction"], "sensing.contact_force_fraction", lo=0.0, lo_open=True)
+    if value >= 1.0:
+        raise check.fail("sensing.contact_force_fraction", f"{value:g} is out of range: must be < 1")
+    return value

@@ -50,12 +50,15 @@ from .estimation import GroundTruthEstimator, KinematicEstimator
 from .feedforward import ServoFeedforward
 from .feedforward import _torque_limit as actuator_torque_limit
 from .ik import WholeBodyIK
+from .posture import TorsoFeedbackGains, hip_offsets, rate_in_heading_frame, torso_tilt_in_heading_frame
 from .sensing import FootForceSensor
 from .stabilization import AnkleAdmittance, AnkleAdmittanceGains, cop_error_in_foot, distribute_zmp
 
 ESTIMATORS = ("kinematic", "ground-truth")
 #: An actuator whose torque reaches this fraction of its limit counts as saturated (``saturated_time_s``).
 SATURATION_FRACTION = 0.99
+#: Default share of the weight above which a foot counts as loaded (``RobotPhysicsSettings.contact_force_fraction``).
+DEFAULT_CONTACT_FORCE_FRACTION = 0.02
 
 
 @dataclass(frozen=True)
@@ -76,13 +79,18 @@ class RobotPhysicsSettings:
         settle_s: Time the robot stands in MuJoCo before the controller starts in [s].
         fall_height_fraction: The base has fallen below this fraction of its stance height.
         fall_tilt_rad: Largest torso tilt in [rad].
-        contact_force_fraction: A foot carrying more than this fraction of the weight is loaded.
+        contact_force_fraction: A foot carrying more than this fraction of the weight is loaded (the leg
+            odometry anchors it, the footholds follow it); left at its default, the robot file's
+            ``[sensing] contact_force_fraction`` applies when it has one.
         log_every: Log one sample every this many control periods.
         video_fps: Rate of the recorded MuJoCo states for videos in [1/s] (0: none).
         max_speed_m_s: Top speed the controller is limited to in [m/s]; None: the robot's
             (:attr:`~morphwalk.robots.derive.Robot.max_speed_m_s`).
         parameter_overrides: Controller parameters set over the ones derived from the robot, as
             ``(dotted key, value)`` pairs (e.g. ``(("robot.max_lift_height_m", 0.018),)``; for experiments).
+        torso_feedback: Torso attitude feedback from the IMU onto the hip servos
+            (:mod:`morphwalk.robots.posture`); None: the robot's (its file's ``[torso_feedback]`` table;
+            off when it has none).
     """
 
     timestep_s: float = 0.001
@@ -94,11 +102,12 @@ class RobotPhysicsSettings:
     settle_s: float = 0.5
     fall_height_fraction: float = 0.6
     fall_tilt_rad: float = math.radians(30.0)
-    contact_force_fraction: float = 0.02
+    contact_force_fraction: float = DEFAULT_CONTACT_FORCE_FRACTION
     log_every: int = 1
     video_fps: float = 30.0
     max_speed_m_s: float | None = None
     parameter_overrides: tuple[tuple[str, Any], ...] = ()
+    torso_feedback: TorsoFeedbackGains | None = None
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
@@ -136,6 +145,23 @@ def _ankle_joints(robot: Robot, mj_model: Any) -> list[tuple[int, float, int, fl
             raise ParameterError(f"robot {robot.name}: a leg needs an ankle pitch and an ankle roll joint")
         p, r = pitch[-1], roll[-1]
         ctrl = {mj_model.actuator_trnid[a, 0]: a for a in range(mj_model.nu)}
+        out.append((int(ctrl[mj_model.joint(p.name).id]), 1.0 if p.axis_in_world[1] > 0 else -1.0,
+                    int(ctrl[mj_model.joint(r.name).id]), 1.0 if r.axis_in_world[0] > 0 else -1.0))
+    return out
+
+
+def _hip_joints(robot: Robot, mj_model: Any) -> list[tuple[int, float, int, float]]:
+    """Per leg: (ctrl index, sign) of the hip pitch and of the hip roll servo: the leg's first joint
+    with its axis along ±y at the zero posture, and its first along ±x (signs as in :func:`_ankle_joints`)."""
+    out = []
+    ctrl = {int(mj_model.actuator_trnid[a, 0]): a for a in range(mj_model.nu)}
+    count = len(robot.file.left_leg)
+    for leg in (robot.legs[:count], robot.legs[count:]):
+        pitch = [j for j in leg if abs(j.axis_in_world[1]) > 0.9]
+        roll = [j for j in leg if abs(j.axis_in_world[0]) > 0.9]
+        if not pitch or not roll:
+            raise ParameterError(f"robot {robot.name}: a leg needs a hip pitch and a hip roll joint")
+        p, r = pitch[0], roll[0]
         out.append((int(ctrl[mj_model.joint(p.name).id]), 1.0 if p.axis_in_world[1] > 0 else -1.0,
                     int(ctrl[mj_model.joint(r.name).id]), 1.0 if r.axis_in_world[0] > 0 else -1.0))
     return out
@@ -200,7 +226,10 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     data = mujoco.MjData(m)
     sim = Simulator(parameters, commands, path, (), initial_pose)
     weight_n = robot.mass_kg * parameters.controller.gravity_m_s2
-    contact_n = settings.contact_force_fraction * weight_n
+    contact_fraction = settings.contact_force_fraction
+    if robot.contact_force_fraction is not None and contact_fraction == DEFAULT_CONTACT_FORCE_FRACTION:
+        contact_fraction = robot.contact_force_fraction          # the robot file's [sensing] value
+    contact_n = contact_fraction * weight_n
 
     # -- the start: the stance under the controller's feet ------------------------------------------
     left, right = sim.feet.left, sim.feet.right
@@ -262,6 +291,8 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     stabilizer = StabilizerState(gains, parameters.controller.zeta, dt)
     foot_blend = gains.foot_blend
     ankles = _ankle_joints(robot, m)
+    torso_gains = robot.torso_feedback if settings.torso_feedback is None else settings.torso_feedback
+    hips = _hip_joints(robot, m) if torso_gains.active else []
     ankle_kp = float(np.mean([j.kp_n_m_rad for j in robot.legs]))
     admittance = AnkleAdmittance(settings.ankle, ankle_kp, dt)
     stance_base_height = float(data.qpos[2])
@@ -332,6 +363,16 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
             pa, ps, ra, rs = ankles[side_index]
             ctrl[pa] += ps * pitch
             ctrl[ra] += rs * roll
+        if hips:                     # torso attitude feedback from the IMU onto the hip pitch and roll servos
+            quaternion = data.sensordata[quat_adr:quat_adr + 4]
+            heading = _heading_between(left.yaw, right.yaw)
+            pitch, roll = torso_tilt_in_heading_frame(quaternion, heading)
+            pitch_rate, roll_rate = rate_in_heading_frame(data.sensordata[gyro_adr:gyro_adr + 3], quaternion, heading)
+            for side_index, (pa, ps, ra, rs) in enumerate(hips):
+                offset_pitch, offset_roll = hip_offsets(pitch, roll, pitch_rate, roll_rate, torso_gains,
+                                                        swing=not support[side_index])
+                ctrl[pa] += ps * offset_pitch
+                ctrl[ra] += rs * offset_roll
         data.ctrl[:] = ctrl
         # pushes on the base (averaged over the control period)
         fx, fy = push_force(push_windows, t, dt)
