@@ -60,10 +60,9 @@ def test_stabilizer_gains_of_a_robot() -> None:
     gains = Stabilizer(**dict(robot.stabilizer))
     assert gains.lead_s == 0.0 and gains.dcm_gain == 0.25
     assert gains.blend == Stabilizer().blend          # the keys not given keep the defaults
-    # the OP3 and the humanoid set their own (docs/robots.md); the T1 keeps the defaults
-    assert dict(load_robot_file("op3").stabilizer) == {"lead_s": 0.0, "dcm_gain": 0.25}
-    assert dict(load_robot_file("humanoid").stabilizer) == {"lead_s": 0.0, "dcm_gain": 0.25}
-    assert load_robot_file("t1").stabilizer == ()
+    # the built-in robots set their own (docs/robots.md)
+    for name in ("op3", "humanoid", "t1"):
+        assert dict(load_robot_file(name).stabilizer) == {"lead_s": 0.0, "dcm_gain": 0.25}
 
 
 @pytest.mark.parametrize(("change", "key", "reason"), [
