@@ -682,9 +682,12 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     out.write("  controller parameters derived:\n")
     for key, value in info["controller"].items():
         out.write(f"    {key} = {value:g}\n")
-    gains = info.get("stabilizer") or {}
-    out.write("  stabiliser gains set by the robot file: "
-              + (", ".join(f"{k} = {v:g}" for k, v in gains.items()) if gains else "none (the defaults)") + "\n")
+    for title, key in (("stabiliser gains", "stabilizer"), ("torso feedback gains", "torso_feedback")):
+        gains = info.get(key) or {}
+        out.write(f"  {title} set by the robot file: "
+                  + (", ".join(f"{k} = {v:g}" for k, v in gains.items()) if gains else "none (the defaults)") + "\n")
+    if info.get("contact_force_fraction") is not None:
+        out.write(f"  a foot counts as loaded from {info['contact_force_fraction']:g} of the weight (leg odometry)\n")
     return EXIT_OK
 
 

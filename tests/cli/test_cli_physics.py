@@ -106,4 +106,9 @@ def test_robots_and_robot_show(capsys: pytest.CaptureFixture[str]) -> None:
     assert "soles 100.0 x 72.0 mm" in text and "controller.com_height_m = 0.26" in text
     assert "stabiliser gains set by the robot file: lead_s = 0, dcm_gain = 0.25" in text
     assert cli.main(["robot", "show", "t1"]) == 0
-    assert "stabiliser gains set by the robot file: none (the defaults)" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "stabiliser gains set by the robot file: lead_s = 0, dcm_gain = 0.25" in text
+    assert "torso feedback gains set by the robot file: pitch_gain = 1, roll_gain = 1" in text
+    assert "a foot counts as loaded from 0.3 of the weight" in text
+    assert cli.main(["robot", "show", "op3"]) == 0
+    assert "torso feedback gains set by the robot file: none (the defaults)" in capsys.readouterr().out
