@@ -10,7 +10,8 @@ Block diagram of one control period (``parameters.simulation.dt_s``, 1 ms)::
     stabilise COM target = plan + lead + DCM feedback               (morphwalk.body.stabilizer)
               desired ZMP → per-foot centres of pressure → ankle admittance offsets
                                                                       (morphwalk.robots.stabilization)
-    IK        mink whole-body IK every ``ik_every`` periods → joint targets   (morphwalk.robots.ik)
+              IMU tilt → supporting hip offsets, if the robot file asks    (morphwalk.robots.posture)
+    IK        whole-body IK every ``ik_every`` periods → joint targets        (morphwalk.robots.ik)
     servos    targets (+ ankle offsets) → the model's own position actuators, as published
     physics   pushes as a force on the base, mj_step
     log       the channels of :class:`~morphwalk.body.physics.PhysicsResult`, fall check
