@@ -11,7 +11,7 @@ fresh processes:
    call (its typing and lowering registries, which import ``numba.np.arraymath`` and with it
    ``scipy.linalg`` when SciPy is installed), loading the compiled code from the cache (the
    simulator's set-up, then the run loop), the 36 s run itself, the run directory's text files,
-   the Parquet copy of the trajectory (pandas, pyarrow) and the figures (matplotlib).
+   the Parquet copy of the trajectory (pyarrow, when installed) and the figures (matplotlib).
 
 Prints the medians over ``--repeat`` processes (wall seconds; CPU seconds for the whole command).
 Never asserts on time.
@@ -20,6 +20,7 @@ Never asserts on time.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import itertools
 import json
 import os
@@ -58,7 +59,9 @@ def child(out: Path) -> None:
     mark()
     result.save(out)
     mark()
-    result.to_dataframe().to_parquet(out / "trajectory.parquet", index=False)
+    if importlib.util.find_spec("pyarrow") is not None:      # as morphwalk run: pyarrow alone, when there
+        from morphwalk.streaming import write_trajectory
+        write_trajectory(result, out / "trajectory.parquet")
     mark()
     from morphwalk import plotting
     plotting.save_figures(result, out)

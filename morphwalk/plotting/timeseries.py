@@ -81,6 +81,50 @@ def draw_support_bands(ax: Axes, time_s: np.ndarray, support_phase: np.ndarray) 
     return True
 
 
+#: Most points a line of the time series is drawn with: about two per pixel column of the figure at
+#: 150 dpi (:func:`line_points`); longer logs are drawn by their envelope.
+MAX_LINE_POINTS = 4_000
+
+
+def line_points(time_s: np.ndarray, values: np.ndarray, max_points: int = MAX_LINE_POINTS, *,
+                steps: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The points to draw a logged signal with, no more than about ``max_points`` of them.
+
+    A signal up to ``max_points`` samples long, or one with NaN (a line broken on purpose), is drawn
+    as it is. A longer one keeps, of every bucket of consecutive samples, its smallest and its largest
+    value in time order, so the line's envelope (every peak of the sway) is drawn exactly and the
+    figure looks the same at a fraction of the rendering cost. A piecewise-constant signal drawn as
+    steps (``steps=True``, the raw commands) keeps only the samples where it changes, and the last.
+
+    Args:
+        time_s: Sample times [s].
+        values: The signal, one value per sample.
+        max_points: Largest number of points to draw.
+        steps: The signal is drawn with ``drawstyle="steps-post"``.
+
+    Returns:
+        Times [s] and values to draw.
+    """
+    t = np.asarray(time_s, dtype=float)
+    v = np.asarray(values, dtype=float)
+    n = len(v)
+    if n <= max_points or np.isnan(v).any():
+        return t, v
+    if steps:
+        keep = np.flatnonzero(np.diff(v) != 0.0) + 1
+        keep = np.concatenate(([0], keep, [n - 1]))
+        return t[keep], v[keep]
+    bucket = -(-2 * n // max_points)
+    whole = n // bucket * bucket
+    blocks = v[:whole].reshape(-1, bucket)
+    lo, hi = blocks.argmin(axis=1), blocks.argmax(axis=1)
+    first, second = np.minimum(lo, hi), np.maximum(lo, hi)
+    starts = np.arange(0, whole, bucket)
+    keep = np.stack([starts + first, starts + second], axis=1).ravel()
+    keep = np.unique(np.concatenate(([0], keep, np.arange(whole, n), [n - 1])))
+    return t[keep], v[keep]
+
+
 def _mark_events(ax: Axes, result: Any) -> None:
     """Vertical lines at the pushes (purple) and at the fall (black, dashed)."""
     for mark in _style.pushes(result):
@@ -132,30 +176,31 @@ def plot_time_series(result: Any) -> Figure:
     # (1) Speed.
     ax = axes[0]
     speed_m_s = speed_along_path_m_s(result)
-    ax.plot(time_s, command_raw[:, 0], color=_style.RAW_COMMAND_COLOUR, linewidth=1.6, drawstyle="steps-post",
-            label="commanded (raw)")
-    ax.plot(time_s, command_applied[:, 0], color=_style.APPLIED_COMMAND_COLOUR, linewidth=1.4,
+    ax.plot(*line_points(time_s, command_raw[:, 0], steps=True), color=_style.RAW_COMMAND_COLOUR, linewidth=1.6,
+            drawstyle="steps-post", label="commanded (raw)")
+    ax.plot(*line_points(time_s, command_applied[:, 0]), color=_style.APPLIED_COMMAND_COLOUR, linewidth=1.4,
             label="commanded (applied)")
-    ax.plot(time_s, speed_m_s, color=_style.ACHIEVED_COLOUR, linewidth=0.5, alpha=0.45, label="achieved along path")
+    ax.plot(*line_points(time_s, speed_m_s), color=_style.ACHIEVED_COLOUR, linewidth=0.5, alpha=0.45,
+            label="achieved along path")
     period_s = gait_period_s(result)
     if period_s and time_s.size > 2:
         window = round(period_s / float(np.median(np.diff(time_s))))
-        ax.plot(time_s, moving_average(speed_m_s, window), color=_style.ACHIEVED_COLOUR, linewidth=1.4,
+        ax.plot(*line_points(time_s, moving_average(speed_m_s, window)), color=_style.ACHIEVED_COLOUR, linewidth=1.4,
                 label=f"achieved, mean over {period_s:.2f} s")
     ax.set_ylabel("speed [m/s]")
     finish(ax)
 
     # (2) Curvature.
     ax = axes[1]
-    ax.plot(time_s, command_raw[:, 1], color=_style.RAW_COMMAND_COLOUR, linewidth=1.6, drawstyle="steps-post",
-            label="commanded (raw)")
-    ax.plot(time_s, command_applied[:, 1], color=_style.APPLIED_COMMAND_COLOUR, linewidth=1.4,
+    ax.plot(*line_points(time_s, command_raw[:, 1], steps=True), color=_style.RAW_COMMAND_COLOUR, linewidth=1.6,
+            drawstyle="steps-post", label="commanded (raw)")
+    ax.plot(*line_points(time_s, command_applied[:, 1]), color=_style.APPLIED_COMMAND_COLOUR, linewidth=1.4,
             label="commanded (applied)")
     path_curvature = getattr(result, "reference_curvature_1_m", None)
     if path_curvature is not None:
         path_curvature = np.asarray(path_curvature, dtype=float)
         if not np.allclose(path_curvature, command_applied[:, 1], atol=1e-6, equal_nan=True):
-            ax.plot(time_s, path_curvature, color=_style.REFERENCE_COLOUR, linestyle="--", linewidth=1.2,
+            ax.plot(*line_points(time_s, path_curvature), color=_style.REFERENCE_COLOUR, linestyle="--", linewidth=1.2,
                     label="reference path")
     ax.set_ylabel("curvature [1/m]")
     finish(ax)
@@ -164,16 +209,17 @@ def plot_time_series(result: Any) -> Figure:
     ax = axes[2]
     lateral_offset_mm = -1000.0 * np.asarray(result.state_in_moving_frame, dtype=float)[:, 1]
     ax.axhline(0.0, color=_style.REFERENCE_COLOUR, linestyle="--", linewidth=1.0, label="path")
-    ax.plot(time_s, lateral_offset_mm, color=_style.COM_COLOUR, linewidth=1.0, label="COM offset −Δw (left +)")
+    ax.plot(*line_points(time_s, lateral_offset_mm), color=_style.COM_COLOUR, linewidth=1.0,
+            label="COM offset −Δw (left +)")
     ax.set_ylabel("lateral offset [mm]")
     finish(ax)
 
     # (4) Foot heights.
     ax = axes[3]
-    ax.plot(time_s, 1000.0 * np.asarray(result.left_foot_height_m), color=_style.LEFT_COLOUR, linewidth=1.2,
-            label="left foot")
-    ax.plot(time_s, 1000.0 * np.asarray(result.right_foot_height_m), color=_style.RIGHT_COLOUR, linewidth=1.2,
-            label="right foot")
+    ax.plot(*line_points(time_s, 1000.0 * np.asarray(result.left_foot_height_m)), color=_style.LEFT_COLOUR,
+            linewidth=1.2, label="left foot")
+    ax.plot(*line_points(time_s, 1000.0 * np.asarray(result.right_foot_height_m)), color=_style.RIGHT_COLOUR,
+            linewidth=1.2, label="right foot")
     ax.set_ylabel("foot height [mm]")
     finish(ax)
 

@@ -74,3 +74,18 @@ def test_animation_of_a_real_run(tmp_path, pushed_walk):
     path = render_animation(pushed_walk, tmp_path / "walk.mp4", speedup=2.0, fps=10, size_px=(320, 320))
     expected = math.floor(pushed_walk.duration_s / 0.2 + 1e-9) + 1
     assert imageio_ffmpeg.count_frames_and_secs(str(path))[0] == expected
+
+
+def test_the_figure_of_a_long_run_draws_fewer_points_with_the_same_extremes():
+    """A 10 s walk (10,001 samples): the drawn achieved speed and foot height have the log's extremes
+    with at most about 4,000 points each."""
+    from morphwalk.plotting.timeseries import speed_along_path_m_s
+
+    walk = morphwalk.simulate(10.0, morphwalk.Command(speed=0.2))
+    figure = plot_time_series(walk)
+    speed = speed_along_path_m_s(walk)
+    line = next(line for line in figure.axes[0].get_lines() if line.get_label() == "achieved along path")
+    assert len(line.get_ydata()) <= 4002 < len(speed)
+    assert (np.max(line.get_ydata()), np.min(line.get_ydata())) == (np.max(speed), np.min(speed))
+    heights = next(line for line in figure.axes[3].get_lines() if line.get_label() == "left foot")
+    assert np.max(heights.get_ydata()) == 1000.0 * np.max(walk.left_foot_height_m)

@@ -106,3 +106,29 @@ def test_moving_average_and_speed_along_path():
     result.com_velocity_in_world = np.array([[1.0, 0.0], [0.0, 2.0]])
     result.reference_pose_in_world = np.array([[0.0, 0.0, np.pi / 2], [0.0, 0.0, np.pi / 2]])
     np.testing.assert_allclose(speed_along_path_m_s(result), [0.0, 2.0], atol=1e-12)
+
+
+def test_long_lines_are_drawn_by_their_envelope():
+    """line_points: a long signal keeps its min and max of every bucket in time order (every peak drawn
+    exactly, at most about max_points points); steps keep their change points; NaN lines and short
+    ones are drawn as they are."""
+    from morphwalk.plotting.timeseries import line_points
+
+    t = np.arange(36_001) * 1e-3
+    v = 0.02 * np.sin(2 * np.pi * t / 0.84) + 1e-4 * np.sin(2 * np.pi * t * 37.0)
+    tt, vv = line_points(t, v, 4000)
+    assert len(tt) <= 4000 + 2 and np.all(np.diff(tt) > 0)
+    assert (tt[0], tt[-1]) == (t[0], t[-1]) and vv.max() == v.max() and vv.min() == v.min()
+    assert np.array_equal(vv, v[np.searchsorted(t, tt)])                # only samples of the signal
+    bucket = -(-2 * len(v) // 4000)                                      # every bucket's extremes are there
+    for lo in range(0, len(v) - bucket, 977 * bucket):
+        block = v[lo: lo + bucket]
+        assert block.max() in vv[(tt >= t[lo]) & (tt <= t[lo + bucket - 1])]
+    steps = np.where(t < 15.0, 0.2, 0.0)
+    ts, vs = line_points(t, steps, 4000, steps=True)
+    assert list(zip(ts, vs, strict=True)) == [(0.0, 0.2), (15.0, 0.0), (36.0, 0.0)]
+    gapped = v.copy()
+    gapped[100:200] = np.nan
+    assert line_points(t, gapped, 4000)[1] is not None and len(line_points(t, gapped, 4000)[0]) == len(t)
+    assert len(line_points(t[:3000], v[:3000], 4000)[0]) == 3000
+
