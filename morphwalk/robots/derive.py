@@ -167,7 +167,8 @@ class Robot:
 
     def max_lateral_speed_m_s(self, controller: ControllerParameters | None = None) -> float:
         """Side-step speed bound in [m/s]: the point mass's 0.1 m/s, or less where this robot's reach box
-        or ZMP swing cannot carry it (:func:`morphwalk.feet.sidestep.max_sidestep_speed`, 5 % margin)."""
+        or ZMP swing cannot carry it (:func:`morphwalk.feet.sidestep.max_sidestep_speed`, 5 % margin), or
+        the file's ``limits.max_lateral_speed_m_s`` where that is lower (a measured limit)."""
         ctrl = ControllerParameters() if controller is None else controller
         zeta = math.sqrt(ctrl.gravity_m_s2 / self.com_height_m)                # [1/s] at this robot's COM height
         period = 2.0 * math.pi / (zeta * math.sqrt(ctrl.q_w))                  # [s] lateral limit cycle
@@ -175,7 +176,9 @@ class Robot:
                                    max_step_width=round(self.foot_distance_m + self.reach_m, 4),
                                    sole_width=round(self.sole_width_m, 4), dbar=round(0.5 * self.foot_distance_m, 4),
                                    lateral_period_s=period)
-        return min(CommandLimits().max_lateral_speed_m_s, math.floor(950.0 * bound) / 1000.0)
+        derived = min(CommandLimits().max_lateral_speed_m_s, math.floor(950.0 * bound) / 1000.0)
+        measured = self.file.max_lateral_speed_m_s                             # the file's, where it holds less
+        return derived if measured is None else min(derived, measured)
 
     def controller_overrides(self, controller: ControllerParameters | None = None) -> dict[str, float]:
         """The controller parameters derived from the model (dotted keys of :class:`Parameters`)."""

@@ -110,6 +110,8 @@ class RobotFile:
         knee_bend_rad: Knee bend of the stance in [rad] (None: from ``com_height_m``).
         foot_distance_m: Lateral distance of the sole centres in [m] (None: the model's at the zero posture).
         max_speed_m_s: Top walking speed the controller is limited to in [m/s] (None: derived).
+        max_lateral_speed_m_s: Side-step speed the controller is limited to in [m/s], at most the bound
+            derived from the reach (None: that bound).
         stabilizer: Gains of the COM-level stabiliser chosen for this robot (table ``[stabilizer]``,
             keys of :class:`~morphwalk.body.stabilizer.Stabilizer`; the others keep its defaults).
         torso_feedback: Gains of the torso attitude feedback on the hips (table ``[torso_feedback]``, keys of
@@ -133,6 +135,7 @@ class RobotFile:
     knee_bend_rad: float | None = None
     foot_distance_m: float | None = None
     max_speed_m_s: float | None = None
+    max_lateral_speed_m_s: float | None = None
     stabilizer: tuple[tuple[str, float], ...] = ()
     torso_feedback: tuple[tuple[str, float], ...] = ()
     contact_force_fraction: float | None = None
@@ -222,7 +225,7 @@ _MODEL = ("mjcf", "base", "torso")
 _FOOT = ("body", "sole")
 _SOLE = ("center", "size")
 _STANCE = ("com_height_m", "knee_bend_rad", "foot_distance_m")
-_LIMITS = ("max_speed_m_s",)
+_LIMITS = ("max_speed_m_s", "max_lateral_speed_m_s")
 
 
 class _RobotChecker(_Checker):
@@ -338,10 +341,16 @@ def loads_robot_file(text: str, *, file: str = "<robot>", folder: str = ".", def
         max_speed = check.number(limits["max_speed_m_s"], "limits.max_speed_m_s", lo=0.0, lo_open=True, unit="m/s")
         if max_speed > 5.0:
             raise check.fail("limits.max_speed_m_s", f"{max_speed:g} m/s is out of range: must be <= 5 m/s")
+    max_lateral = None
+    if "max_lateral_speed_m_s" in limits:
+        max_lateral = check.number(limits["max_lateral_speed_m_s"], "limits.max_lateral_speed_m_s", lo=0.0,
+                                   lo_open=True, unit="m/s")
+        if max_lateral > 1.0:
+            raise check.fail("limits.max_lateral_speed_m_s", f"{max_lateral:g} m/s is out of range: must be <= 1 m/s")
     return RobotFile(name=name, description=description, mjcf=mjcf, base=base, torso=torso,
                      left_foot=parsed_feet[0], right_foot=parsed_feet[1], left_leg=leg["left"], right_leg=leg["right"],
                      com_height_m=com_height, knee_bend_rad=knee_bend, foot_distance_m=foot_distance,
-                     max_speed_m_s=max_speed, stabilizer=_stabilizer(check, data),
+                     max_speed_m_s=max_speed, max_lateral_speed_m_s=max_lateral, stabilizer=_stabilizer(check, data),
                      torso_feedback=_torso_feedback(check, data), contact_force_fraction=_contact_fraction(check, data),
                      source=file, folder=folder)
 

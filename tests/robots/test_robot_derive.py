@@ -89,7 +89,11 @@ def test_op3_side_step_bound_fits_its_reach(op3) -> None:
     bound = max_sidestep_speed(foot_distance=robot.foot_distance_m, max_step_width=robot.max_step_width_m,
                                sole_width=robot.sole_width_m, dbar=ctrl.dbar_m, lateral_period_s=ctrl.lateral_period_s)
     assert bound < 0.1                         # the OP3's reach box cannot carry the point mass's 0.1 m/s
-    assert params.limits.max_lateral_speed_m_s == pytest.approx(math.floor(950.0 * bound) / 1000.0)
+    derived = math.floor(950.0 * bound) / 1000.0
+    assert derived == pytest.approx(0.092)
+    # its file sets the measured 0.07 m/s (±0.09 falls in physics), below the derived bound
+    assert op3.file.max_lateral_speed_m_s == 0.07
+    assert params.limits.max_lateral_speed_m_s == 0.07 == min(derived, op3.file.max_lateral_speed_m_s)
 
 
 def test_t1_against_the_mjcf() -> None:
