@@ -255,12 +255,23 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
         sole_into(s, p, support, work[0], work[1], 0)
         if not contains_xy(work[0], work[1], 4, zmp_x, zmp_y, INSIDE_TOLERANCE_M):
             continue
+        kick = RIGHT if support == LEFT else LEFT
+        if reflex and just_landed(s, kick):
+            continue
         phi = phase_in(s, p, support, re, im, zmp_u)
         if phi == phi and phi < 0.5:
             s.phase = LEFT_SUPPORT if support == LEFT else RIGHT_SUPPORT
-            lift(s, ev, RIGHT if support == LEFT else LEFT, time_s, False)
+            lift(s, ev, kick, time_s, False)
             return True
     return False
+
+
+@njit
+def just_landed(s, foot: int) -> bool:
+    """Whether ``foot`` is the one that touched down last since the gait started (both feet down:
+    it lifted after the other did). The paper's phase rule lifts it again only after a push."""
+    other = RIGHT if foot == LEFT else LEFT
+    return s.lifted_since_start and s.lift_time[foot] > s.lift_time[other]
 
 
 @njit

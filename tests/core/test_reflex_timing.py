@@ -3,6 +3,7 @@ a reflex swing flies at the foot speed bound, a push away from the stance foot w
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -108,3 +109,41 @@ def test_a_push_away_from_the_stance_foot_turns_the_swing_into_a_reflex_step():
     assert td.data.get("reflex") is True
     assert not reflex.fell and _clean(reflex)
     assert _pushed(mw.Parameters.preset("paper"), FAST, t_push, 0.3, -math.pi / 2).fell
+
+
+def _touch_down_after(command: mw.Command, after_s: float = 4.0) -> mw.Event:
+    """The first touch-down after ``after_s`` in the unpushed run (the push map's phase 0)."""
+    run = mw.Simulator(mw.Parameters(), command).run(after_s + 1.0)
+    return next(e for e in run.events if e.kind == "touch-down" and e.time_s >= after_s)
+
+
+def _lift_offs(result: mw.SimulationResult, after_s: float) -> list[str]:
+    return [e.foot for e in result.events if e.kind == "lift-off" and e.time_s > after_s]
+
+
+@pytest.mark.parametrize("command", [IN_PLACE, mw.Command(speed=0.15), FAST])
+def test_an_undisturbed_gait_never_lifts_the_foot_that_just_landed(command):
+    """The rule that keeps the phase rule from lifting the foot that just landed can only act after a
+    push: unpushed, the feet alternate (so the rule never holds a lift there)."""
+    run = mw.Simulator(mw.Parameters(), command).run(8.0)
+    feet = _lift_offs(run, 0.0)
+    assert len(feet) > 10
+    assert all(a != b for a, b in itertools.pairwise(feet))
+
+
+def test_after_a_push_at_touch_down_the_other_foot_steps_not_the_one_that_just_landed():
+    """Walking 0.3 m/s, pushed back and to the right (−150°) by 0.55 m/s at a left touch-down: the push
+    moves the ZMP back onto the right sole on its way out, so the paper's phase rule lifts the left foot
+    again; it lands 0.15 s later and the gait stays out of phase (the paper preset, and the default
+    controller before this rule, fell: 0.50 m/s survived in that cell of the push map). The reflex
+    holds that lift, the right foot steps next and the robot walks on."""
+    td = _touch_down_after(FAST)
+    direction = -math.radians(150.0)
+    pushed = _pushed(mw.Parameters(), FAST, td.time_s, 0.55, direction)
+    paper = _pushed(mw.Parameters.preset("paper"), FAST, td.time_s, 0.55, direction)
+    assert td.foot == "left"
+    assert _lift_offs(paper, td.time_s)[0] == "left"      # the paper's rule lifts the foot that just landed
+    assert _lift_offs(pushed, td.time_s)[0] == "right"
+    assert not pushed.fell and _clean(pushed)
+    feet = _lift_offs(pushed, td.time_s)
+    assert all(a != b for a, b in itertools.pairwise(feet))
