@@ -50,8 +50,11 @@ import numpy as np
 from morphwalk.parameters import Parameters
 from morphwalk.support import contains_xy, convex_hull, nearest_point_xy, sole_corners
 
-#: Step counts reported by default; 3 steps are as good as ∞ for this robot (the bound stops growing).
-STEPS = (0, 1, 2, 3)
+#: Step counts reported by default. The bound still grows a little beyond 3 steps (stepping in place, a
+#: push forward-right late in the right swing: 0.98 m/s with 3 steps, 1.01 with 4, which the controller
+#: uses to survive 1.0 m/s there); 4 is the largest the maps compute (5 adds at most 0.06 m/s, on
+#: average 0.002, for four times the work: docs/pushmap.md, "The time-aware bound").
+STEPS = (0, 1, 2, 3, 4)
 
 
 @dataclass(frozen=True)

@@ -195,7 +195,7 @@ class PushMapResult:
         """
         if gait not in self.time_aware_bound_m_s:
             raise ParameterError(f"this push map has no time-aware bound for gait {gait!r} (run push_map with "
-                                 f"bound_steps, e.g. (0, 1, 2, 3))")
+                                 f"bound_steps, e.g. (0, 1, 2, 3, 4))")
         n = max(self.bound_steps) if steps is None else steps
         if n not in self.bound_steps:
             raise ParameterError(f"steps = {n} is not among the bound's step counts {list(self.bound_steps)}")
@@ -746,7 +746,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="change a parameter, e.g. --set simulation.stepping_reflex=true (repeatable)")
     ap.add_argument("--bound-steps", type=_int_list, default=capturability.STEPS,
-                    help="step counts of the time-aware capturability bound (default 0,1,2,3; '' for none)")
+                    help="step counts of the time-aware capturability bound (default 0,1,2,3,4; '' for none)")
     ap.add_argument("--bound-min-swing", type=float, default=None, metavar="S",
                     help="shortest swing of the time-aware bound [s] (default simulation.reflex_swing_s; 0: the "
                          "foot speed alone)")

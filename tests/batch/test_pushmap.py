@@ -177,12 +177,12 @@ def test_the_map_carries_the_time_aware_bound_of_its_own_phases():
     """The standing map's bound is the capturability bound of the standing state: 0 steps = the sole formula
     Δv₀ (0.41 forward at 0.1 s), more steps never less; it is saved and read back."""
     res = small_map()
-    assert res.bound_steps == (0, 1, 2, 3)
+    assert res.bound_steps == (0, 1, 2, 3, 4)
     b = res.time_aware_bound_m_s["standing"]
-    assert b.shape == (4, 4, 1)
+    assert b.shape == (5, 4, 1)
     assert b[0, :, 0] == pytest.approx(res.bound_zero_step_m_s, abs=0.003)
     assert np.all(np.diff(b, axis=0) >= -1e-9)
-    assert res.time_aware_bound("standing").tolist() == b[3].tolist()
+    assert res.time_aware_bound("standing").tolist() == b[4].tolist()
     with pytest.raises(mw.ParameterError, match="steps = 7 is not among"):
         res.time_aware_bound("standing", 7)
 
@@ -190,7 +190,7 @@ def test_the_map_carries_the_time_aware_bound_of_its_own_phases():
 def test_saved_bounds_load_back_and_maps_saved_without_them_still_load(tmp_path):
     small_map().save(tmp_path / "new", figure=False)
     back = PushMapResult.load(tmp_path / "new")
-    assert back.bound_steps == (0, 1, 2, 3)
+    assert back.bound_steps == (0, 1, 2, 3, 4)
     assert np.array_equal(back.time_aware_bound_m_s["standing"], small_map().time_aware_bound_m_s["standing"])
     old = _synthetic(np.ones((2, 3, 2), dtype=bool))                 # as maps were saved before the bound
     old.save(tmp_path / "old")

@@ -167,3 +167,26 @@ def test_a_push_toward_the_stance_foot_is_bounded_by_the_stance_sole():
     expected = OMEGA * cap.push_gain(OMEGA, 0.1) * d
     for steps in (0, 1, 3):
         assert cap.capture_bound_m_s(state, math.pi / 2, LIMITS, steps=steps) == pytest.approx(expected, abs=0.003)
+
+
+def test_a_fourth_step_captures_what_three_do_not_and_the_controller_takes_it():
+    """Stepping in place, pushed forward-right (−15°) by 1.0 m/s late in a right swing (the push map's
+    phase 6 of 8): no plan of 3 steps captures it (the 3-step bound is 0.98 m/s), one of 4 does, and
+    the controller survives it with 4 reflex-timed steps, which is why the maps' bound counts 4 steps."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times, gait_states
+
+    params = mw.Parameters()
+    limits = cap.limits_from_parameters(params)
+    state = gait_states("stepping", params, 8)[6]
+    th = math.radians(-15.0)
+    assert not cap.is_capturable(state, 1.0, th, limits, steps=3)
+    assert cap.is_capturable(state, 1.0, th, limits, steps=4)
+    assert max(cap.STEPS) == 4
+    assert cap.capture_bound_m_s(state, th, limits, steps=3) < 1.0 < cap.capture_bound_m_s(state, th, limits, steps=4)
+
+    step = mw.Command(step=True)
+    times, headings = _reference_times("stepping", step, params, np.arange(8) / 8, SETTLE_S)
+    push = mw.Push.from_velocity_change(times[6], 1.0, headings[6] + th, params.robot.mass_kg, 0.1)
+    run = mw.Simulator(params, step, pushes=[push]).run(times[6] + 3.0)
+    landed = [e for e in run.events if e.kind == "touch-down" and times[6] < e.time_s < times[6] + 1.0]
+    assert not run.fell and len(landed) >= 4
