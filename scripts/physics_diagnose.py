@@ -32,7 +32,7 @@ import robot_table
 from morphwalk.body.stabilizer import Stabilizer
 from morphwalk.robots import load_robot
 from morphwalk.robots.feedforward import _torque_limit
-from morphwalk.robots.physics import RobotPhysicsSettings, run_robot_physics
+from morphwalk.robots.physics import RobotPhysicsSettings
 from morphwalk.robots.stabilization import AnkleAdmittanceGains
 from morphwalk.scenarios import load_scenario
 from morphwalk.scenarios.loader import loads_scenario
@@ -75,14 +75,8 @@ def main(argv: list[str] | None = None) -> int:
         passive.append(data.qfrc_passive[dof].copy())
         at_limit.append([names[i] for i in legs if abs(applied[i]) >= 0.99 * limit[i]])
 
-    r = run_robot_physics(robot, scenario.parameters, scenario.commands, path=scenario.build_path(),
-                          pushes=scenario.pushes, duration_s=scenario.duration_s,
-                          initial_pose=scenario.resolved_initial_pose(), settings=settings, observer=observe)
-    outcome = r.outcome()
-    print(f"{robot.name} {args.case}: fell {outcome['fell']} at {outcome['fall_time_s']} s "
-          f"({outcome['fall_reason']}), {outcome['steps']} steps, ZMP {1e3 * outcome['zmp_rms_m']:.1f} mm "
-          f"({1e3 * outcome['zmp_rms_excluding_impacts_m']:.1f} outside impacts), "
-          f"COM {1e3 * outcome['com_rms_m']:.1f} mm")
+    r = robot_table.run_scenario(robot, scenario, settings, observe)
+    print(f"{robot.name} {args.case}: {robot_table.outcome_line(r)}")
     print("events:", ", ".join(f"{e.time_s:.3f} {e.kind} {e.foot or ''}".strip() for e in r.events
                                if e.kind in ("lift-off", "touch-down", "fall")))
     tq, qd, pa = np.array(torque), np.array(speed), np.array(passive)

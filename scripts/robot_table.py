@@ -77,14 +77,27 @@ def push_case(direction_deg: float, delta_v: float, preset: str = "default", spe
             f'[[pushes]]\nstart_s = 8.0\ndelta_v_m_s = {delta_v}\ndirection_deg = {direction_deg}\nduration_s = 0.1\n')
 
 
+def run_scenario(robot, scenario, settings: RobotPhysicsSettings, observer=None):
+    """One scenario on a robot in physics (its commands, path, pushes, duration and pose)."""
+    return run_robot_physics(robot, scenario.parameters, scenario.commands, path=scenario.build_path(),
+                             pushes=scenario.pushes, duration_s=scenario.duration_s,
+                             initial_pose=scenario.resolved_initial_pose(), settings=settings, observer=observer)
+
+
+def outcome_line(result) -> str:
+    """The physics outcome in one line: fall, steps, ZMP and COM errors."""
+    o = result.outcome()
+    return (f"fell {o['fell']} at {o['fall_time_s']} s ({o['fall_reason']}), {o['steps']} steps, "
+            f"ZMP {1e3 * o['zmp_rms_m']:.1f} mm ({1e3 * o['zmp_rms_excluding_impacts_m']:.1f} outside impacts), "
+            f"COM {1e3 * o['com_rms_m']:.1f} mm")
+
+
 def run_case(robot, spec: object, settings: RobotPhysicsSettings) -> dict:
     if isinstance(spec, tuple):
         scenario = load_scenario(spec[0], spec[1])
     else:
         scenario = loads_scenario(str(spec), file="<robot_table>")
-    result = run_robot_physics(robot, scenario.parameters, scenario.commands, path=scenario.build_path(),
-                               pushes=scenario.pushes, duration_s=scenario.duration_s,
-                               initial_pose=scenario.resolved_initial_pose(), settings=settings)
+    result = run_scenario(robot, scenario, settings)
     legs = set()
     for joint in robot.legs:
         j = robot.mj_model.joint(joint.name).id

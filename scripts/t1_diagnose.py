@@ -41,7 +41,7 @@ from morphwalk.robots import load_robot
 from morphwalk.robots.derive import SOLE_SITES, Robot
 from morphwalk.robots.estimation import KinematicEstimator
 from morphwalk.robots.feedforward import ServoFeedforward, _torque_limit
-from morphwalk.robots.physics import DEFAULT_CONTACT_FORCE_FRACTION, RobotPhysicsSettings, run_robot_physics
+from morphwalk.robots.physics import DEFAULT_CONTACT_FORCE_FRACTION, RobotPhysicsSettings
 from morphwalk.robots.posture import TorsoFeedbackGains
 from morphwalk.robots.sensing import FootForceSensor
 from morphwalk.scenarios import load_scenario
@@ -145,14 +145,8 @@ def walk(robot: Robot, args: argparse.Namespace, parser: argparse.ArgumentParser
         com = data.subtree_com[1]
         samples.append((time_s, pitch, roll, foot_pitch, saturated, estimate[0] - com[0], estimate[1] - com[1]))
 
-    result = run_robot_physics(robot, scenario.parameters, scenario.commands, path=scenario.build_path(),
-                               pushes=scenario.pushes, duration_s=scenario.duration_s,
-                               initial_pose=scenario.resolved_initial_pose(), settings=settings, observer=observe)
-    outcome = result.outcome()
-    print(f"{robot.name} {args.case}: fell {outcome['fell']} at {outcome['fall_time_s']} s ({outcome['fall_reason']}), "
-          f"{outcome['steps']} steps, ZMP {1e3 * outcome['zmp_rms_m']:.1f} mm "
-          f"({1e3 * outcome['zmp_rms_excluding_impacts_m']:.1f} outside impacts), "
-          f"COM {1e3 * outcome['com_rms_m']:.1f} mm; "
+    result = robot_table.run_scenario(robot, scenario, settings, observe)
+    print(f"{robot.name} {args.case}: {robot_table.outcome_line(result)}; "
           f"torso feedback {robot.torso_feedback if torso is None else torso}; a foot is loaded from "
           f"{100 * loop_fraction:.0f} % of the weight in the loop, {100 * fraction:.0f} % in the replayed odometry")
     downs = [(e.time_s, e.foot) for e in result.events if e.kind == "touch-down"]

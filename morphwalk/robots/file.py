@@ -355,49 +355,40 @@ def loads_robot_file(text: str, *, file: str = "<robot>", folder: str = ".", def
                      source=file, folder=folder)
 
 
-def _stabilizer(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
-    """The ``[stabilizer]`` table: each key a gain of :class:`~morphwalk.body.stabilizer.Stabilizer`,
-    checked against its range one by one (so the message names the key)."""
+def _gains(check: _RobotChecker, data: Mapping[str, Any], table_name: str, gains: type
+           ) -> tuple[tuple[str, float], ...]:
+    """The table ``[table_name]``: each key a field of the frozen dataclass ``gains``, checked against its
+    range one by one (so the message names the key)."""
     from dataclasses import fields
 
-    from morphwalk.body.stabilizer import Stabilizer
     from morphwalk.errors import ParameterError
 
-    known = tuple(f.name for f in fields(Stabilizer))
-    table = check.table(data, "stabilizer", known, required=False)
+    known = tuple(f.name for f in fields(gains))
+    table = check.table(data, table_name, known, required=False)
     out = []
     for key, value in table.items():
-        number = check.number(value, f"stabilizer.{key}")
+        number = check.number(value, f"{table_name}.{key}")
         try:
-            Stabilizer(**{key: number})
+            gains(**{key: number})
         except ParameterError as exc:
             reason = str(exc).split(" = ", 1)[-1]
-            raise check.fail(f"stabilizer.{key}", reason) from None
+            raise check.fail(f"{table_name}.{key}", reason) from None
         out.append((key, number))
     return tuple(out)
+
+
+def _stabilizer(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
+    """The ``[stabilizer]`` table: gains of :class:`~morphwalk.body.stabilizer.Stabilizer`."""
+    from morphwalk.body.stabilizer import Stabilizer
+
+    return _gains(check, data, "stabilizer", Stabilizer)
 
 
 def _torso_feedback(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
-    """The ``[torso_feedback]`` table: each key a gain of :class:`~morphwalk.robots.posture.TorsoFeedbackGains`,
-    checked against its range one by one (so the message names the key)."""
-    from dataclasses import fields
-
-    from morphwalk.errors import ParameterError
-
+    """The ``[torso_feedback]`` table: gains of :class:`~morphwalk.robots.posture.TorsoFeedbackGains`."""
     from .posture import TorsoFeedbackGains
 
-    known = tuple(f.name for f in fields(TorsoFeedbackGains))
-    table = check.table(data, "torso_feedback", known, required=False)
-    out = []
-    for key, value in table.items():
-        number = check.number(value, f"torso_feedback.{key}")
-        try:
-            TorsoFeedbackGains(**{key: number})
-        except ParameterError as exc:
-            reason = str(exc).split(" = ", 1)[-1]
-            raise check.fail(f"torso_feedback.{key}", reason) from None
-        out.append((key, number))
-    return tuple(out)
+    return _gains(check, data, "torso_feedback", TorsoFeedbackGains)
 
 
 def _contact_fraction(check: _RobotChecker, data: Mapping[str, Any]) -> float | None:

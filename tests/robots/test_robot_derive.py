@@ -6,6 +6,7 @@ import importlib.util
 import math
 
 import pytest
+from robot_files import HUMANOID_FILE
 
 from morphwalk.robots import RobotFileError, load_robot, loads_robot_file
 from morphwalk.robots.file import ASSET_PACKAGE
@@ -123,20 +124,7 @@ def test_own_humanoid_matches_its_model() -> None:
         assert joint.kp_n_m_rad == model.position_gain
 
 
-HUMANOID = """
-[model]
-mjcf = "morphwalk:humanoid"
-base = "pelvis"
-[feet.left]
-body = "left_foot"
-[feet.right]
-body = "right_foot"
-[legs]
-left = ["left_hip_yaw", "left_hip_roll", "left_hip_pitch", "left_knee", "left_ankle_pitch", "left_ankle_roll"]
-right = ["right_hip_yaw", "right_hip_roll", "right_hip_pitch", "right_knee", "right_ankle_pitch", "right_ankle_roll"]
-[stance]
-com_height_m = 0.26
-"""
+HUMANOID = HUMANOID_FILE
 
 
 @pytest.mark.parametrize(("old", "new", "key", "reason"), [

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from robot_files import HUMANOID_FILE
 
 from morphwalk.errors import ParameterError
 from morphwalk.robots import RobotFileError, load_robot_file, loads_robot_file
@@ -68,21 +69,7 @@ def test_bad_gains_name_the_key() -> None:
         TorsoFeedbackGains(rate_gain_s=True)
 
 
-GOOD = """
-name = "mine"
-[model]
-mjcf = "morphwalk:humanoid"
-base = "pelvis"
-[feet.left]
-body = "left_foot"
-[feet.right]
-body = "right_foot"
-[legs]
-left = ["left_hip_yaw", "left_hip_roll", "left_hip_pitch", "left_knee", "left_ankle_pitch", "left_ankle_roll"]
-right = ["right_hip_yaw", "right_hip_roll", "right_hip_pitch", "right_knee", "right_ankle_pitch", "right_ankle_roll"]
-[stance]
-com_height_m = 0.26
-"""
+GOOD = 'name = "mine"\n' + HUMANOID_FILE
 
 
 def test_robot_file_tables_for_torso_feedback_and_sensing() -> None:
