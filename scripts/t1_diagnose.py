@@ -41,7 +41,7 @@ from morphwalk.robots import load_robot
 from morphwalk.robots.derive import SOLE_SITES, Robot
 from morphwalk.robots.estimation import KinematicEstimator
 from morphwalk.robots.feedforward import ServoFeedforward, _torque_limit
-from morphwalk.robots.physics import DEFAULT_CONTACT_FORCE_FRACTION, RobotPhysicsSettings
+from morphwalk.robots.physics import RobotPhysicsSettings
 from morphwalk.robots.posture import TorsoFeedbackGains
 from morphwalk.robots.sensing import FootForceSensor
 from morphwalk.scenarios import load_scenario
@@ -116,7 +116,7 @@ def walk(robot: Robot, args: argparse.Namespace, parser: argparse.ArgumentParser
         video_fps=0.0, stabilizer=Stabilizer(**{**dict(robot.file.stabilizer), **pairs(parser, args.stabilizer)}),
         parameter_overrides=tuple(pairs(parser, args.set).items()), torso_feedback=torso)
     m = robot.mj_model
-    loop_fraction = robot.contact_force_fraction or DEFAULT_CONTACT_FORCE_FRACTION
+    loop_fraction = settings.contact_fraction_of(robot)
     fraction = loop_fraction if args.contact is None else args.contact
     contact_n = fraction * robot.mass_kg * GRAVITY_M_S2
     names = [m.actuator(i).name for i in range(m.nu)]

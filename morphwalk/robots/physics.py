@@ -81,8 +81,8 @@ class RobotPhysicsSettings:
         fall_height_fraction: The base has fallen below this fraction of its stance height.
         fall_tilt_rad: Largest torso tilt in [rad].
         contact_force_fraction: A foot carrying more than this fraction of the weight is loaded (the leg
-            odometry anchors it, the footholds follow it); left at its default, the robot file's
-            ``[sensing] contact_force_fraction`` applies when it has one.
+            odometry anchors it, the footholds follow it); None: the robot's (its file's ``[sensing]
+            contact_force_fraction``, else :data:`DEFAULT_CONTACT_FORCE_FRACTION`).
         log_every: Log one sample every this many control periods.
         video_fps: Rate of the recorded MuJoCo states for videos in [1/s] (0: none).
         max_speed_m_s: Top speed the controller is limited to in [m/s]; None: the robot's
@@ -103,7 +103,7 @@ class RobotPhysicsSettings:
     settle_s: float = 0.5
     fall_height_fraction: float = 0.6
     fall_tilt_rad: float = math.radians(30.0)
-    contact_force_fraction: float = DEFAULT_CONTACT_FORCE_FRACTION
+    contact_force_fraction: float | None = None
     log_every: int = 1
     video_fps: float = 30.0
     max_speed_m_s: float | None = None
@@ -123,8 +123,18 @@ class RobotPhysicsSettings:
                                 ("fall_tilt_rad", 0.0, math.pi), ("contact_force_fraction", 0.0, 1.0),
                                 ("video_fps", 0.0, 1000.0)):
             value = getattr(self, name)
+            if value is None and name == "contact_force_fraction":
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
                 raise ParameterError(f"{name} = {value!r} is out of range: must be in [{low:g}, {high:g}]")
+
+
+    def contact_fraction_of(self, robot: Robot) -> float:
+        """The loaded-foot threshold for ``robot``, as a share of its weight: this setting, else the robot
+        file's ``[sensing] contact_force_fraction``, else :data:`DEFAULT_CONTACT_FORCE_FRACTION`."""
+        if self.contact_force_fraction is not None:
+            return self.contact_force_fraction
+        return robot.contact_force_fraction or DEFAULT_CONTACT_FORCE_FRACTION
 
 
 def _heading_between(left_yaw: float, right_yaw: float) -> float:
@@ -227,10 +237,7 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     data = mujoco.MjData(m)
     sim = Simulator(parameters, commands, path, (), initial_pose)
     weight_n = robot.mass_kg * parameters.controller.gravity_m_s2
-    contact_fraction = settings.contact_force_fraction
-    if robot.contact_force_fraction is not None and contact_fraction == DEFAULT_CONTACT_FORCE_FRACTION:
-        contact_fraction = robot.contact_force_fraction          # the robot file's [sensing] value
-    contact_n = contact_fraction * weight_n
+    contact_n = settings.contact_fraction_of(robot) * weight_n
 
     # -- the start: the stance under the controller's feet ------------------------------------------
     left, right = sim.feet.left, sim.feet.right

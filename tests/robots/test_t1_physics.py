@@ -35,6 +35,11 @@ def test_the_t1_file_turns_on_the_torso_feedback_and_the_loaded_foot_threshold(t
     assert t1.torso_feedback == TorsoFeedbackGains(pitch_gain=1.0, roll_gain=1.0)
     assert t1.contact_force_fraction == 0.3
     assert t1.describe()["torso_feedback"] == {"pitch_gain": 1.0, "roll_gain": 1.0}
+    # the loop's loaded-foot threshold: the file's unless a setting names one (0.02 too, the default's value)
+    from morphwalk.robots.physics import DEFAULT_CONTACT_FORCE_FRACTION
+    assert RobotPhysicsSettings().contact_fraction_of(t1) == 0.3
+    assert RobotPhysicsSettings(contact_force_fraction=0.02).contact_fraction_of(t1) == 0.02
+    assert RobotPhysicsSettings().contact_fraction_of(load_robot("humanoid")) == DEFAULT_CONTACT_FORCE_FRACTION
     # the published servos, untouched: kp 75, kv 5 on every leg joint
     assert {j.kp_n_m_rad for j in t1.legs} == {75.0} and {j.kv_n_m_s_rad for j in t1.legs} == {5.0}
 
