@@ -201,10 +201,8 @@ def update_mode(s, p, ev, time_s: float) -> None:
 def limit_command(s, p, speed: float, curvature: float, yaw_rate: float, lateral: float) -> None:
     """Move the filtered command one step toward the targets: :func:`~morphwalk.commands.filter_step`
     (the rule of ``CommandFilter.update``, spec-notes §6–§7, with the transition rules of
-    docs/sidestep.md "Changing commands") on the robot's record.
-
-    numba's disk cache keys this function on this file only: a change of ``filter_step`` alone is not
-    seen by a cached kernel, so change this file too (or clear ``__pycache__``) when the rule changes."""
+    docs/sidestep.md "Changing commands") on the robot's record (an edit of ``commands.py`` recompiles
+    it: the cache is stamped with every compiled source, ``engine.jit.COMPILED_SOURCES``)."""
     s.filter_speed, s.filter_curvature, s.filter_yaw_rate, s.filter_lateral = _filter_step(
         s.filter_speed, s.filter_curvature, s.filter_yaw_rate, s.filter_lateral, speed, curvature, yaw_rate,
         lateral, s.delta_w, p.max_speed_m_s, p.max_turn_rate_rad_s, p.max_yaw_rate_rad_s,
