@@ -30,7 +30,7 @@ import numpy as np
 import morphwalk as mw
 from morphwalk.batch import BatchSimulator, RobotSpec
 from morphwalk.results import CHANNELS, LogMetrics, SimulationResult
-from morphwalk.streaming import StreamingLog, TrajectoryWriter, figure_decimation, result_chunks
+from morphwalk.streaming import StreamingLog, TrajectoryWriter, figure_decimation, result_chunks, write_trajectory
 
 
 def traced(action: Callable[[], object]) -> tuple[object, int, int]:
@@ -78,11 +78,11 @@ def main() -> None:
         _, _, peak = traced(lambda: big.save(tmp))
         print(f"SimulationResult.save of {n:,} samples: peak {peak / n:.0f} B per sample "
               f"(the logs themselves: {sum(getattr(big, k).nbytes for k in CHANNELS) / n:.0f} B)")
-        try:
-            _, _, peak = traced(lambda: big.to_dataframe().to_parquet(Path(tmp) / "t.parquet", index=False))
-            print(f"to_dataframe().to_parquet: peak {peak / n:.0f} B per sample")
+        try:                          # morphwalk run's Parquet copy of an in-memory run
+            _, _, peak = traced(lambda: write_trajectory(big, Path(tmp) / "t.parquet"))
+            print(f"write_trajectory to trajectory.parquet: peak {peak / n:.0f} B per sample")
         except mw.MissingExtraError as exc:
-            print(f"to_parquet skipped: {exc}")
+            print(f"Parquet skipped: {exc}")
 
         def chunked() -> None:
             with TrajectoryWriter(Path(tmp) / "chunked.csv") as writer:

@@ -37,10 +37,10 @@ SINGLE_STEPS_PER_S = 1_000_000.0
 BATCH_ROBOT_STEPS_PER_S = 900_000.0
 
 #: Extra memory per logged sample while a run directory is written from memory [B]: ``trajectory.csv``
-#: is formatted as one string and ``trajectory.parquet`` goes through a DataFrame copy (tracemalloc
-#: peaks on a 60,000-sample result: 981 B per sample for ``save``, 1,125 B for the Parquet file;
-#: benchmarks/bench_memory.py).
-#: Writing in chunks (:class:`morphwalk.streaming.TrajectoryWriter`) bounds this by the chunk.
+#: and ``trajectory.parquet`` are written by :func:`morphwalk.streaming.write_trajectory` in blocks of
+#: 65,536 rows, each block as one float table (tracemalloc peaks on a 60,000-sample result, one block:
+#: 815 B per sample for ``save``, 723 B for the Parquet file; 981 and 1,125 B when the CSV was one string
+#: and the Parquet file a DataFrame copy; benchmarks/bench_memory.py). Kept at 1,200 B as a margin.
 SAVE_BYTES_PER_SAMPLE = 1_200
 
 #: Events and footprints per simulated second while walking (lift-off, touch-down and a footprint for

@@ -60,6 +60,14 @@ def _csv_columns(name: str, ncols: int) -> list[str]:
     return [f"{name}.{c}" for c in _CSV_SUFFIX[ncols]]
 
 
+def csv_columns() -> list[str]:
+    """The trajectory columns, in the order of ``trajectory.csv``."""
+    cols: list[str] = []
+    for name, ncols in CHANNELS.items():
+        cols += _csv_columns(name, ncols)
+    return cols
+
+
 @dataclass(slots=True)
 class Event:
     """Something that happened at one instant: lift-off, touch-down, push, stop, walk, stand, fall."""
@@ -221,7 +229,6 @@ class LogMetrics:
         return out
 
 
-
 def _write_events_json(path: Path, events: Sequence[Event], rest: dict[str, Any]) -> None:
     """``{"events": [...], **rest}`` as ``json.dumps(..., indent=1)`` writes it, one event at a time
     (a day's walk has hundreds of thousands: no list of dicts and no whole-file string in memory),
@@ -339,10 +346,7 @@ class SimulationResult:
 
     # -- persistence ---------------------------------------------------------------------------
     def csv_header(self) -> list[str]:
-        cols: list[str] = []
-        for name, ncols in CHANNELS.items():
-            cols += _csv_columns(name, ncols)
-        return cols
+        return csv_columns()
 
     def table(self) -> np.ndarray:
         """All channels side by side as an (N, C) float array (columns as :meth:`csv_header`)."""
@@ -369,8 +373,9 @@ class SimulationResult:
         """Write ``trajectory.csv``, ``events.json`` and ``footprints.csv`` (atomically) into ``directory``."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
-        p = out / "trajectory.csv"
-        atomic_write_text(p, self.to_csv_text())
+        from morphwalk.streaming import write_trajectory  # the streamed run's writer: one CSV format
+
+        p = write_trajectory(self, out / "trajectory.csv")
         return [p, *self.save_events(out)]
 
     def save_events(self, directory: str | Path) -> list[Path]:

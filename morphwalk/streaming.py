@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from morphwalk.errors import ParameterError, require_extra
-from morphwalk.results import _DTYPES, CHANNELS, SimulationResult, _csv_columns
+from morphwalk.results import _DTYPES, CHANNELS, SimulationResult, csv_columns
 
 Chunk = Mapping[str, np.ndarray]
 #: A sink: called with every chunk of logged rows.
@@ -54,13 +54,6 @@ FIGURE_MAX_SAMPLES = 20_000
 #: Most footprints a streamed run's top view draws: the last ones (footprints.csv keeps every one).
 FIGURE_MAX_FOOTPRINTS = 2_000
 
-
-def csv_columns() -> list[str]:
-    """The trajectory columns, in the order of ``trajectory.csv``."""
-    cols: list[str] = []
-    for name, ncols in CHANNELS.items():
-        cols += _csv_columns(name, ncols)
-    return cols
 
 
 def as_chunk(data: Any) -> Chunk:
