@@ -141,29 +141,11 @@ def _heading_between(left_yaw: float, right_yaw: float) -> float:
     return math.atan2(math.sin(left_yaw) + math.sin(right_yaw), math.cos(left_yaw) + math.cos(right_yaw))
 
 
-def _ankle_joints(robot: Robot, mj_model: Any) -> list[tuple[int, float, int, float]]:
-    """Per foot: (ctrl index, sign) of the ankle pitch and of the ankle roll servo.
-
-    The ankle pitch is the leg's last joint with its axis along ±y at the stance, the roll the last
-    along ±x; the sign turns a foot rotation about the world's +y (+x) axis into the joint angle.
-    """
-    out = []
-    for leg in (robot.legs[:6], robot.legs[6:]) if len(robot.legs) == 12 else (
-            robot.legs[:len(robot.file.left_leg)], robot.legs[len(robot.file.left_leg):]):
-        pitch = [j for j in leg if abs(j.axis_in_world[1]) > 0.9]
-        roll = [j for j in leg if abs(j.axis_in_world[0]) > 0.9]
-        if not pitch or not roll:
-            raise ParameterError(f"robot {robot.name}: a leg needs an ankle pitch and an ankle roll joint")
-        p, r = pitch[-1], roll[-1]
-        ctrl = {mj_model.actuator_trnid[a, 0]: a for a in range(mj_model.nu)}
-        out.append((int(ctrl[mj_model.joint(p.name).id]), 1.0 if p.axis_in_world[1] > 0 else -1.0,
-                    int(ctrl[mj_model.joint(r.name).id]), 1.0 if r.axis_in_world[0] > 0 else -1.0))
-    return out
-
-
-def _hip_joints(robot: Robot, mj_model: Any) -> list[tuple[int, float, int, float]]:
-    """Per leg: (ctrl index, sign) of the hip pitch and of the hip roll servo: the leg's first joint
-    with its axis along ±y at the zero posture, and its first along ±x (signs as in :func:`_ankle_joints`)."""
+def _pitch_roll_servos(robot: Robot, mj_model: Any, which: int, name: str) -> list[tuple[int, float, int, float]]:
+    """Per leg (left, right): (ctrl index, sign) of a pitch and of a roll servo: the leg's ``which``-th
+    joint (0: the first, −1: the last) with its axis along ±y at the zero posture, and its ``which``-th
+    along ±x; the sign turns a rotation about the world's +y (+x) axis into the joint angle.
+    ``name`` names the joints in the error (``"an ankle"``, ``"a hip"``)."""
     out = []
     ctrl = {int(mj_model.actuator_trnid[a, 0]): a for a in range(mj_model.nu)}
     count = len(robot.file.left_leg)
@@ -171,11 +153,21 @@ def _hip_joints(robot: Robot, mj_model: Any) -> list[tuple[int, float, int, floa
         pitch = [j for j in leg if abs(j.axis_in_world[1]) > 0.9]
         roll = [j for j in leg if abs(j.axis_in_world[0]) > 0.9]
         if not pitch or not roll:
-            raise ParameterError(f"robot {robot.name}: a leg needs a hip pitch and a hip roll joint")
-        p, r = pitch[0], roll[0]
+            raise ParameterError(f"robot {robot.name}: a leg needs {name} pitch and {name} roll joint")
+        p, r = pitch[which], roll[which]
         out.append((int(ctrl[mj_model.joint(p.name).id]), 1.0 if p.axis_in_world[1] > 0 else -1.0,
                     int(ctrl[mj_model.joint(r.name).id]), 1.0 if r.axis_in_world[0] > 0 else -1.0))
     return out
+
+
+def _ankle_joints(robot: Robot, mj_model: Any) -> list[tuple[int, float, int, float]]:
+    """Per foot: (ctrl index, sign) of the ankle pitch and roll servos: the leg's last joints along ±y, ±x."""
+    return _pitch_roll_servos(robot, mj_model, -1, "an ankle")
+
+
+def _hip_joints(robot: Robot, mj_model: Any) -> list[tuple[int, float, int, float]]:
+    """Per leg: (ctrl index, sign) of the hip pitch and roll servos: the leg's first joints along ±y, ±x."""
+    return _pitch_roll_servos(robot, mj_model, 0, "a hip")
 
 
 def _robot_pushes(pushes: Sequence[Push], parameters: Parameters, robot: Robot) -> tuple[Push, ...]:
