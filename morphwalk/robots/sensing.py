@@ -43,11 +43,8 @@ class FootForces(NamedTuple):
 
 def centre_of_pressure(forces: np.ndarray, points: np.ndarray, min_force_n: float = 1e-6) -> tuple[float, float]:
     """Centre of pressure ``Σ f_i p_i / Σ f_i`` of normal forces [N] at floor points (x, y) [m]; NaN if unloaded."""
-    total = float(np.sum(forces))
-    if total <= min_force_n:
-        return (math.nan, math.nan)
-    p = forces @ points / total
-    return (float(p[0]), float(p[1]))
+    moment_x, moment_y = (float(v) for v in np.asarray(forces, dtype=float) @ np.asarray(points, dtype=float))
+    return _cop(float(np.sum(forces)), moment_x, moment_y, min_force_n)
 
 
 class FootForceSensor:
@@ -128,7 +125,8 @@ class FootForceSensor:
 
 
 def _cop(force_n: float, moment_x: float, moment_y: float, min_force_n: float = 1e-6) -> tuple[float, float]:
-    """``(Σ f x, Σ f y) / Σ f`` [m] of a total normal force [N]; NaN if unloaded (as :func:`centre_of_pressure`)."""
+    """``(Σ f x, Σ f y) / Σ f`` [m] from a total normal force [N] and its moments [N m]; NaN if unloaded
+    (:func:`centre_of_pressure` of the contacts, and :meth:`FootForceSensor.read` per foot)."""
     if force_n <= min_force_n:
         return (math.nan, math.nan)
     return (moment_x / force_n, moment_y / force_n)
