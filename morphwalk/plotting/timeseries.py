@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from morphwalk.plotting import _style
+from morphwalk.results import speed_along_heading
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -47,9 +48,8 @@ def moving_average(values: np.ndarray, window_samples: int) -> np.ndarray:
 
 def speed_along_path_m_s(result: Any) -> np.ndarray:
     """COM velocity projected on the reference heading, ``v · (cos h, sin h)`` [m/s]."""
-    velocity = np.asarray(result.com_velocity_in_world, dtype=float)
-    heading_rad = np.asarray(result.reference_pose_in_world, dtype=float)[:, 2]
-    return velocity[:, 0] * np.cos(heading_rad) + velocity[:, 1] * np.sin(heading_rad)
+    return speed_along_heading(np.asarray(result.com_velocity_in_world, dtype=float),
+                               np.asarray(result.reference_pose_in_world, dtype=float)[:, 2])
 
 
 #: Most support-phase changes a time series shades (about 17 min of walking).
