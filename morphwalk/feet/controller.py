@@ -68,6 +68,11 @@ INSIDE_TOLERANCE_M = 1e-9
 #: The progress of a reflex swing flying at the foot speed bound: the end of the profile, not yet down.
 FULL_SPEED_PROGRESS = 1.0 - 1e-9
 
+#: A paper swing is timed by the reflex when ξ̂ falls behind it only if the COM moves this much slower
+#: than commanded [m/s] (:func:`paper_swing_too_slow`): a push set it back. Undisturbed, walking
+#: backward included, the COM follows its command far closer than that.
+SLOW_SWING_SPEED_GAP_M_S = 0.25
+
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
@@ -311,12 +316,46 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
         ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
         pose_sole_into(tx, ty, tyaw, p, work[0], work[1], 4)
         s.reflex[kick] = hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m \
-            or outward_of(side_sign(kick), ex - tx, ey - ty, s.foot_yaw[support]) > 0.0
+            or outward_of(side_sign(kick), ex - tx, ey - ty, s.foot_yaw[support]) > 0.0 \
+            or paper_swing_too_slow(s, p, work, kick, horizon, xi_x, xi_y, px, py)
     if s.reflex[kick]:
         rx, ry, ryaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, elapsed)
         if math.hypot(rx - ex, ry - ey) < math.hypot(tx - ex, ty - ey):
             s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = rx, ry, ryaw
+        reflex_timed(s, p, kick, elapsed)
         reflex_full_speed(s, p, kick, elapsed)
+
+
+@njit
+def paper_swing_too_slow(s, p, work, kick: int, horizon_s: float, xi_x: float, xi_y: float, px: float,
+                         py: float) -> bool:
+    """Whether ξ̂ at the time the paper's φ-timed swing would land — the rest of half a lateral period,
+    ``(1 − progress) T/2``, when that is longer than ``horizon_s`` — lies behind the planned support
+    region (support sole and the paper's target, in ``work``), along the support foot's heading, by
+    more than ``simulation.reflex_margin_m``."""
+    if s.v_u > s.applied_speed - SLOW_SWING_SPEED_GAP_M_S or s.applied_lateral != 0.0:
+        return False                           # not set back by a push; side-steps: tracks move with the command
+    slow = (1.0 - s.progress[kick]) * 0.5 * p.lateral_period_s
+    if slow <= horizon_s:
+        return False
+    ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, slow)
+    nx, ny, _ = hull_distance(work, 8, ex, ey)
+    c, sn = foot_axes(s, RIGHT if kick == LEFT else LEFT)
+    return (ex - nx) * c + (ey - ny) * sn < -p.reflex_margin_m     # behind it
+
+
+@njit
+def reflex_timed(s, p, kick: int, elapsed_s: float) -> None:
+    """A reflex swing does not end before ``simulation.reflex_swing_s`` (beyond the paper, spec-notes
+    §12): when the ZMP phase φ, which a push can rush to 1 within 0.1 s of lift-off, has brought its
+    progress to the end of the profile earlier, the progress is held just below 1 (the foot flies at
+    the foot speed bound, :func:`reflex_full_speed`) and φ no longer advances it, so its target follows
+    ξ̂ until that time; the time floor then ends the swing. Before φ reaches its end nothing changes.
+    Called before :func:`swing_progress`, with ``s.zmp_phase`` the φ of this control step."""
+    if elapsed_s < p.reflex_swing_s and (s.progress[kick] >= FULL_SPEED_PROGRESS
+                                         or s.zmp_phase >= FULL_SPEED_PROGRESS):   # φ of this step (NaN: no)
+        s.progress[kick] = FULL_SPEED_PROGRESS
+        s.reflex_lift[kick] = True             # φ, at its end, no longer advances the progress
 
 
 @njit

@@ -147,3 +147,65 @@ def test_after_a_push_at_touch_down_the_other_foot_steps_not_the_one_that_just_l
     assert not pushed.fell and _clean(pushed)
     feet = _lift_offs(pushed, td.time_s)
     assert all(a != b for a, b in itertools.pairwise(feet))
+
+
+def _lift_before(result: mw.SimulationResult, foot: str, time_s: float) -> float:
+    return max(e.time_s for e in result.events if e.kind == "lift-off" and e.foot == foot and e.time_s <= time_s)
+
+
+def test_a_reflex_swing_rushed_by_the_push_lands_after_its_time_floor_where_the_capture_point_went():
+    """Walking 0.3 m/s, pushed to the right (−105°) by 0.4 m/s 26 ms after a right lift-off (push map
+    phase 2/8): the push rushes the ZMP phase φ of the right swing to 1 within 0.1 s. Held below 1
+    until ``simulation.reflex_swing_s`` has passed (``feet.controller.reflex_timed``), the foot keeps
+    following ξ̂ and lands under the capture point instead of next to its lift-off point with ξ on its
+    outer edge (the cascade that followed felled the robot)."""
+    params = mw.Parameters()
+    t_push = _right_lift_after(FAST) + 0.026
+    result = _pushed(params, FAST, t_push, 0.4, math.radians(-105))
+    assert not result.fell and _clean(result)
+    reflex_downs = [e for e in result.events if e.kind == "touch-down" and e.data.get("reflex") and e.time_s > t_push]
+    assert reflex_downs
+    for e in reflex_downs:                      # no reflex swing ends before its floor
+        assert e.time_s - _lift_before(result, e.foot, e.time_s) >= params.simulation.reflex_swing_s - 1e-9
+    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
+    i = round(first.time_s / params.simulation.dt_s)
+    xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
+    heading = first.data["yaw"]
+    across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], heading)
+    assert abs(across) < 0.01                   # ξ near the sole's centre line (it was 33 mm outward, 3 mm in)
+    assert first.data["y"] < -0.08              # the step went out under ξ (it landed at −0.044 m)
+
+
+def test_pushed_back_mid_swing_the_swinging_foot_lands_at_once_and_the_other_steps_back():
+    """Walking 0.15 m/s, pushed straight back by 0.8 m/s 81 ms into a right swing (push map phase 3/8):
+    the paper's swing, timed by φ, would land 0.34 s after its lift-off with ξ already 8 cm behind the
+    soles. Set back by more than ``SLOW_SWING_SPEED_GAP_M_S``, the swing is turned into a reflex swing
+    because ξ̂ at the paper's landing time falls behind the planned support (``paper_swing_too_slow``):
+    the right foot lands within 0.1 s of the push and the left foot steps back behind it."""
+    params = mw.Parameters()
+    slow = mw.Command(speed=0.15)
+    t_push = _right_lift_after(slow) + 0.081
+    result = _pushed(params, slow, t_push, 0.8, math.pi)
+    assert not result.fell and _clean(result)
+    after = [e for e in result.events if e.kind in ("lift-off", "touch-down") and e.time_s > t_push]
+    assert (after[0].kind, after[0].foot) == ("touch-down", "right") and after[0].time_s - t_push < 0.1
+    assert after[0].data.get("reflex")
+    assert (after[1].kind, after[1].foot) == ("lift-off", "left")
+    left_down = after[2]
+    assert (left_down.kind, left_down.foot) == ("touch-down", "left")
+    assert left_down.data["x"] < after[0].data["x"]    # behind the right foot: the step back
+
+
+@pytest.mark.parametrize("speed", [-0.3, -0.15, 0.3])
+def test_walking_undisturbed_the_slow_swing_test_never_acts(speed):
+    """The COM follows its command far closer than ``SLOW_SWING_SPEED_GAP_M_S`` when nothing pushes, so
+    no swing turns into a reflex swing, walking backward included."""
+    from morphwalk.feet.controller import SLOW_SWING_SPEED_GAP_M_S
+
+    params = mw.Parameters()
+    run = mw.Simulator(params, mw.Command(speed=speed)).run(8.0)
+    assert not run.fell
+    assert not any(e.data.get("reflex") for e in run.events)
+    i0 = round(3.0 / params.simulation.dt_s)
+    v_along = run.com_velocity_in_world[i0:, 0]
+    assert float(np.max(np.abs(v_along - speed))) < SLOW_SWING_SPEED_GAP_M_S
