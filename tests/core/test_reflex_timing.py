@@ -178,7 +178,7 @@ def test_a_reflex_swing_rushed_by_the_push_lands_after_its_time_floor_where_the_
 
 def test_pushed_back_mid_swing_the_swinging_foot_lands_at_once_and_the_other_steps_back():
     """Walking 0.15 m/s, pushed straight back by 0.8 m/s 81 ms into a right swing (push map phase 3/8):
-    the paper's swing, timed by φ, would land 0.34 s after its lift-off with ξ already 8 cm behind the
+    the paper's swing, timed by φ, would land 0.34 s after its lift-off with ξ already 2.6 cm behind the
     soles. Set back by more than ``SLOW_SWING_SPEED_GAP_M_S``, the swing is turned into a reflex swing
     because ξ̂ at the paper's landing time falls behind the planned support (``paper_swing_too_slow``):
     the right foot lands within 0.1 s of the push and the left foot steps back behind it."""
