@@ -686,6 +686,10 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
         gains = info.get(key) or {}
         out.write(f"  {title} set by the robot file: "
                   + (", ".join(f"{k} = {v:g}" for k, v in gains.items()) if gains else "none (the defaults)") + "\n")
+    chosen = info.get("controller_file") or {}
+    if chosen:                        # the file's [controller] table (also in the list above, over the derived)
+        out.write("  controller parameters set by the robot file: "
+                  + ", ".join(f"{k} = {v:g}" for k, v in chosen.items()) + "\n")
     if info.get("contact_force_fraction") is not None:
         out.write(f"  a foot counts as loaded from {info['contact_force_fraction']:g} of the weight (leg odometry)\n")
     return EXIT_OK

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -181,7 +181,22 @@ class Robot:
         return derived if measured is None else min(derived, measured)
 
     def controller_overrides(self, controller: ControllerParameters | None = None) -> dict[str, float]:
-        """The controller parameters derived from the model (dotted keys of :class:`Parameters`)."""
+        """The controller parameters of this robot (dotted keys of :class:`Parameters`): those derived from
+        the model, then the robot file's ``[controller]`` table over them.
+
+        Args:
+            controller: The controller parameters the overrides go onto (None: the defaults); the side-step
+                bound is computed with their lateral period, the file's ``[controller]`` values included.
+        """
+        ctrl = ControllerParameters() if controller is None else controller
+        chosen = dict(self.file.controller)
+        own = {key.split(".", 1)[1]: value for key, value in chosen.items() if key.startswith("controller.")}
+        if own:
+            ctrl = replace(ctrl, **own)
+        return {**self._derived_overrides(ctrl), **chosen}
+
+    def _derived_overrides(self, ctrl: ControllerParameters) -> dict[str, float]:
+        """The controller parameters derived from the model, with ``ctrl``'s lateral period for the side-steps."""
         min_width = self.sole_width_m + 0.01
         return {
             "controller.com_height_m": round(self.com_height_m, 4),
@@ -196,7 +211,7 @@ class Robot:
             "robot.min_step_width_m": round(min(min_width, self.foot_distance_m), 4),
             "robot.max_step_width_m": round(self.foot_distance_m + self.reach_m, 4),
             "limits.max_speed_m_s": self.max_speed_m_s,
-            "limits.max_lateral_speed_m_s": self.max_lateral_speed_m_s(controller),
+            "limits.max_lateral_speed_m_s": self.max_lateral_speed_m_s(ctrl),
         }
 
     def parameters(self, base: Parameters | None = None) -> Parameters:
@@ -222,10 +237,11 @@ class Robot:
                             "kv_n_m_s_rad": j.kv_n_m_s_rad, "damping_n_m_s_rad": j.damping_n_m_s_rad,
                             "armature_kg_m2": j.armature_kg_m2, "frictionloss_n_m": j.frictionloss_n_m,
                             "stance_rad": j.stance_rad} for j in self.legs],
-            "controller": self.controller_overrides(),
+            "controller": self.controller_overrides(),          # derived, and the file's [controller]
             "stabilizer": dict(self.file.stabilizer),
             "torso_feedback": dict(self.file.torso_feedback),
             "contact_force_fraction": self.file.contact_force_fraction,
+            "controller_file": dict(self.file.controller),
         }
 
 
@@ -480,9 +496,17 @@ def load_robot(source: str | RobotFile, *, timestep: float = 0.001) -> Robot:
                                 "below its hip; stand lower (more knee bend)")
     legs = tuple(_leg_joint(mj_model, data, n, q) for n in (*robot.left_leg, *robot.right_leg))
     (lc, ll, lw), (rc, rl, rw) = soles
-    return Robot(file=robot, mjcf_path=path, mj_model=mj_model, mass_kg=mass, com_height_m=com_height,
-                 sole_length_m=float(min(ll, rl)), sole_width_m=float(min(lw, rw)),
-                 sole_centers_in_foot=(tuple(map(float, lc)), tuple(map(float, rc))),
-                 foot_distance_m=foot_distance, leg_length_m=leg_length, hip_height_m=hip_height, reach_m=reach,
-                 knee_bend_rad=bend(q), stance_qpos=q, legs=legs, stance_com_residual_m=ik.com_residual_m,
-                 stance_sole_residual_m=ik.sole_residual_m)
+    loaded = Robot(file=robot, mjcf_path=path, mj_model=mj_model, mass_kg=mass, com_height_m=com_height,
+                   sole_length_m=float(min(ll, rl)), sole_width_m=float(min(lw, rw)),
+                   sole_centers_in_foot=(tuple(map(float, lc)), tuple(map(float, rc))),
+                   foot_distance_m=foot_distance, leg_length_m=leg_length, hip_height_m=hip_height, reach_m=reach,
+                   knee_bend_rad=bend(q), stance_qpos=q, legs=legs, stance_com_residual_m=ik.com_residual_m,
+                   stance_sole_residual_m=ik.sole_residual_m)
+    if robot.controller:                  # the file's [controller] with the derived values: a valid whole
+        from morphwalk.errors import ParameterError
+
+        try:
+            loaded.parameters()
+        except ParameterError as exc:
+            raise _fail(robot, "controller", f"with the values derived from the model: {exc}") from None
+    return loaded
