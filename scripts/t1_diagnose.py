@@ -3,14 +3,19 @@
 Usage (from the repository root, in the README's venv)::
 
     .venv/bin/python scripts/t1_diagnose.py --statics
+    .venv/bin/python scripts/t1_diagnose.py --plan --case straight-0.3 --duration 8
+    .venv/bin/python scripts/t1_diagnose.py --plan --case straight-0.3 --set limits.max_acceleration_m_s2=0.5
     .venv/bin/python scripts/t1_diagnose.py --case straight-0.2 --duration 12
     .venv/bin/python scripts/t1_diagnose.py --case straight-0.2 --duration 12 --torso off
     .venv/bin/python scripts/t1_diagnose.py --case straight-0.2 --duration 12 --contact 0.02
 
 ``--statics`` prints what follows from the model alone: the torques the servo feedforward predicts at
 the stance on both feet and on one foot, and the servo deflections ``τ / kp`` they mean; the lag
-``kv / kp`` of the servos' own damping; and how far the ZMP can be from the ankle before an ankle servo
-reaches its torque limit, ``τ_max / (m g)``, against the sole's own extent.
+``kv / kp`` of the servos' own damping; how far the ZMP can be from the ankle before an ankle servo
+reaches its torque limit, ``τ_max / (m g)``, against the sole's own extent; and the torso's pitch mode on
+one supporting hip (the upper body as a rigid pendulum on the hip pitch servo, with the robot file's torso
+feedback), against the gait's step rate. ``--plan`` prints the point-mass plan alone of a straight walk: per
+single support, how far the applied ZMP goes ahead of and behind the support sole's centre.
 
 A walk (``--case``, a case of ``scripts/robot_table.py``) prints, per step (between touch-downs): the
 largest forward and backward torso pitch, the largest torso roll, the swing foot's pitch when it
@@ -94,6 +99,84 @@ def statics(robot: Robot) -> None:
         print(f"  {joint.name}: {kind}, the whole weight on this foot holds the ZMP within ±{1e3 * reach:.1f} mm of "
               f"the joint ({1e3 * (offset - reach):+.1f} .. {1e3 * (offset + reach):+.1f} mm from the sole centre; "
               f"the sole reaches ±{1e3 * half:.1f} mm)")
+    torso_mode(robot, data)
+
+
+def torso_mode(robot: Robot, data) -> None:
+    """Print the torso's pitch mode on one supporting hip: the upper body (every body outside the legs) as a
+    rigid pendulum on the hip pitch servo, stiffened by the torso feedback (``kp (1 + k_θ)``, less the
+    gravity term ``m g l``) and damped by the servo's ``kv`` and the feedback's rate term ``kp k_ω``."""
+    m = robot.mj_model
+    hip_joint = m.joint(robot.file.left_leg[0])
+    leg_roots = {int(m.joint(robot.file.left_leg[0]).bodyid[0]), int(m.joint(robot.file.right_leg[0]).bodyid[0])}
+    legs: set[int] = set()
+    for b in range(1, m.nbody):                      # bodies are numbered parents first
+        if b in leg_roots or int(m.body_parentid[b]) in legs:
+            legs.add(b)
+    upper = [b for b in range(1, m.nbody) if b not in legs]
+    mass = float(sum(m.body_mass[b] for b in upper))
+    pitch = next(j for j in robot.legs[:len(robot.file.left_leg)] if abs(j.axis_in_world[1]) > 0.9)
+    anchor = data.xanchor[m.joint(pitch.name).id]
+    com = sum(m.body_mass[b] * data.xipos[b] for b in upper) / mass
+    inertia = 0.0                                    # about the hip pitch axis (world y through the anchor)
+    for b in upper:
+        rotation = data.ximat[b].reshape(3, 3)
+        arm = data.xipos[b] - anchor
+        inertia += float((rotation @ np.diag(m.body_inertia[b]) @ rotation.T)[1, 1]
+                         + m.body_mass[b] * (arm[0] ** 2 + arm[2] ** 2))
+    height = float(com[2] - anchor[2])
+    gains = robot.torso_feedback
+    params = robot.parameters()
+    step_hz = 2.0 / params.controller.lateral_period_s
+    print(f"  upper body (outside the legs, {hip_joint.name} and its twin below it): {mass:.2f} kg, COM "
+          f"{1e3 * height:.0f} mm above the hip pitch axis, {inertia:.3f} kg m^2 about it; the gait steps at "
+          f"{step_hz:.2f} Hz (two steps per lateral period {params.controller.lateral_period_s:.3f} s)")
+    for label, k_theta, k_omega in (("servo alone", 0.0, 0.0), ("file's pitch gain, no rate term", gains.pitch_gain,
+                                                               0.0), ("file's gains", gains.pitch_gain,
+                                                                      gains.rate_gain_s)):
+        stiffness = pitch.kp_n_m_rad * (1.0 + k_theta) - mass * GRAVITY_M_S2 * height      # [N m/rad]
+        damping = pitch.kv_n_m_s_rad + pitch.kp_n_m_rad * k_omega                         # [N m s/rad]
+        if stiffness <= 0.0:
+            print(f"  torso pitch on one hip, {label}: unstable (stiffness {stiffness:.0f} N m/rad)")
+            continue
+        natural = math.sqrt(stiffness / inertia)
+        print(f"  torso pitch on one hip, {label} (k_theta {k_theta:g}, k_omega {k_omega:g} s): stiffness "
+              f"{stiffness:.0f} N m/rad, damping {damping:.1f} N m s/rad, mode {natural / (2 * math.pi):.2f} Hz, "
+              f"damping ratio {damping / (2.0 * math.sqrt(stiffness * inertia)):.2f}")
+
+
+def plan(robot: Robot, args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    """Print the point-mass plan of a straight walk (no physics): per single support, the applied ZMP's
+    largest offset ahead of and behind the support sole's centre along the foot, against what the ankle
+    pitch servos hold under the whole weight."""
+    from morphwalk.commands import Command
+    from morphwalk.simulator import Simulator
+
+    speed = args.case[len("straight-"):]
+    if not (args.case.startswith("straight-") and speed.replace(".", "", 1).isdigit()):
+        parser.error("--plan walks straight: --case straight-V")
+    parameters = robot.parameters().with_overrides(robot_table._pairs(parser, args.set))
+    sim = Simulator(parameters, Command(speed=float(speed)))
+    phases: list[list[float]] = []
+    previous = 0
+    for _ in range(round(args.duration / parameters.simulation.dt_s)):
+        sim.step()
+        phase = sim.feet.phase
+        if phase in (1, 2):                       # single support on the left (1) or the right (2) foot
+            foot = sim.feet.left if phase == 1 else sim.feet.right
+            if phase != previous:
+                phases.append([sim.time_s, math.inf, -math.inf])
+            along = (math.cos(foot.yaw) * (sim.zmp[0] - foot.x) + math.sin(foot.yaw) * (sim.zmp[1] - foot.y))
+            phases[-1][1] = min(phases[-1][1], along)
+            phases[-1][2] = max(phases[-1][2], along)
+        previous = phase
+        if sim.fell:
+            break
+    print(f"{robot.name} plan, {args.case} at {parameters.limits.max_acceleration_m_s2:g} m/s^2 (point mass, no "
+          f"physics): the applied ZMP along the support sole, from its centre [mm] (the ankle pitch servos hold "
+          f"-74.5 .. +54.5 mm on the T1: --statics)")
+    for k, (start, behind, ahead) in enumerate(phases[:args.steps]):
+        print(f"  single support {k + 1:2d} from {start:5.2f} s: {1e3 * behind:+6.1f} .. {1e3 * ahead:+6.1f}")
 
 
 def _tilt(rotation: np.ndarray) -> tuple[float, float]:
@@ -177,6 +260,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="t1", help="built-in robot or robot TOML")
     parser.add_argument("--statics", action="store_true", help="only what follows from the model at the stance")
+    parser.add_argument("--plan", action="store_true",
+                        help="the point-mass plan of --case straight-V: the ZMP along the support sole per step")
+    parser.add_argument("--steps", type=int, default=8, help="single supports printed by --plan")
     parser.add_argument("--case", default="straight-0.2", help="a case of scripts/robot_table.py")
     parser.add_argument("--duration", type=float, default=12.0, help="simulated time [s]")
     parser.add_argument("--torso", choices=("file", "off"), default="file",
@@ -190,6 +276,8 @@ def main(argv: list[str] | None = None) -> int:
     robot = load_robot(args.robot)
     if args.statics:
         statics(robot)
+    elif args.plan:
+        plan(robot, args, parser)
     else:
         walk(robot, args, parser)
     return 0
