@@ -23,7 +23,9 @@ base with orientation and angular-velocity sensors), and derives:
 ``controller.com_height_m``, ``robot.*`` (mass, soles, foot distance, step limits, lift height),
 ``controller.dbar_m`` = half the foot distance (the lateral ZMP swing scales with the stance width),
 and ``limits.max_speed_m_s`` = the file's, else the point mass's 0.3 m/s scaled by the Froude number
-(``0.3 · sqrt(h / 0.26 m)``).
+(``0.3 · sqrt(h / 0.26 m)``); then the robot file's ``[controller]`` table over them (gait and command
+settings chosen for the robot, e.g. the T1's ``max_acceleration_m_s2``; they replace a scenario's values
+as the derived ones do).
 """
 
 from __future__ import annotations
