@@ -3,6 +3,7 @@
 Usage (from the repository root, in the README's venv)::
 
     .venv/bin/python scripts/t1_gains.py                                  # the sweep of docs/robots.md
+    .venv/bin/python scripts/t1_gains.py --neighbours --cases straight-0.3 arc+1 arc-2 figure-eight
     .venv/bin/python scripts/t1_gains.py --cases straight-0.35 straight-0.4 --variants file
     .venv/bin/python scripts/t1_gains.py --cases straight-0.3 --variants "torso.pitch_gain=1.7"
 
@@ -31,24 +32,22 @@ from morphwalk.robots import load_robot, load_robot_file
 from morphwalk.robots.file import RobotFile, controller_keys
 from morphwalk.robots.physics import RobotPhysicsSettings
 
-#: The sweep of docs/robots.md: the file, what it had before (pitch 1, no rate term, 0.5 m/s^2), each
-#: change undone alone, and the neighbours of the chosen gains at the file's acceleration and at 0.5 m/s^2.
+#: The sweep of docs/robots.md: the file, what it had before (torso pitch gain 1, no rate term, 0.5 m/s^2,
+#: q_w 1.5), each change undone alone, and two neighbours of the torso gains at 0.5 m/s^2.
 SWEEP = (
     "file",
-    "torso.pitch_gain=1.0 torso.rate_gain_s=0 controller.max_acceleration_m_s2=0.5",
-    "torso.pitch_gain=1.0 torso.rate_gain_s=0",
-    "controller.max_acceleration_m_s2=0.5",
-    "controller.max_acceleration_m_s2=0.3",
-    "torso.pitch_gain=1.0",
+    "torso.pitch_gain=1.0 torso.rate_gain_s=0 controller.max_acceleration_m_s2=0.5 controller.q_w=1.5",
+    "controller.q_w=1.5",
     "torso.rate_gain_s=0",
-    "torso.pitch_gain=1.3 torso.rate_gain_s=0.05",
-    "torso.pitch_gain=1.5 torso.rate_gain_s=0.07",
-    "torso.pitch_gain=1.7 torso.rate_gain_s=0.05",
-    "torso.pitch_gain=1.5 torso.rate_gain_s=0.05",
-    "torso.pitch_gain=1.3 torso.rate_gain_s=0.05 controller.max_acceleration_m_s2=0.5",
-    "torso.pitch_gain=1.5 torso.rate_gain_s=0.05 controller.max_acceleration_m_s2=0.5",
-    "torso.pitch_gain=1.5 torso.rate_gain_s=0.07 controller.max_acceleration_m_s2=0.5",
+    "torso.pitch_gain=1.0",
+    "controller.max_acceleration_m_s2=0.5",
+    "torso.pitch_gain=1.3 controller.max_acceleration_m_s2=0.5",
+    "torso.pitch_gain=1.5 controller.max_acceleration_m_s2=0.5",
 )
+#: The neighbours of the chosen values (``--variants`` of docs/robots.md, with ``--cases straight-0.3 arc+1
+#: arc-2 figure-eight``).
+NEIGHBOURS = ("controller.q_w=1.6", "controller.q_w=1.8", "torso.rate_gain_s=0.07", "torso.rate_gain_s=0.09",
+              "torso.pitch_gain=1.3", "torso.pitch_gain=1.5")
 CASES = ("straight-0.3", "arc+1", "arc-1")
 
 
@@ -85,6 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", nargs="*", default=list(CASES), help="cases of robot_table.py or straight-V")
     parser.add_argument("--variants", nargs="*", default=list(SWEEP), help="settings over the t1 file")
+    parser.add_argument("--neighbours", action="store_true", help="the variants of NEIGHBOURS instead")
     parser.add_argument("--duration", type=float, default=30.0, help="simulated time of each case [s]")
     parser.add_argument("--max-speed", type=float, help="lift or lower the robot's top speed [m/s]")
     args = parser.parse_args(argv)
@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
           f"controller {dict(base.controller)}", flush=True)
     print("| variant |" + robot_table.HEADER[1:].replace("\n| --- |", "\n| --- | --- |", 1), flush=True)
     t0 = time.perf_counter()
-    for text in args.variants:
+    for text in (NEIGHBOURS if args.neighbours else args.variants):
         robot = load_robot(variant(base, text))
         table = robot_table.cases(args.duration, robot.max_speed_m_s)
         for name in args.cases:

@@ -108,8 +108,9 @@ def test_robots_and_robot_show(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["robot", "show", "t1"]) == 0
     text = capsys.readouterr().out
     assert "stabiliser gains set by the robot file: lead_s = 0, dcm_gain = 0.25" in text
-    assert "torso feedback gains set by the robot file: pitch_gain = 1.4, roll_gain = 1, rate_gain_s = 0.06" in text
-    assert "controller parameters set by the robot file: limits.max_acceleration_m_s2 = 0.2" in text
+    assert "torso feedback gains set by the robot file: pitch_gain = 1.4, roll_gain = 1, rate_gain_s = 0.08" in text
+    assert ("controller parameters set by the robot file: limits.max_acceleration_m_s2 = 0.2, controller.q_w = 1.7"
+            in text)
     assert "limits.max_speed_m_s = 0.3" in text
     assert "a foot counts as loaded from 0.3 of the weight" in text
     assert cli.main(["robot", "show", "op3"]) == 0

@@ -35,9 +35,9 @@ def _within_limits(result) -> None:
 
 
 def test_the_t1_file_turns_on_the_torso_feedback_and_the_loaded_foot_threshold(t1) -> None:
-    assert t1.torso_feedback == TorsoFeedbackGains(pitch_gain=1.4, roll_gain=1.0, rate_gain_s=0.06)
+    assert t1.torso_feedback == TorsoFeedbackGains(pitch_gain=1.4, roll_gain=1.0, rate_gain_s=0.08)
     assert t1.contact_force_fraction == 0.3
-    assert t1.describe()["torso_feedback"] == {"pitch_gain": 1.4, "roll_gain": 1.0, "rate_gain_s": 0.06}
+    assert t1.describe()["torso_feedback"] == {"pitch_gain": 1.4, "roll_gain": 1.0, "rate_gain_s": 0.08}
     # the loop's loaded-foot threshold: the file's unless a setting names one (0.02 too, the default's value)
     from morphwalk.robots.physics import DEFAULT_CONTACT_FORCE_FRACTION
     assert RobotPhysicsSettings().contact_fraction_of(t1) == 0.3
@@ -75,13 +75,15 @@ def test_t1_walks_at_0_2_m_s_and_the_torso_feedback_holds_the_torso(t1) -> None:
 
 
 def test_the_t1_file_sets_its_acceleration_and_top_speed(t1) -> None:
-    assert t1.file.controller == (("limits.max_acceleration_m_s2", 0.2),)
-    assert t1.describe()["controller_file"] == {"limits.max_acceleration_m_s2": 0.2}
+    assert t1.file.controller == (("limits.max_acceleration_m_s2", 0.2), ("controller.q_w", 1.7))
+    assert t1.describe()["controller_file"] == {"limits.max_acceleration_m_s2": 0.2, "controller.q_w": 1.7}
     parameters = t1.parameters()
-    assert parameters.limits.max_acceleration_m_s2 == 0.2
+    assert parameters.limits.max_acceleration_m_s2 == 0.2 and parameters.controller.q_w == 1.7
     assert parameters.limits.max_speed_m_s == 0.3 == t1.max_speed_m_s           # measured, below the derived 0.45
+    # the lateral period 2 pi / (zeta sqrt(q_w)) at the T1's 0.585 m COM: 1.177 s (1.253 s at the default 1.5)
+    assert parameters.controller.lateral_period_s == pytest.approx(1.177, abs=5e-4)
     # everything else as derived from the model
-    assert parameters.controller.q_w == mw.Parameters().controller.q_w
+    assert parameters.controller.k == mw.Parameters().controller.k
     assert parameters.robot.max_lift_height_m == pytest.approx(0.1 * t1.leg_length_m, abs=1e-4)
 
 

@@ -78,7 +78,7 @@ def test_robot_file_tables_for_torso_feedback_and_sensing() -> None:
     mine = loads_robot_file(GOOD + "[torso_feedback]\npitch_gain = 1.5\n[sensing]\ncontact_force_fraction = 0.25\n")
     assert dict(mine.torso_feedback) == {"pitch_gain": 1.5} and mine.contact_force_fraction == 0.25
     t1 = load_robot_file("t1")
-    assert dict(t1.torso_feedback) == {"pitch_gain": 1.4, "roll_gain": 1.0, "rate_gain_s": 0.06}
+    assert dict(t1.torso_feedback) == {"pitch_gain": 1.4, "roll_gain": 1.0, "rate_gain_s": 0.08}
     assert t1.contact_force_fraction == 0.3
 
 
