@@ -6,7 +6,8 @@ Usage (from the repository root, in the README's venv)::
     .venv/bin/python scripts/physics_diagnose.py --robot t1 --case straight-0.2 --duration 4 --every 40
 
 Runs one case of ``scripts/robot_table.py`` (same names, same options ``--stabilizer``, ``--ankle``,
-``--set``) through :func:`morphwalk.robots.physics.run_robot_physics` with an observer and prints
+``--force-difference``, ``--leveling``, ``--loop``, ``--set``) through
+:func:`morphwalk.robots.physics.run_robot_physics` with an observer and prints
 
 1. the outcome, the planned lift-offs and touch-downs;
 2. per leg joint: RMS and peak actuator torque, RMS joint speed, RMS of the joint's passive torque
@@ -33,7 +34,7 @@ from morphwalk.body.stabilizer import Stabilizer
 from morphwalk.robots import load_robot
 from morphwalk.robots.feedforward import _torque_limit
 from morphwalk.robots.physics import RobotPhysicsSettings
-from morphwalk.robots.stabilization import AnkleAdmittanceGains
+from morphwalk.robots.stabilization import AnkleAdmittanceGains, ForceDifferenceGains, SwingLevelingGains
 from morphwalk.scenarios import load_scenario
 from morphwalk.scenarios.loader import loads_scenario
 
@@ -48,6 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--stabilizer", nargs="*", default=[], metavar="KEY=VALUE")
     parser.add_argument("--ankle", nargs="*", default=[], metavar="KEY=VALUE")
     parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--force-difference", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--leveling", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--loop", nargs="*", default=[], metavar="KEY=VALUE")
     args = parser.parse_args(argv)
     robot = load_robot(args.robot)
     table = robot_table.cases(args.duration, robot.max_speed_m_s if args.max_speed is None else args.max_speed)
@@ -60,7 +64,10 @@ def main(argv: list[str] | None = None) -> int:
         video_fps=0.0, max_speed_m_s=args.max_speed,
         stabilizer=Stabilizer(**{**dict(robot.file.stabilizer), **pairs(parser, args.stabilizer)}),
         ankle=AnkleAdmittanceGains(**pairs(parser, args.ankle)),
-        parameter_overrides=tuple(pairs(parser, args.set).items()))
+        force_difference=ForceDifferenceGains(**{**dict(robot.file.force_difference),
+                                                 **pairs(parser, args.force_difference)}),
+        swing_leveling=SwingLevelingGains(**{**dict(robot.file.swing_leveling), **pairs(parser, args.leveling)}),
+        parameter_overrides=tuple(pairs(parser, args.set).items()), **robot_table.loop_settings(parser, args.loop))
     m = robot.mj_model
     names = [m.actuator(i).name for i in range(m.nu)]
     limit = np.array([_torque_limit(m, i) for i in range(m.nu)])

@@ -6,6 +6,9 @@ Usage (from the repository root, in the README's venv)::
     .venv/bin/python scripts/robot_table.py --robot t1 --cases straight-0.3 arc+1 --json runs/robot-table-t1.json
     .venv/bin/python scripts/robot_table.py --robot op3 --cases push --push-levels 0.3 0.45 0.6
     .venv/bin/python scripts/robot_table.py --robot op3 --cases push --push-speed 0 --preset paper
+    .venv/bin/python scripts/robot_table.py --robot op3 --cases step-in-place --force-difference response_s=0
+    .venv/bin/python scripts/robot_table.py --robot op3 --cases side-step-0.05 --leveling pitch_gain=1
+    .venv/bin/python scripts/robot_table.py --robot op3 --cases arc+1 --loop zmp_distribution=soles
 
 Each case is a scenario run by :func:`morphwalk.robots.physics.run_robot_physics` with the robot's
 servos as published and the default settings (leg-odometry estimator). Printed per case: fall, steps,
@@ -30,7 +33,8 @@ import numpy as np
 from morphwalk.body.stabilizer import Stabilizer
 from morphwalk.robots import load_robot
 from morphwalk.robots.physics import RobotPhysicsSettings, run_robot_physics
-from morphwalk.robots.stabilization import AnkleAdmittanceGains
+from morphwalk.robots.posture import TorsoFeedbackGains
+from morphwalk.robots.stabilization import AnkleAdmittanceGains, ForceDifferenceGains, SwingLevelingGains
 from morphwalk.scenarios import load_scenario
 from morphwalk.scenarios.loader import Override, loads_scenario
 
@@ -162,20 +166,39 @@ def main(argv: list[str] | None = None) -> int:
                         help="ankle admittance gains (e.g. response_s=0.1; off by default)")
     parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                         help="controller parameters over the robot's derived ones (e.g. robot.max_lift_height_m=0.018)")
+    parser.add_argument("--force-difference", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="foot force difference control gains over the robot's (e.g. response_s=0 turns it off)")
+    parser.add_argument("--leveling", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="swing-foot leveling gains over the robot's (e.g. pitch_gain=0 turns it off)")
+    parser.add_argument("--torso", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="torso feedback gains over the robot's (e.g. pitch_gain=1 roll_gain=1)")
+    parser.add_argument("--loop", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="fields of RobotPhysicsSettings (e.g. zmp_distribution=centres force_difference_s=0)")
     parser.add_argument("--json", type=Path, help="write the numbers here")
     args = parser.parse_args(argv)
     robot = load_robot(args.robot)
     stabilizer = Stabilizer(**{**dict(robot.file.stabilizer), **_pairs(parser, args.stabilizer)})
     settings = RobotPhysicsSettings(estimator=args.estimator, video_fps=0.0, max_speed_m_s=args.max_speed,
                                     stabilizer=stabilizer, ankle=AnkleAdmittanceGains(**_pairs(parser, args.ankle)),
-                                    parameter_overrides=tuple(_pairs(parser, args.set).items()))
+                                    force_difference=ForceDifferenceGains(**{**dict(robot.file.force_difference),
+                                                                             **_pairs(parser, args.force_difference)}),
+                                    swing_leveling=SwingLevelingGains(**{**dict(robot.file.swing_leveling),
+                                                                         **_pairs(parser, args.leveling)}),
+                                    parameter_overrides=tuple(_pairs(parser, args.set).items()),
+                                    torso_feedback=TorsoFeedbackGains(**{**dict(robot.file.torso_feedback),
+                                                                         **_pairs(parser, args.torso)}),
+                                    **loop_settings(parser, args.loop))
     table = cases(args.duration, robot.max_speed_m_s)
     chosen = args.cases if args.cases else [*table, "push"]
     results: dict[str, dict] = {}
     top = robot.max_speed_m_s if args.max_speed is None else args.max_speed
     print(f"robot {robot.name}: {robot.mass_kg:.2f} kg, COM height {robot.com_height_m:.3f} m, top speed "
           f"{top:g} m/s, estimator {args.estimator}, {stabilizer}"
-          + (f", {settings.ankle}" if args.ankle else "") + (f", {' '.join(args.set)}" if args.set else ""), flush=True)
+          + (f", {settings.ankle}" if args.ankle else "") + (f", {' '.join(args.set)}" if args.set else "")
+          + (f", {settings.force_difference}" if settings.force_difference.active else "")
+          + (f", {settings.swing_leveling}" if settings.swing_leveling.active else "")
+          + (f", {settings.torso_feedback}" if args.torso else "")
+          + (f", {' '.join(args.loop)}" if args.loop else ""), flush=True)
     print(HEADER, flush=True)
     t0 = time.perf_counter()
     for name in chosen:
@@ -209,6 +232,23 @@ def _pairs(parser: argparse.ArgumentParser, items: list[str]) -> dict[str, float
             parser.error(f"{item!r}: expected KEY=NUMBER")
         if not sep or not key:
             parser.error(f"{item!r}: expected KEY=NUMBER")
+    return out
+
+
+def loop_settings(parser: argparse.ArgumentParser, items: list[str]) -> dict[str, int | float | str]:
+    """``KEY=VALUE`` arguments for :class:`~morphwalk.robots.physics.RobotPhysicsSettings`: integers, numbers
+    where they parse as one, else strings."""
+    out: dict[str, int | float | str] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            parser.error(f"{item!r}: expected KEY=VALUE")
+        for kind in (int, float, str):
+            try:
+                out[key] = kind(value)
+                break
+            except ValueError:
+                continue
     return out
 
 

@@ -118,6 +118,11 @@ class RobotFile:
             :class:`~morphwalk.robots.posture.TorsoFeedbackGains`; none: off).
         contact_force_fraction: Share of the weight above which a foot counts as loaded (``[sensing]``;
             None: the loop's default).
+        force_difference: Gains of the foot force difference control in double support (table
+            ``[force_difference]``, keys of :class:`~morphwalk.robots.stabilization.ForceDifferenceGains`;
+            none: off).
+        swing_leveling: Gains of the swing-foot leveling (table ``[swing_leveling]``, keys of
+            :class:`~morphwalk.robots.stabilization.SwingLevelingGains`; none: off).
         source: The file, for messages.
         folder: Folder relative paths are read from.
     """
@@ -139,6 +144,8 @@ class RobotFile:
     stabilizer: tuple[tuple[str, float], ...] = ()
     torso_feedback: tuple[tuple[str, float], ...] = ()
     contact_force_fraction: float | None = None
+    force_difference: tuple[tuple[str, float], ...] = ()
+    swing_leveling: tuple[tuple[str, float], ...] = ()
     source: str = "<robot>"
     folder: str = "."
 
@@ -220,7 +227,7 @@ def load_robot_file(source: str | os.PathLike[str]) -> RobotFile:
 
 
 _TOP = ("name", "description", "model", "feet", "legs", "stance", "limits", "stabilizer", "torso_feedback",
-        "sensing")
+        "sensing", "force_difference", "swing_leveling")
 _MODEL = ("mjcf", "base", "torso")
 _FOOT = ("body", "sole")
 _SOLE = ("center", "size")
@@ -352,6 +359,8 @@ def loads_robot_file(text: str, *, file: str = "<robot>", folder: str = ".", def
                      com_height_m=com_height, knee_bend_rad=knee_bend, foot_distance_m=foot_distance,
                      max_speed_m_s=max_speed, max_lateral_speed_m_s=max_lateral, stabilizer=_stabilizer(check, data),
                      torso_feedback=_torso_feedback(check, data), contact_force_fraction=_contact_fraction(check, data),
+                     force_difference=_foot_gains(check, data, "force_difference", "ForceDifferenceGains"),
+                     swing_leveling=_foot_gains(check, data, "swing_leveling", "SwingLevelingGains"),
                      source=file, folder=folder)
 
 
@@ -389,6 +398,15 @@ def _torso_feedback(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tupl
     from .posture import TorsoFeedbackGains
 
     return _gains(check, data, "torso_feedback", TorsoFeedbackGains)
+
+
+def _foot_gains(check: _RobotChecker, data: Mapping[str, Any], table_name: str, class_name: str
+                ) -> tuple[tuple[str, float], ...]:
+    """The ``[force_difference]`` or ``[swing_leveling]`` table: gains of the class ``class_name`` of
+    :mod:`morphwalk.robots.stabilization`."""
+    from . import stabilization
+
+    return _gains(check, data, table_name, getattr(stabilization, class_name))
 
 
 def _contact_fraction(check: _RobotChecker, data: Mapping[str, Any]) -> float | None:

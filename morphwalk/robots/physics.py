@@ -8,7 +8,9 @@ Block diagram of one control period (``parameters.simulation.dt_s``, 1 ms)::
               → COM state blend, bias, footholds                    (morphwalk.body.stabilizer, COM level)
     control   Simulator.step(): dynamics morphing, foot control → planned COM, soles, desired ZMP
     stabilise COM target = plan + lead + DCM feedback               (morphwalk.body.stabilizer)
-              desired ZMP → per-foot centres of pressure → ankle admittance offsets
+              desired ZMP → per-foot shares and centres of pressure → ankle admittance offsets,
+              foot force difference control (the feet's target heights, double support), swing-foot
+              leveling (the swing ankle against the foot's measured tilt), if the robot file asks
                                                                       (morphwalk.robots.stabilization)
               IMU tilt → supporting hip offsets, if the robot file asks    (morphwalk.robots.posture)
     IK        whole-body IK every ``ik_every`` periods → joint targets        (morphwalk.robots.ik)
@@ -53,9 +55,23 @@ from .feedforward import _torque_limit as actuator_torque_limit
 from .ik import WholeBodyIK
 from .posture import TorsoFeedbackGains, hip_offsets, rate_in_heading_frame, torso_tilt_in_heading_frame
 from .sensing import FootForceSensor
-from .stabilization import AnkleAdmittance, AnkleAdmittanceGains, cop_error_in_foot, distribute_zmp
+from .stabilization import (
+    AnkleAdmittance,
+    AnkleAdmittanceGains,
+    ForceDifferenceControl,
+    ForceDifferenceGains,
+    SwingLeveling,
+    SwingLevelingGains,
+    cop_error_in_foot,
+    distribute_zmp,
+    distribute_zmp_over_soles,
+    leg_vertical_stiffness,
+    sole_tilt,
+)
 
 ESTIMATORS = ("kinematic", "ground-truth")
+#: How the desired ZMP is split over the feet in double support (``RobotPhysicsSettings.zmp_distribution``).
+ZMP_DISTRIBUTIONS = ("centres", "soles")
 #: An actuator whose torque reaches this fraction of its limit counts as saturated (``saturated_time_s``).
 SATURATION_FRACTION = 0.99
 #: Default share of the weight above which a foot counts as loaded (``RobotPhysicsSettings.contact_force_fraction``).
@@ -92,6 +108,17 @@ class RobotPhysicsSettings:
         torso_feedback: Torso attitude feedback from the IMU onto the hip servos
             (:mod:`morphwalk.robots.posture`); None: the robot's (its file's ``[torso_feedback]`` table;
             off when it has none).
+        zmp_distribution: How the desired ZMP is split over the feet in double support, for the servo
+            feedforward, the force difference control and the ankle admittance: ``"centres"`` along the
+            segment between the sole centres (:func:`~morphwalk.robots.stabilization.distribute_zmp`,
+            the default) or ``"soles"`` by its distance to the soles
+            (:func:`~morphwalk.robots.stabilization.distribute_zmp_over_soles`).
+        force_difference: Foot force difference control in double support
+            (:class:`~morphwalk.robots.stabilization.ForceDifferenceControl`); None: the robot's (its
+            file's ``[force_difference]`` table; off when it has none).
+        swing_leveling: Swing-foot orientation feedback onto the swing ankle
+            (:class:`~morphwalk.robots.stabilization.SwingLeveling`); None: the robot's (its file's
+            ``[swing_leveling]`` table; off when it has none).
     """
 
     timestep_s: float = 0.001
@@ -109,10 +136,16 @@ class RobotPhysicsSettings:
     max_speed_m_s: float | None = None
     parameter_overrides: tuple[tuple[str, Any], ...] = ()
     torso_feedback: TorsoFeedbackGains | None = None
+    zmp_distribution: str = "centres"
+    force_difference: ForceDifferenceGains | None = None
+    swing_leveling: SwingLevelingGains | None = None
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
             raise ParameterError(f"estimator = {self.estimator!r} must be one of {', '.join(ESTIMATORS)}")
+        if self.zmp_distribution not in ZMP_DISTRIBUTIONS:
+            raise ParameterError(f"zmp_distribution = {self.zmp_distribution!r} must be one of "
+                                 f"{', '.join(ZMP_DISTRIBUTIONS)}")
         for name in ("ik_every", "log_every"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -168,6 +201,27 @@ def _ankle_joints(robot: Robot, mj_model: Any) -> list[tuple[int, float, int, fl
 def _hip_joints(robot: Robot, mj_model: Any) -> list[tuple[int, float, int, float]]:
     """Per leg: (ctrl index, sign) of the hip pitch and roll servos: the leg's first joints along ±y, ±x."""
     return _pitch_roll_servos(robot, mj_model, 0, "a hip")
+
+
+def legs_vertical_stiffness(robot: Robot, mj_model: Any, qpos: np.ndarray) -> float:
+    """Mean vertical stiffness [N/m] of the two legs at the posture ``qpos``, held by their servos
+    (:func:`~morphwalk.robots.stabilization.leg_vertical_stiffness` of the sole site's vertical Jacobian)."""
+    import mujoco
+
+    data = mujoco.MjData(mj_model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(mj_model, data)
+    mujoco.mj_comPos(mj_model, data)
+    jac = np.zeros((3, mj_model.nv))
+    count = len(robot.file.left_leg)
+    kp = {int(mj_model.actuator_trnid[a, 0]): float(mj_model.actuator_gainprm[a, 0]) for a in range(mj_model.nu)}
+    out = []
+    for site, leg in zip(SOLE_SITES, (robot.legs[:count], robot.legs[count:]), strict=True):
+        mujoco.mj_jacSite(mj_model, data, jac, None, mj_model.site(site).id)
+        joints = [mj_model.joint(j.name).id for j in leg]
+        out.append(leg_vertical_stiffness([float(jac[2, mj_model.jnt_dofadr[j]]) for j in joints],
+                                          [kp[j] for j in joints]))
+    return float(np.mean(out))
 
 
 def _robot_pushes(pushes: Sequence[Push], parameters: Parameters, robot: Robot) -> tuple[Push, ...]:
@@ -295,7 +349,20 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     hips = _hip_joints(robot, m) if torso_gains.active else []
     ankle_kp = float(np.mean([j.kp_n_m_rad for j in robot.legs]))
     admittance = AnkleAdmittance(settings.ankle, ankle_kp, dt)
+    difference_gains = ForceDifferenceGains(**dict(robot.file.force_difference)) \
+        if settings.force_difference is None else settings.force_difference
+    force_difference = ForceDifferenceControl(difference_gains, legs_vertical_stiffness(robot, m, q), dt) \
+        if difference_gains.active else None
+    height_offset = 0.0
+    leveling_gains = SwingLevelingGains(**dict(robot.file.swing_leveling)) \
+        if settings.swing_leveling is None else settings.swing_leveling
+    leveling = SwingLeveling(leveling_gains, dt) if leveling_gains.active else None
+    foot_bodies = (m.body(robot.file.left_foot.body).id, m.body(robot.file.right_foot.body).id)
+    # the feet's orientation: forward kinematics from the IMU and the encoders (the leg odometry's), or MuJoCo's
+    kinematics = estimator.data if settings.estimator == "kinematic" else data
     stance_base_height = float(data.qpos[2])
+    by_soles = settings.zmp_distribution == "soles"
+    sole_length, sole_width = parameters.robot.sole_length_m, parameters.robot.sole_width_m
     fall_height = settings.fall_height_fraction * stance_base_height
 
     n_steps, every, buffer = physics_log_buffer(duration_s, dt, settings.log_every)
@@ -340,19 +407,29 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
         right_foot = (right.x, right.y, right.z, right.yaw)
         # IK at the servo rate
         if k % settings.ik_every == 0:
-            ik.set_targets((target[0], target[1], robot.com_height_m), (left_foot, right_foot),
+            half = 0.5 * height_offset
+            ik.set_targets((target[0], target[1], robot.com_height_m),
+                           ((left.x, left.y, left.z + half, left.yaw), (right.x, right.y, right.z - half, right.yaw)),
                            _heading_between(left.yaw, right.yaw))
             qi = ik.step(dt * settings.ik_every)
             joint_targets = qi[ctrl_qpos]
         # ankle admittance: the desired ZMP over the supporting feet, each foot's CoP error → ankle offsets
         support = (sim.feet.in_contact(left), sim.feet.in_contact(right))
-        alpha, cop_l, cop_r = distribute_zmp(sim.zmp, (left.x, left.y), (right.x, right.y), *support)
+        if by_soles:
+            alpha, cop_l, cop_r = distribute_zmp_over_soles(sim.zmp, (left.x, left.y, left.yaw),
+                                                            (right.x, right.y, right.yaw), sole_length, sole_width,
+                                                            *support)
+        else:
+            alpha, cop_l, cop_r = distribute_zmp(sim.zmp, (left.x, left.y), (right.x, right.y), *support)
         if feedforward is not None and k % settings.ik_every == 0:
             zeta2 = parameters.controller.zeta ** 2
             ax, ay = zeta2 * (sim.com_x - sim.zmp[0]), zeta2 * (sim.com_y - sim.zmp[1])
             acceleration = (ax, ay, parameters.controller.gravity_m_s2)
             deflection = feedforward.deflection(ik.qpos, dt * settings.ik_every, robot.mass_kg, acceleration,
                                                 (alpha, 1.0 - alpha), (cop_l, cop_r))
+        if force_difference is not None:
+            both = support[0] and support[1] and forces.left_force_n > contact_n and forces.right_force_n > contact_n
+            height_offset = force_difference.update(alpha, forces.left_force_n, forces.right_force_n, both)
         ctrl = joint_targets + deflection
         for side_index, (foot, cop_desired, cop_measured, force) in enumerate((
                 (left, cop_l, forces.left_cop_in_world, forces.left_force_n),
@@ -360,6 +437,11 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
             loaded = support[side_index] and force > contact_n and math.isfinite(cop_measured[0])
             error = cop_error_in_foot(cop_desired, cop_measured, foot.yaw) if loaded else None
             pitch, roll = admittance.update(side_index, force, error)
+            if leveling is not None:
+                free = not support[side_index] and force <= contact_n   # swinging, and not scraping the floor
+                tilt = sole_tilt(kinematics.xmat[foot_bodies[side_index]]) if free else None
+                level_pitch, level_roll = leveling.update(side_index, tilt)
+                pitch, roll = pitch + level_pitch, roll + level_roll
             pa, ps, ra, rs = ankles[side_index]
             ctrl[pa] += ps * pitch
             ctrl[ra] += rs * roll
