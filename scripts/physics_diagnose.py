@@ -9,7 +9,9 @@ Runs one case of ``scripts/robot_table.py`` (same names, same options ``--stabil
 ``--force-difference``, ``--leveling``, ``--loop``, ``--set``) through
 :func:`morphwalk.robots.physics.run_robot_physics` with an observer and prints
 
-1. the outcome, the planned lift-offs and touch-downs;
+1. the outcome, the share of the samples left out as impacts and the error outside the planned
+   touch-downs only, where the ZMP error outside impacts is (:func:`error_breakdown`), the planned
+   lift-offs and touch-downs;
 2. per leg joint: RMS and peak actuator torque, RMS joint speed, RMS of the joint's passive torque
    (damping and friction loss, ``qfrc_passive``) and the share of the run at 99 % of the torque limit;
 3. every ``--every`` control periods: base height, torso tilt, support planned / measured
@@ -37,6 +39,51 @@ from morphwalk.robots.physics import RobotPhysicsSettings
 from morphwalk.robots.stabilization import AnkleAdmittanceGains, ForceDifferenceGains, SwingLevelingGains
 from morphwalk.scenarios import load_scenario
 from morphwalk.scenarios.loader import loads_scenario
+
+
+def _rms_outside_planned_touch_downs(result) -> float:
+    """ZMP error RMS [m] leaving out only the 30 ms after each planned touch-down (not the measured contact
+    onsets: a foot that chatters on and off the floor adds a window at every onset)."""
+    e = np.linalg.norm(result.zmp_measured_in_world[:, :2] - result.zmp_applied_in_world[:, :2], axis=1)
+    mask = np.zeros(result.n, dtype=bool)
+    for event in result.events:
+        if event.kind == "touch-down":
+            mask |= (result.time_s >= event.time_s) & (result.time_s < event.time_s + 0.03)
+    e = e[~mask & np.isfinite(e)]
+    return float(np.sqrt(np.mean(e * e))) if e.size else math.nan
+
+
+def error_breakdown(result) -> dict[str, tuple[float, float, float]]:
+    """Where the ZMP error outside impacts is: per phase (single support as planned; double support
+    planned and measured; planned double support with only the foot that landed last measured in
+    contact, or only the other), the share of those samples, the share of their squared error and
+    its RMS [m]."""
+    e = np.linalg.norm(result.zmp_measured_in_world[:, :2] - result.zmp_applied_in_world[:, :2], axis=1)
+    keep = ~result.impact_mask() & np.isfinite(e)
+    lp, rp = result.left_contact_planned, result.right_contact_planned
+    lm, rm = result.left_contact_measured, result.right_contact_measured
+    last = np.zeros(result.n, dtype=int)                   # the foot that touched down last: 1 left, 2 right
+    for event in result.events:
+        if event.kind == "touch-down":
+            last[result.time_s >= event.time_s] = 1 if event.foot == "left" else 2
+    landed = np.where(last == 1, lm & ~rm, rm & ~lm) & (last > 0)
+    other = np.where(last == 1, rm & ~lm, lm & ~rm) & (last > 0)
+    phases = {
+        "single support, measured as planned": (lp ^ rp) & (lm == lp) & (rm == rp),
+        "single support, measured otherwise": (lp ^ rp) & ~((lm == lp) & (rm == rp)),
+        "double support, both feet measured": lp & rp & lm & rm,
+        "double support, only the foot that landed last measured": lp & rp & landed,
+        "double support, only the other foot measured": lp & rp & other,
+    }
+    phases["the rest (e.g. double support, neither measured)"] = ~np.logical_or.reduce(list(phases.values()))
+    total = float(np.sum(e[keep] ** 2)) or 1.0
+    count = max(1, int(keep.sum()))
+    out = {}
+    for label, mask in phases.items():
+        m = mask & keep
+        out[label] = (m.sum() / count, float(np.sum(e[m] ** 2)) / total,
+                      float(np.sqrt(np.mean(e[m] ** 2))) if m.any() else 0.0)
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -84,6 +131,12 @@ def main(argv: list[str] | None = None) -> int:
 
     r = robot_table.run_scenario(robot, scenario, settings, observe)
     print(f"{robot.name} {args.case}: {robot_table.outcome_line(r)}")
+    planned_only = _rms_outside_planned_touch_downs(r)
+    print(f"left out as impacts: {100 * r.impact_mask().mean():.1f} % of the samples, "
+          f"{len(r.touch_down_times_s())} windows; outside the planned touch-downs only: {1e3 * planned_only:.1f} mm")
+    print("ZMP error outside impacts by phase (share of the time, share of the squared error, RMS):")
+    for label, (time_share, error_share, rms) in error_breakdown(r).items():
+        print(f"  {label:58s} {100 * time_share:5.1f} %  {100 * error_share:5.1f} %  {1e3 * rms:5.1f} mm")
     print("events:", ", ".join(f"{e.time_s:.3f} {e.kind} {e.foot or ''}".strip() for e in r.events
                                if e.kind in ("lift-off", "touch-down", "fall")))
     tq, qd, pa = np.array(torque), np.array(speed), np.array(passive)

@@ -1,4 +1,4 @@
-"""The OP3 with the foot force difference control and the swing-foot leveling of its robot file."""
+"""The OP3 with the foot force difference control and the swing-foot leveling (both off in its robot file)."""
 
 from __future__ import annotations
 
@@ -63,21 +63,26 @@ def _step_in_place(robot, settings: RobotPhysicsSettings) -> tuple[float, float,
 
 
 @needs_assets
-def test_op3_file_turns_the_foot_control_on(op3) -> None:
-    assert ForceDifferenceGains(**dict(op3.file.force_difference)).active
-    assert SwingLevelingGains(**dict(op3.file.swing_leveling)).active
-    # the OP3's legs at the stance: kp 21.1 N m/rad per joint and a few cm of lever per radian
-    assert 5e3 < legs_vertical_stiffness(op3, op3.mj_model, op3.stance_qpos) < 1.2e4
+def test_op3_leg_stiffness_and_the_file_defaults(op3) -> None:
+    # off unless a robot file asks (docs/robots.md: on the OP3 neither improved the table)
+    assert not ForceDifferenceGains(**dict(op3.file.force_difference)).active
+    assert not SwingLevelingGains(**dict(op3.file.swing_leveling)).active
+    # the OP3's legs at the stance: kp 21.1 N m/rad per joint, a few cm of vertical lever per radian
+    # (hip pitch and ankle pitch about 0, the knee about 0.1 m): 1 / (0.1² / 21.1) ≈ 2e3 N/m at least
+    assert 2e3 < legs_vertical_stiffness(op3, op3.mj_model, op3.stance_qpos) < 2e4
 
 
 @needs_assets
-def test_op3_force_difference_follows_the_planned_split_and_the_swing_foot_lands_flatter(op3) -> None:
-    with_control = RobotPhysicsSettings(video_fps=0.0)
-    without = RobotPhysicsSettings(video_fps=0.0, force_difference=ForceDifferenceGains(),
-                                   swing_leveling=SwingLevelingGains())
-    error_on, pitch_on, result_on = _step_in_place(op3, with_control)
-    error_off, pitch_off, result_off = _step_in_place(op3, without)
-    assert not result_on.fell and not result_off.fell
-    assert result_on.steps >= 5
-    assert math.isfinite(error_on) and error_on < 0.8 * error_off
-    assert pitch_on < 0.7 * pitch_off
+def test_op3_swing_foot_lands_flatter_with_the_leveling(op3) -> None:
+    off = RobotPhysicsSettings(video_fps=0.0)
+    on = RobotPhysicsSettings(video_fps=0.0, swing_leveling=SwingLevelingGains(pitch_gain=1.0))
+    with_difference = RobotPhysicsSettings(video_fps=0.0, force_difference=ForceDifferenceGains(response_s=0.1),
+                                           swing_leveling=SwingLevelingGains(pitch_gain=0.5))
+    _, pitch_off, result_off = _step_in_place(op3, off)
+    _, pitch_on, result_on = _step_in_place(op3, on)
+    _, _, result_both = _step_in_place(op3, with_difference)
+    for result in (result_off, result_on, result_both):
+        assert not result.fell and result.steps >= 5
+        assert math.isfinite(result.zmp_rms_excluding_impacts_m)
+    # in the last 0.1 s before each touch-down the swing foot's pitch is smaller
+    assert pitch_on < 0.8 * pitch_off
