@@ -14,9 +14,10 @@ Runs one case of ``scripts/robot_table.py`` (same names, same options ``--stabil
    lift-offs and touch-downs;
 2. per leg joint: RMS and peak actuator torque, RMS joint speed, RMS of the joint's passive torque
    (damping and friction loss, ``qfrc_passive``) and the share of the run at 99 % of the torque limit;
-3. every ``--every`` control periods: base height, torso tilt, support planned / measured
+3. the landing foot's pitch just before each planned touch-down;
+4. every ``--every`` control periods: base height, torso tilt, support planned / measured
    (left, right), measured − desired ZMP, measured − point-mass COM, planned / measured sole heights,
-   and the servos at their torque limit.
+   the feet's pitch, and the servos at their torque limit.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from morphwalk.body.stabilizer import Stabilizer
 from morphwalk.robots import load_robot
 from morphwalk.robots.feedforward import _torque_limit
 from morphwalk.robots.physics import RobotPhysicsSettings
-from morphwalk.robots.stabilization import AnkleAdmittanceGains, ForceDifferenceGains, SwingLevelingGains
+from morphwalk.robots.stabilization import AnkleAdmittanceGains, ForceDifferenceGains, SwingLevelingGains, sole_tilt
 from morphwalk.scenarios import load_scenario
 from morphwalk.scenarios.loader import loads_scenario
 
@@ -121,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
     dof = np.array([m.jnt_dofadr[int(m.actuator_trnid[i, 0])] for i in range(m.nu)])
     legs = [a for a in range(m.nu) if int(m.actuator_trnid[a, 0]) in {m.joint(j.name).id for j in robot.legs}]
     torque, speed, passive, at_limit = [], [], [], []
+    foot_bodies = (m.body(robot.file.left_foot.body).id, m.body(robot.file.right_foot.body).id)
+    foot_pitch: list[tuple[float, float]] = []              # the feet's pitch (MuJoCo's) [rad]
 
     def observe(time_s: float, data, sim) -> None:
         applied = data.qfrc_actuator[dof]
@@ -128,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         speed.append(data.qvel[dof].copy())
         passive.append(data.qfrc_passive[dof].copy())
         at_limit.append([names[i] for i in legs if abs(applied[i]) >= 0.99 * limit[i]])
+        foot_pitch.append((sole_tilt(data.xmat[foot_bodies[0]])[0], sole_tilt(data.xmat[foot_bodies[1]])[0]))
 
     r = robot_table.run_scenario(robot, scenario, settings, observe)
     print(f"{robot.name} {args.case}: {robot_table.outcome_line(r)}")
@@ -137,6 +141,12 @@ def main(argv: list[str] | None = None) -> int:
     print("ZMP error outside impacts by phase (share of the time, share of the squared error, RMS):")
     for label, (time_share, error_share, rms) in error_breakdown(r).items():
         print(f"  {label:58s} {100 * time_share:5.1f} %  {100 * error_share:5.1f} %  {1e3 * rms:5.1f} mm")
+    pitch = np.array(foot_pitch)
+    before = [abs(pitch[j, 0 if e.foot == "left" else 1]) for e in r.events if e.kind == "touch-down"
+              for j in [int(np.searchsorted(r.time_s, e.time_s)) - 1] if 0 <= j < len(pitch)]
+    if before:
+        print(f"landing foot pitch just before the planned touch-down: mean {math.degrees(np.mean(before)):.2f} deg, "
+              f"largest {math.degrees(np.max(before)):.2f} deg")
     print("events:", ", ".join(f"{e.time_s:.3f} {e.kind} {e.foot or ''}".strip() for e in r.events
                                if e.kind in ("lift-off", "touch-down", "fall")))
     tq, qd, pa = np.array(torque), np.array(speed), np.array(passive)
@@ -146,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{names[i]:>22} {limit[i]:7.2f} {np.sqrt(np.mean(tq[:, i] ** 2)):7.2f} {np.max(np.abs(tq[:, i])):7.2f} "
               f"{np.sqrt(np.mean(qd[:, i] ** 2)):8.2f} {np.sqrt(np.mean(pa[:, i] ** 2)):11.2f} {100 * share:7.1f}%")
     print("   t [s]  base [m] tilt [deg] support planned/measured  ZMP meas-des [mm]  COM meas-pm [mm]  "
-          "sole z planned/measured L, R [mm]  at the torque limit")
+          "sole z planned/measured L, R [mm]  pitch L, R [deg]  at the torque limit")
     for i in range(0, r.n, args.every):
         zm, za = r.zmp_measured_in_world[i], r.zmp_applied_in_world[i]
         cm, cp = r.com_measured_in_world[i], r.com_point_mass_in_world[i]
@@ -157,7 +167,8 @@ def main(argv: list[str] | None = None) -> int:
               f"  ({1e3 * (cm[0] - cp[0]):5.1f}, {1e3 * (cm[1] - cp[1]):5.1f})"
               f"  {1e3 * r.left_foot_pose_in_world[i, 2]:4.1f}/{1e3 * r.left_sole_measured_in_world[i, 2]:4.1f}"
               f" {1e3 * r.right_foot_pose_in_world[i, 2]:4.1f}/{1e3 * r.right_sole_measured_in_world[i, 2]:4.1f}"
-              f"  {' '.join(at_limit[i]) if i < len(at_limit) else ''}")
+              + (f"  {math.degrees(pitch[i, 0]):5.1f} {math.degrees(pitch[i, 1]):5.1f}" if i < len(pitch) else "")
+              + f"  {' '.join(at_limit[i]) if i < len(at_limit) else ''}")
     return 0
 
 

@@ -122,10 +122,11 @@ def distribute_zmp_over_soles(zmp: tuple[float, float], left_pose: tuple[float, 
     left share is ``α = d_R / (d_L + d_R)`` (``d_f``: the ZMP's distance to sole f), so that the load
     moves from one foot to the other only while the ZMP crosses the gap between them, and a foot that
     is about to lift has already been unloaded (whereas :func:`distribute_zmp`, along the segment
-    between the sole centres, still gives the foot the ZMP leaves 40 % of the weight at the OP3's
-    lift-off). Both centres of pressure are shifted by the same small amount so that
-    ``α cop_L + (1 − α) cop_R`` is the ZMP (the shift is zero when the ZMP lies on the segment between
-    the nearest points, as between two parallel feet).
+    between the sole centres, still gives the other foot 39/95 = 41 % of the weight when the ZMP is on
+    the inner edge of one of the OP3's soles, 78 mm wide with their centres 95 mm apart). Both centres
+    of pressure are shifted by the same small amount so that ``α cop_L + (1 − α) cop_R`` is the ZMP
+    (the shift is zero when the ZMP lies on the segment between the nearest points, as between two
+    parallel feet).
 
     Args:
         zmp: Desired ZMP in the world in [m].
@@ -341,12 +342,13 @@ class SwingLeveling:
 
     The swing leg's servos lag and deflect differently along the leg (the knee at its torque limit
     while it lifts the foot, the others not), so the foot the IK keeps flat swings tilted: on the OP3
-    at 0.2 m/s by up to 2.3° toes down, and it lands on its toe, rocks onto its heel and bounces the
-    robot from one foot to the other. The foot's tilt is known from the IMU and the encoders (forward
-    kinematics); while the foot swings, its ankle pitch and roll targets move against it,
-    ``δ = −k tilt`` (a proportional correction: the unloaded ankle servo itself lags by D/kp, 51 ms
-    on the OP3, and an integral one with a 20 ms time constant made the foot oscillate by ±7°); once
-    the foot supports, the offsets leak away with ``T_leak``.
+    walking at 0.2 m/s by up to 1.5° (0.28° on average) just before the planned touch-down
+    (``scripts/physics_diagnose.py``), and a sole that lands on its toe or heel rocks. The foot's tilt
+    is known from the IMU and the encoders (forward kinematics); while the foot swings free (planned in
+    the air, no measured load), its ankle pitch and roll targets move against it, ``δ = −k tilt``
+    (proportional: the unloaded ankle servo itself lags by D/kp, 51 ms on the OP3, which an integral
+    correction turns into an oscillation); once the foot supports or touches, the offsets leak away
+    with ``T_leak``.
 
     Args:
         gains: The gains.
