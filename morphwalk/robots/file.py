@@ -123,6 +123,11 @@ class RobotFile:
             None: the loop's default).
         controller: Controller parameters chosen for this robot (table ``[controller]``), as ``(dotted key
             of Parameters, value)`` pairs, applied over the values derived from the model.
+        force_difference: Gains of the foot force difference control in double support (table
+            ``[force_difference]``, keys of :class:`~morphwalk.robots.stabilization.ForceDifferenceGains`;
+            none: off).
+        swing_leveling: Gains of the swing-foot leveling (table ``[swing_leveling]``, keys of
+            :class:`~morphwalk.robots.stabilization.SwingLevelingGains`; none: off).
         source: The file, for messages.
         folder: Folder relative paths are read from.
     """
@@ -145,6 +150,8 @@ class RobotFile:
     torso_feedback: tuple[tuple[str, float], ...] = ()
     contact_force_fraction: float | None = None
     controller: tuple[tuple[str, float], ...] = ()
+    force_difference: tuple[tuple[str, float], ...] = ()
+    swing_leveling: tuple[tuple[str, float], ...] = ()
     source: str = "<robot>"
     folder: str = "."
 
@@ -226,7 +233,7 @@ def load_robot_file(source: str | os.PathLike[str]) -> RobotFile:
 
 
 _TOP = ("name", "description", "model", "feet", "legs", "stance", "limits", "stabilizer", "torso_feedback",
-        "sensing", "controller")
+        "sensing", "controller", "force_difference", "swing_leveling")
 _MODEL = ("mjcf", "base", "torso")
 _FOOT = ("body", "sole")
 _SOLE = ("center", "size")
@@ -358,7 +365,10 @@ def loads_robot_file(text: str, *, file: str = "<robot>", folder: str = ".", def
                      com_height_m=com_height, knee_bend_rad=knee_bend, foot_distance_m=foot_distance,
                      max_speed_m_s=max_speed, max_lateral_speed_m_s=max_lateral, stabilizer=_stabilizer(check, data),
                      torso_feedback=_torso_feedback(check, data), contact_force_fraction=_contact_fraction(check, data),
-                     controller=_controller(check, data), source=file, folder=folder)
+                     controller=_controller(check, data),
+                     force_difference=_foot_gains(check, data, "force_difference", "ForceDifferenceGains"),
+                     swing_leveling=_foot_gains(check, data, "swing_leveling", "SwingLevelingGains"),
+                     source=file, folder=folder)
 
 
 def _gains(check: _RobotChecker, data: Mapping[str, Any], table_name: str, gains: type
@@ -395,6 +405,15 @@ def _torso_feedback(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tupl
     from .posture import TorsoFeedbackGains
 
     return _gains(check, data, "torso_feedback", TorsoFeedbackGains)
+
+
+def _foot_gains(check: _RobotChecker, data: Mapping[str, Any], table_name: str, class_name: str
+                ) -> tuple[tuple[str, float], ...]:
+    """The ``[force_difference]`` or ``[swing_leveling]`` table: gains of the class ``class_name`` of
+    :mod:`morphwalk.robots.stabilization`."""
+    from . import stabilization
+
+    return _gains(check, data, table_name, getattr(stabilization, class_name))
 
 
 def _contact_fraction(check: _RobotChecker, data: Mapping[str, Any]) -> float | None:
