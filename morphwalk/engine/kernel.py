@@ -46,7 +46,7 @@ from morphwalk.engine.layout import (
 from morphwalk.feet.controller import add_event, foot_control, in_contact, sole_into
 from morphwalk.feet.reach import wrap_angle
 from morphwalk.geometry.frames import moving_frame_axes, moving_to_world_cs, singular_radius_ratio
-from morphwalk.paths.arcs import advance_on_arc
+from morphwalk.paths.arcs import advance_on_arc_cs
 from morphwalk.paths.given import pose_on_segments
 from morphwalk.support import convex_hull_xy, edge_lengths_xy, nearest_point_known_xy, polygons_overlap_xy
 
@@ -68,7 +68,7 @@ _lipm_advance = twin(lipm_advance)
 _moving_frame = twin(moving_frame_axes)
 _singular = twin(singular_radius_ratio)
 _moving_to_world = twin(moving_to_world_cs)
-_advance_on_arc = twin(advance_on_arc)
+_advance_on_arc = twin(advance_on_arc_cs)
 _pose_on_segments = twin(pose_on_segments)
 
 
@@ -286,7 +286,8 @@ def reference_and_estimate(s, p, paths: np.ndarray, time_s: float) -> tuple[bool
                 return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], s.ref_kappa, time_s), 0.0
             delta_u = st[0]
         else:
-            s.ref_x, s.ref_y, s.ref_heading = _advance_on_arc(s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa, -st[0])
+            s.ref_x, s.ref_y, s.ref_heading = _advance_on_arc(s.ref_x, s.ref_y, s.ref_heading, st[8], st[9],
+                                                              s.ref_kappa, -st[0])
             delta_u = 0.0
         kappa = s.ref_kappa
     s.delta_u, s.delta_w, s.v_u, s.v_w, s.frame_heading = st[0], st[1], st[2], st[3], st[4]

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from morphwalk import _xp as xp
 from morphwalk._xp import Real
-from morphwalk.geometry.arc import arc_angle_and_offset
+from morphwalk.geometry.arc import arc_axes_and_offset
 
 
 def landing_target(side: str, u_sp: Real, w_sp: Real, delta_w: Real, *, kappa: Real,
@@ -38,9 +38,9 @@ def landing_target(side: str, u_sp: Real, w_sp: Real, delta_w: Real, *, kappa: R
 def landing_target_on_side(side_sign: float, u_sp: Real, w_sp: Real, delta_w: Real, *, kappa: Real,
                            foot_distance: float) -> tuple[Real, Real]:
     """:func:`landing_target` with the side as a sign: ``+1`` the left foot kicks, ``−1`` the right."""
-    phi_sp, delta_w_sp = arc_angle_and_offset(u_sp, w_sp, delta_w, kappa)
+    cos_sp, sin_sp, delta_w_sp = arc_axes_and_offset(u_sp, w_sp, delta_w, kappa)    # of φ_SP
     if side_sign > 0.0:
         delta_r = xp.maximum(0.0, 0.5 * foot_distance + delta_w_sp)
     else:
         delta_r = xp.minimum(0.0, -0.5 * foot_distance + delta_w_sp)
-    return u_sp - delta_r * xp.sin(phi_sp), w_sp + delta_r * xp.cos(phi_sp)
+    return u_sp - delta_r * sin_sp, w_sp + delta_r * cos_sp

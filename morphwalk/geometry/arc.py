@@ -36,6 +36,22 @@ def arc_angle_and_offset(u: Real, w: Real, delta_w: Real, kappa: Real) -> tuple[
     return phi_p, delta_w_p
 
 
+def arc_axes_and_offset(u: Real, w: Real, delta_w: Real, kappa: Real) -> tuple[Real, Real, Real]:
+    """Cosine and sine of ``φ_P`` and the path offset ``Δw_P`` [m] of the point ``(u, w)`` of ΣM: what
+    :func:`arc_angle_and_offset` gives, without the angle (for a caller that needs only its cosine and
+    sine): from (49), ``cos φ_P = x/r`` and ``sin φ_P = y/r`` with ``y = κU``, ``x = 1 + κΔw − κW`` and
+    ``r = √(x² + y²)`` (equal to ``cos``, ``sin`` of ``φ_P`` to rounding; exactly 1 and 0 at κ = 0).
+
+    Returns:
+        ``(cos_phi_p, sin_phi_p, delta_w_p)``.
+    """
+    y, x = kappa * u, 1.0 + kappa * delta_w - kappa * w       # tan φ_P = y/x, (49)
+    r = xp.sqrt(x * x + y * y)
+    tan_half = y / (r + x)                                  # tan(φ_P/2) by the half-angle identity
+    delta_w_p = u * tan_half + delta_w - w                  # (51)
+    return x / r, y / r, delta_w_p
+
+
 def project_onto_path(u: Real, w: Real, delta_w: Real, kappa: Real) -> tuple[Real, Real, Real]:
     """The path point on the radial line of ``(u, w)``, in ΣM: eqs. (43)–(45).
 

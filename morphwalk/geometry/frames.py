@@ -58,12 +58,19 @@ def moving_frame_coordinates(com_x: float, com_y: float, com_vx: float, com_vy: 
 
 def moving_frame_axes(com_x: float, com_y: float, com_vx: float, com_vy: float, ref_x: float, ref_y: float,
                       ref_heading: float,
-                      kappa: float) -> tuple[float, float, float, float, float, float, float, float]:
-    """:func:`moving_frame_coordinates` and the cosine and sine of the frame's heading, which it
-    computes anyway (for :func:`moving_to_world_cs` and :func:`world_to_moving_cs`).
+                      kappa: float) -> tuple[float, float, float, float, float, float, float, float, float, float]:
+    """:func:`moving_frame_coordinates` and the cosines and sines it computes on the way: of the frame's
+    heading (for :func:`moving_to_world_cs` and :func:`world_to_moving_cs`) and of the referential
+    heading (for :func:`morphwalk.paths.arcs.advance_on_arc_cs`).
+
+    The frame's heading is the referential heading turned by φ, the angle of the COM about the arc's
+    centre, whose cosine and sine are the sides of the triangle that gives φ over its hypotenuse
+    ``1 + κΔw``: the frame's cosine and sine follow by the angle-sum identity (equal to those of the
+    heading to rounding; the same numbers when φ = 0, as for κ = 0).
 
     Returns:
-        ``(delta_u, delta_w, v_u, v_w, frame_heading, radius_ratio, cos_heading, sin_heading)``.
+        ``(delta_u, delta_w, v_u, v_w, frame_heading, radius_ratio, cos_heading, sin_heading,
+        cos_ref_heading, sin_ref_heading)``.
     """
     c, s = math.cos(ref_heading), math.sin(ref_heading)
     dx, dy = com_x - ref_x, com_y - ref_y
@@ -77,11 +84,14 @@ def moving_frame_axes(com_x: float, com_y: float, com_vx: float, com_vy: float, 
     heading = ref_heading + phi
     if phi == 0.0 and math.copysign(1.0, heading) == math.copysign(1.0, ref_heading):
         ch, sh = c, s                            # the same angle (κ = 0, or the COM abreast of the reference)
+    elif ratio > 0.0:                            # cos φ = (1 − κb)/ratio, sin φ = κa/ratio
+        cos_phi, sin_phi = one_minus_kb / ratio, ka / ratio
+        ch, sh = c * cos_phi - s * sin_phi, s * cos_phi + c * sin_phi
     else:
         ch, sh = math.cos(heading), math.sin(heading)
     v_u = ch * com_vx + sh * com_vy
     v_w = -sh * com_vx + ch * com_vy
-    return delta_u, delta_w, v_u, v_w, heading, ratio, ch, sh
+    return delta_u, delta_w, v_u, v_w, heading, ratio, ch, sh, c, s
 
 
 def singular_radius_ratio(ratio: float) -> bool:

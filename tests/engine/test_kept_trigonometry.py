@@ -13,9 +13,11 @@ import morphwalk as mw
 from morphwalk.engine.jit import njit, recarray
 from morphwalk.engine.layout import LEFT, RIGHT, initial_states, parameter_record
 from morphwalk.feet.controller import foot_axes, hull_distance, sole_into
+from morphwalk.feet.landing import landing_target_on_side
 from morphwalk.feet.phase import inner_edge_offset, inner_edge_offset_cs
 from morphwalk.feet.reach import limit_to_reach_cs, limit_to_reach_of
 from morphwalk.feet.swing import lift_height, lift_height_of_cos, swing_fraction, swing_fraction_of_cos
+from morphwalk.geometry.arc import arc_angle_and_offset, arc_axes_and_offset
 from morphwalk.geometry.frames import (
     moving_frame_axes,
     moving_frame_coordinates,
@@ -24,25 +26,72 @@ from morphwalk.geometry.frames import (
     world_to_moving,
     world_to_moving_cs,
 )
+from morphwalk.paths.arcs import advance_on_arc, advance_on_arc_cs
 from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_xy
 
 LENGTH, WIDTH = 0.1, 0.055
 
 
 def test_the_moving_frame_gives_the_cosine_and_sine_of_its_heading():
-    """For curved and straight paths (κ = 0, where φ = 0 and the reference's own cos/sin are reused,
-    signed zero headings included) the frame's cos/sin are those of its heading, bit for bit."""
+    """On straight paths (κ = 0, where φ = 0 and the reference's own cos/sin are reused, signed zero
+    headings included) and for a COM abreast of the reference the frame's cos/sin are those of its
+    heading bit for bit; on curved paths (the angle-sum identity with cos φ, sin φ from the sides of
+    the triangle) to rounding: within 4 units of the last place. The reference's own cos/sin come
+    back as computed."""
     rng = np.random.default_rng(3)
-    cases = [(0.01, 0.02, 0.1, 0.0, 0.0, 0.0, heading, 0.0) for heading in (0.0, -0.0, 0.3, -2.0)]
-    cases += [(*rng.uniform(-1, 1, 6).tolist(), float(rng.uniform(-math.pi, math.pi)), float(k))
-              for k in rng.uniform(-2, 2, 200)]
-    cases += [(0.0, 0.0, 0.1, 0.0, 0.0, 0.0, -0.0, 1.0), (0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.4, -1.5)]
-    for case in cases:
+    exact = [(0.01, 0.02, 0.1, 0.0, 0.0, 0.0, heading, 0.0) for heading in (0.0, -0.0, 0.3, -2.0)]
+    exact += [(0.0, 0.0, 0.1, 0.0, 0.0, 0.0, -0.0, 1.0), (0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.4, -1.5)]
+    curved = [(*rng.uniform(-1, 1, 6).tolist(), float(rng.uniform(-math.pi, math.pi)), float(k))
+              for k in rng.uniform(-2, 2, 300)]
+    for case in exact + curved:
         out = moving_frame_axes(*case)
         assert out[:6] == moving_frame_coordinates(*case)
-        heading = out[4]
-        assert (out[6], out[7]) == (math.cos(heading), math.sin(heading))
-        assert math.copysign(1.0, out[7]) == math.copysign(1.0, math.sin(heading))
+        heading, ref_heading = out[4], case[6]
+        assert (out[8], out[9]) == (math.cos(ref_heading), math.sin(ref_heading))
+        if case in exact:
+            assert (out[6], out[7]) == (math.cos(heading), math.sin(heading))
+            assert math.copysign(1.0, out[7]) == math.copysign(1.0, math.sin(heading))
+        else:
+            assert abs(out[6] - math.cos(heading)) <= 4 * math.ulp(1.0)
+            assert abs(out[7] - math.sin(heading)) <= 4 * math.ulp(1.0)
+            assert out[6] ** 2 + out[7] ** 2 == pytest.approx(1.0, abs=1e-15)
+
+
+def test_the_advance_on_the_arc_from_the_headings_cosine_equals_the_advance_from_its_angle():
+    """Straight (κ = 0: the same numbers), the small half turns of one control period (the series)
+    and large ones (the library's cos, sin): the pose of :func:`advance_on_arc` to rounding."""
+    rng = np.random.default_rng(11)
+    for heading in (0.0, -0.0, 1.2, -3.0):
+        c, s = math.cos(heading), math.sin(heading)
+        assert advance_on_arc_cs(0.3, -0.2, heading, c, s, 0.0, 0.0004) == advance_on_arc(0.3, -0.2, heading, 0.0,
+                                                                                          0.0004)
+    for _ in range(2000):
+        x, y = rng.uniform(-5, 5, 2)
+        heading = float(rng.uniform(-math.pi, math.pi))
+        kappa = float(rng.uniform(-2, 2))
+        ds = float(rng.choice([rng.uniform(-4e-4, 4e-4), rng.uniform(-1.0, 1.0)]))
+        got = advance_on_arc_cs(x, y, heading, math.cos(heading), math.sin(heading), kappa, ds)
+        expected = advance_on_arc(x, y, heading, kappa, ds)
+        assert got[2] == expected[2]
+        assert got[0] == pytest.approx(expected[0], abs=1e-15) and got[1] == pytest.approx(expected[1], abs=1e-15)
+
+
+def test_the_arc_axes_are_the_cosine_and_sine_of_the_arc_angle():
+    """:func:`arc_axes_and_offset` against :func:`arc_angle_and_offset`: the same offset, the cosine and
+    sine of the angle to rounding, exactly 1 and 0 at κ = 0; and so the landing target to rounding."""
+    rng = np.random.default_rng(12)
+    for u, w, delta_w in rng.uniform(-0.3, 0.3, (10, 3)):
+        assert arc_axes_and_offset(u, w, delta_w, 0.0) == (1.0, 0.0, arc_angle_and_offset(u, w, delta_w, 0.0)[1])
+    for u, w, delta_w, kappa in rng.uniform(-0.3, 0.3, (2000, 4)) * (1, 1, 1, 8):
+        cos_p, sin_p, dw = arc_axes_and_offset(u, w, delta_w, kappa)
+        phi, dw_expected = arc_angle_and_offset(u, w, delta_w, kappa)
+        assert dw == dw_expected
+        assert abs(cos_p - math.cos(phi)) <= 4 * math.ulp(1.0) and abs(sin_p - math.sin(phi)) <= 4 * math.ulp(1.0)
+        for sign in (1.0, -1.0):
+            got = landing_target_on_side(sign, u, w, delta_w, kappa=kappa, foot_distance=0.1)
+            delta_r = max(0.0, 0.05 + dw) if sign > 0 else min(0.0, -0.05 + dw)
+            expected = (u - delta_r * math.sin(phi), w + delta_r * math.cos(phi))
+            assert got == pytest.approx(expected, abs=4e-16)
 
 
 def test_the_frame_maps_from_cosine_and_sine_equal_the_maps_from_the_heading():
