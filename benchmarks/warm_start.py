@@ -1,6 +1,6 @@
 """Where the warm start of ``python -m morphwalk run straight --no-video`` goes, stage by stage.
 
-Run: nice -n 10 python benchmarks/warm_start.py [--repeat 3]
+Run: nice -n 10 python benchmarks/warm_start.py [--repeat 3] [--alternate DIR]
 
 With the compiled code already in the cache (this script runs the command once first), times in
 fresh processes:
@@ -8,12 +8,17 @@ fresh processes:
 1. the command itself, as a user runs it (wall and CPU time of the process);
 2. its stages, one after the other in one process, as the command runs them: the interpreter's own
    start-up (``python -c pass``), ``import morphwalk.cli``, numba's start-up on the first compiled
-   call (its typing and lowering registries, which import ``numba.np.arraymath`` and with it
-   ``scipy.linalg`` when SciPy is installed), loading the compiled code from the cache (the
-   simulator's set-up, then the run loop), the 36 s run itself, the run directory's text files,
+   call (its typing and lowering registries, loaded by ``engine.jit.start_numba`` as the command
+   does it: without the ``scipy.linalg`` import ``numba.np.arraymath`` makes), loading the compiled
+   code from the cache (the simulator's set-up, then the run loop), the 36 s run itself, the run directory's text files,
    the Parquet copy of the trajectory (pyarrow, when installed) and the figures (matplotlib).
 
-Prints the medians over ``--repeat`` processes (wall seconds; CPU seconds for the whole command).
+``--tree DIR`` times another checkout (e.g. ``git archive REV | tar -x -C DIR``) instead of this one;
+``--alternate DIR`` times this tree and that one in turns (fresh processes, the same load), for a
+before/after table.
+
+Prints the medians over ``--repeat`` processes (wall seconds, and CPU seconds: the fairer figure on a
+shared machine, where a process waiting for a core does not count).
 Never asserts on time.
 """
 
@@ -40,14 +45,18 @@ STAGES = ("import morphwalk.cli", "numba start-up (registries)", "cache: simulat
 def child(out: Path) -> None:
     """The command's stages in this process; prints their wall times (JSON)."""
     t = [time.perf_counter()]
+    cpu = [time.process_time()]
 
     def mark() -> None:
         t.append(time.perf_counter())
+        cpu.append(time.process_time())
 
     import morphwalk.cli  # noqa: F401
     mark()
-    from numba.core.registry import cpu_target
-    cpu_target.target_context.refresh()
+    from morphwalk.cli import _settle_gc
+    from morphwalk.engine.jit import start_numba
+    start_numba(with_scipy=False)                             # as morphwalk run does (no scipy.linalg)
+    _settle_gc()                                              # and the objects alive kept out of gc passes
     mark()
     from morphwalk.scenarios.loader import load_scenario
     scenario = load_scenario("straight")
@@ -64,9 +73,11 @@ def child(out: Path) -> None:
         write_trajectory(result, out / "trajectory.parquet")
     mark()
     from morphwalk import plotting
+    plotting.load_matplotlib()
+    _settle_gc()
     plotting.save_figures(result, out)
     mark()
-    print(json.dumps([b - a for a, b in itertools.pairwise(t)]))
+    print(json.dumps([b - a for a, b in itertools.pairwise(t)] + [b - a for a, b in itertools.pairwise(cpu)]))
 
 
 def timed(cmd: list[str], env: dict[str, str]) -> tuple[float, float, str]:
@@ -79,37 +90,56 @@ def timed(cmd: list[str], env: dict[str, str]) -> tuple[float, float, str]:
     return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime), out
 
 
+def measure(trees: list[Path], repeat: int) -> list[dict[str, list[float]]]:
+    """Per tree: the command's wall and CPU times, python's start-up and the stages, ``repeat`` times,
+    the trees taking turns (each warmed first: its cache filled)."""
+    run = [sys.executable, "-m", "morphwalk", "run", "straight", "--no-video", "--quiet", "--overwrite"]
+    out: list[dict[str, list[float]]] = [{"command": [], "cpu": [], "python": [], "stages": []} for _ in trees]
+    with tempfile.TemporaryDirectory(prefix="morphwalk-warm-") as folder:
+        envs = [{**os.environ, "PYTHONPATH": str(tree)} for tree in trees]
+        for j, env in enumerate(envs):
+            subprocess.run([*run, "--out", f"{folder}/first{j}"], check=True, env=env, capture_output=True)
+        for k in range(repeat):
+            for j, (tree, env) in enumerate(zip(trees, envs, strict=True)):
+                wall, cpu, _ = timed([*run, "--out", f"{folder}/r{j}-{k}"], env)
+                out[j]["command"].append(wall)
+                out[j]["cpu"].append(cpu)
+                out[j]["python"].append(timed([sys.executable, "-c", "pass"], env)[0])
+                stage_dir = Path(folder) / f"s{j}-{k}"
+                stage_dir.mkdir()
+                script = tree / "benchmarks" / "warm_start.py"
+                out[j]["stages"].append(json.loads(timed([sys.executable, str(script), "--child", str(stage_dir)],
+                                                         env)[2].strip().splitlines()[-1]))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--tree", type=Path, help="time this checkout instead of the one of this script")
+    ap.add_argument("--alternate", type=Path, help="also time this checkout, in turns with the first")
     ap.add_argument("--child", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
         sys.path.insert(0, str(ROOT))
         child(args.child)
         return
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    run = [sys.executable, "-m", "morphwalk", "run", "straight", "--no-video", "--quiet", "--overwrite"]
+    trees = [(args.tree or ROOT).resolve()] + ([args.alternate.resolve()] if args.alternate else [])
+    load0 = os.getloadavg()[0]
+    results = measure(trees, args.repeat)
     medians = statistics.median
-    with tempfile.TemporaryDirectory(prefix="morphwalk-warm-") as folder:
-        subprocess.run([*run, "--out", f"{folder}/first"], check=True, env=env, capture_output=True)
-        command, command_cpu, python, stages = [], [], [], []
-        for k in range(args.repeat):
-            wall, cpu, _ = timed([*run, "--out", f"{folder}/r{k}"], env)
-            command.append(wall)
-            command_cpu.append(cpu)
-            python.append(timed([sys.executable, "-c", "pass"], env)[0])
-            stage_dir = Path(folder) / f"s{k}"
-            stage_dir.mkdir()
-            stages.append(json.loads(timed([sys.executable, __file__, "--child", str(stage_dir)],
-                                           env)[2].strip().splitlines()[-1]))
-    load = os.getloadavg()[0]
     print(f"# warm start of `python -m morphwalk run straight --no-video`, medians of {args.repeat} "
-          f"(load average {load:.1f} on {os.cpu_count()} cores)")
-    print(f"{medians(command):6.2f} s  the command (CPU {medians(command_cpu):.2f} s)")
-    print(f"{medians(python):6.2f} s    python start-up")
-    for j, name in enumerate(STAGES):
-        print(f"{medians(s[j] for s in stages):6.2f} s    {name}")
+          f"(load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end, on {os.cpu_count()} "
+          f"cores)")
+    for tree, r in zip(trees, results, strict=True):
+        print(f"## {tree}")
+        print(f"{medians(r['command']):6.2f} s  the command (CPU {medians(r['cpu']):.2f} s; "
+              f"all: {', '.join(f'{x:.2f}' for x in r['command'])})")
+        print(f"{medians(r['python']):6.2f} s    python start-up")
+        for j, name in enumerate(STAGES):
+            cpu = [s[len(STAGES) + j] for s in r["stages"] if len(s) == 2 * len(STAGES)]
+            print(f"{medians(s[j] for s in r['stages']):6.2f} s    {name}"
+                  + (f" (CPU {medians(cpu):.2f} s)" if cpu else ""))
 
 
 if __name__ == "__main__":

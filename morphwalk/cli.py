@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime as _dt
+import gc
 import importlib.util
 import json
 import math
@@ -226,6 +227,14 @@ class _Stage:
         return None
 
 
+def _settle_gc() -> None:
+    """Keep the objects alive now (the modules just imported: numba's registries, matplotlib) out of
+    the garbage collector's passes (``gc.freeze``): in a process that has loaded numba those passes
+    took about a tenth of the warm start of ``morphwalk run``, scanning objects that live as long as
+    the process anyway."""
+    gc.freeze()
+
+
 def _raise_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
@@ -352,6 +361,9 @@ def _run(args: argparse.Namespace) -> int:
         if outputs.figures:
             def figures() -> None:
                 from morphwalk import plotting
+
+                plotting.load_matplotlib()
+                _settle_gc()
 
                 if log is not None:              # the samples kept for the figures (every n-th)
                     if log.figures is not None and log.figures.seen > 1:
@@ -837,6 +849,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
+    if args.command == "run":     # this process is the command's: numba starts without SciPy (0.2 s)
+        from morphwalk.engine.jit import start_numba
+
+        start_numba(with_scipy=False)
+        _settle_gc()
     try:
         return int(args.func(args))
     except MorphwalkError as exc:

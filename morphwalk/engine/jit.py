@@ -20,7 +20,9 @@ when the package folder is read-only and nothing else was chosen).
 from __future__ import annotations
 
 import functools
+import importlib.abc
 import math
+import sys
 import types
 from collections.abc import Callable
 from pathlib import Path
@@ -215,4 +217,40 @@ def recarray(array: Any) -> Any:
     return array.view(np.recarray) if DISABLED else array
 
 
-__all__ = ["COMPILED_SOURCES", "DISABLED", "compiled_entry", "njit", "recarray", "sources_stamp", "twin"]
+class _NoScipyLinalg(importlib.abc.MetaPathFinder):
+    """An import finder that makes ``scipy.linalg`` unimportable while it is on ``sys.meta_path``."""
+
+    def find_spec(self, name: str, path: Any = None, target: Any = None) -> None:
+        if name == "scipy.linalg" or name.startswith("scipy.linalg."):
+            raise ModuleNotFoundError(f"{name} is held back while numba starts (engine.jit.start_numba)",
+                                      name=name)
+        return None
+
+
+def start_numba(*, with_scipy: bool = True) -> None:
+    """Load numba's typing and lowering registries now (numba does it on the first compiled call).
+
+    Among them, ``numba.np.arraymath`` imports ``scipy.linalg`` when SciPy is installed (about 0.2 s)
+    only to learn whether ``np.convolve`` and ``np.correlate`` may call BLAS in compiled code; the
+    engine uses neither. ``with_scipy=False`` holds ``scipy.linalg`` back during that import, so numba
+    takes its own loop for those two: for a process morphwalk owns (the command line), not for a
+    library import (another user of numba in the process would see that choice). ``scipy.linalg``
+    stays importable afterwards. Nothing happens when numba started already, ``scipy.linalg`` is
+    loaded, or with ``NUMBA_DISABLE_JIT=1``.
+    """
+    if DISABLED or "numba.np.arraymath" in sys.modules:
+        return
+    finder = None if with_scipy or "scipy.linalg" in sys.modules else _NoScipyLinalg()
+    if finder is not None:
+        sys.meta_path.insert(0, finder)
+    try:
+        from numba.core.registry import cpu_target
+
+        cpu_target.target_context.refresh()
+    finally:
+        if finder is not None:
+            sys.meta_path.remove(finder)
+
+
+__all__ = ["COMPILED_SOURCES", "DISABLED", "compiled_entry", "njit", "recarray", "sources_stamp", "start_numba",
+           "twin"]

@@ -23,6 +23,7 @@ from morphwalk.plotting.timeseries import plot_time_series
 from morphwalk.plotting.topview import plot_top_view
 
 __all__ = [
+    "load_matplotlib",
     "plot_push_comparison",
     "plot_time_series",
     "plot_top_view",
@@ -32,6 +33,13 @@ __all__ = [
 
 
 _PNG_DPI = 150
+
+
+def load_matplotlib() -> None:
+    """Import the parts of matplotlib the figures use (they are imported on first use otherwise)."""
+    _style.require_matplotlib()
+    import matplotlib.backends.backend_agg
+    import matplotlib.figure  # noqa: F401
 
 
 def save_figures(result: Any, out_dir: str | os.PathLike[str], *, unpushed: Any | None = None) -> list[Path]:
@@ -57,7 +65,7 @@ def save_figures(result: Any, out_dir: str | os.PathLike[str], *, unpushed: Any 
     for name, figure in figures.items():
 
         def write(temporary: Path, figure: Any = figure) -> None:
-            figure.savefig(temporary, dpi=_PNG_DPI, format="png")
+            _style.save_png(figure, temporary, _PNG_DPI)
 
         written.append(_style.write_atomically(out_dir / name, write))
     return written

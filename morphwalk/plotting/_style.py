@@ -100,6 +100,31 @@ def new_figure(figsize_in: tuple[float, float], **kwargs: Any) -> Figure:
     return figure
 
 
+def save_png(figure: Figure, path: str | os.PathLike[str], dpi: float) -> None:
+    """``figure.savefig(path, dpi=dpi, format="png")``, drawn once.
+
+    With a layout engine (constrained layout) matplotlib draws the figure twice: once without
+    rendering, where the layout is computed (every tick label measured), and once for the pixels.
+    Here the layout is computed as that first draw does it, at the same dpi: the aspects applied
+    (``Figure._get_draw_artists``, as its draw begins), then the engine run; the engine is then
+    switched off while ``savefig`` draws, as it does for its second draw, so the figure is drawn once. The file is
+    byte for byte what ``savefig`` writes. Without those matplotlib internals (another version),
+    it is plain ``savefig``. The figure keeps its layout engine.
+    """
+    engine = figure.get_layout_engine()
+    get_artists = getattr(figure, "_get_draw_artists", None)
+    if engine is None or get_artists is None or not figure.axes or not hasattr(figure, "_layout_engine"):
+        figure.savefig(path, dpi=dpi, format="png")
+        return
+    from matplotlib import cbook
+
+    with cbook._setattr_cm(figure, dpi=dpi):
+        get_artists(figure.canvas.get_renderer())
+        engine.execute(figure)
+    with cbook._setattr_cm(figure, _layout_engine=None):    # laid out: savefig draws once
+        figure.savefig(path, dpi=dpi, format="png")
+
+
 def write_atomically(path: str | os.PathLike[str], writer: Callable[[Path], None]) -> Path:
     """Write a file through a temporary file in the same folder, then move it into place.
 
