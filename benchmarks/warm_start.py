@@ -1,6 +1,6 @@
 """Where the warm start of ``python -m morphwalk run straight --no-video`` goes, stage by stage.
 
-Run: nice -n 10 python benchmarks/warm_start.py [--repeat 3] [--alternate DIR]
+Run: nice -n 10 python benchmarks/warm_start.py [--repeat 3] [--alternate DIR] [--bytecode]
 
 With the compiled code already in the cache (this script runs the command once first), times in
 fresh processes:
@@ -90,13 +90,15 @@ def timed(cmd: list[str], env: dict[str, str]) -> tuple[float, float, str]:
     return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime), out
 
 
-def measure(trees: list[Path], repeat: int) -> list[dict[str, list[float]]]:
+def measure(trees: list[Path], repeat: int, bytecode: bool) -> list[dict[str, list[float]]]:
     """Per tree: the command's wall and CPU times, python's start-up and the stages, ``repeat`` times,
-    the trees taking turns (each warmed first: its cache filled)."""
+    the trees taking turns (each warmed first: its cache filled; with ``bytecode``, Python's own cache of
+    compiled modules too)."""
     run = [sys.executable, "-m", "morphwalk", "run", "straight", "--no-video", "--quiet", "--overwrite"]
     out: list[dict[str, list[float]]] = [{"command": [], "cpu": [], "python": [], "stages": []} for _ in trees]
+    base = {k: v for k, v in os.environ.items() if not (bytecode and k == "PYTHONDONTWRITEBYTECODE")}
     with tempfile.TemporaryDirectory(prefix="morphwalk-warm-") as folder:
-        envs = [{**os.environ, "PYTHONPATH": str(tree)} for tree in trees]
+        envs = [{**base, "PYTHONPATH": str(tree)} for tree in trees]
         for j, env in enumerate(envs):
             subprocess.run([*run, "--out", f"{folder}/first{j}"], check=True, env=env, capture_output=True)
         for k in range(repeat):
@@ -118,6 +120,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--tree", type=Path, help="time this checkout instead of the one of this script")
     ap.add_argument("--alternate", type=Path, help="also time this checkout, in turns with the first")
+    ap.add_argument("--bytecode", action="store_true",
+                    help="let Python keep its compiled modules (.pyc), as an installed package has them, even "
+                         "when PYTHONDONTWRITEBYTECODE is set here")
     ap.add_argument("--child", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
@@ -126,11 +131,14 @@ def main() -> None:
         return
     trees = [(args.tree or ROOT).resolve()] + ([args.alternate.resolve()] if args.alternate else [])
     load0 = os.getloadavg()[0]
-    results = measure(trees, args.repeat)
+    results = measure(trees, args.repeat, args.bytecode)
     medians = statistics.median
     print(f"# warm start of `python -m morphwalk run straight --no-video`, medians of {args.repeat} "
           f"(load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end, on {os.cpu_count()} "
           f"cores)")
+    if os.environ.get("PYTHONDONTWRITEBYTECODE") and not args.bytecode:
+        print("# PYTHONDONTWRITEBYTECODE is set: every process compiles the package's modules from source "
+              "(--bytecode: as installed, with .pyc files)")
     for tree, r in zip(trees, results, strict=True):
         print(f"## {tree}")
         print(f"{medians(r['command']):6.2f} s  the command (CPU {medians(r['cpu']):.2f} s; "

@@ -55,6 +55,16 @@ def _stamp_once() -> tuple[Any, ...]:
     return sources_stamp()
 
 
+@functools.cache
+def _in_package(py_file: str) -> bool:
+    """Whether ``py_file`` is a file of this package (resolved once per file)."""
+    return Path(py_file).resolve().is_relative_to(_PACKAGE)
+
+
+#: Cache folders found writable in this process.
+_WRITABLE: set[str] = set()
+
+
 def _stamp_the_package_cache() -> None:
     """numba's cache checks the file of a compiled function only, but the function's machine code holds
     the functions it calls from other files too: after an edit of ``feet/reach.py`` alone, the cached
@@ -78,9 +88,17 @@ def _stamp_the_package_cache() -> None:
 
         @classmethod
         def from_function(cls, py_func: Any, py_file: str) -> Any:
-            if not Path(py_file).resolve().is_relative_to(_PACKAGE):
+            if not _in_package(py_file):
                 return None
             return super().from_function(py_func, py_file)      # type: ignore[misc]
+
+        def ensure_cache_path(self) -> None:
+            # numba checks the folder is writable (a temporary file) for every compiled function;
+            # once per folder and process is enough (about a hundred functions share a few folders)
+            path = self.get_cache_path()                        # type: ignore[attr-defined]
+            if path not in _WRITABLE:
+                super().ensure_cache_path()                     # type: ignore[misc]
+                _WRITABLE.add(path)
 
     classes[:0] = [type(f"Package{base.__name__}", (_PackageStamp, base), {}) for base in bases]
 
