@@ -33,7 +33,7 @@ from morphwalk.paths.arcs import advance_on_arc, advance_on_arc_cs  # noqa: E402
 
 
 def former_moving_frame_axes(com_x, com_y, com_vx, com_vy, ref_x, ref_y, ref_heading, kappa):
-    """``moving_frame_axes`` before: the frame's cos and sin from its heading."""
+    """``moving_frame_axes`` before: φ by ``atan2``, the frame's cos and sin from its heading."""
     c, s = math.cos(ref_heading), math.sin(ref_heading)
     dx, dy = com_x - ref_x, com_y - ref_y
     a = c * dx + s * dy
@@ -142,7 +142,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     n = args.calls
     frames = np.column_stack([rng.uniform(-1, 1, (n, 6)), rng.uniform(-math.pi, math.pi, n), rng.uniform(-2, 2, n)])
-    frames[:, 4:6] = frames[:, 0:2] + rng.uniform(-0.05, 0.05, (n, 2))     # the reference near the COM
+    frames[:, 4:6] = frames[:, 0:2] + rng.uniform(-5e-4, 5e-4, (n, 2))   # the reference a step's travel away
     landings = np.column_stack([rng.uniform(-0.2, 0.2, (n, 3)), rng.uniform(-2, 2, n)])
     advances = np.column_stack([rng.uniform(-5, 5, (n, 2)), rng.uniform(-math.pi, math.pi, n),
                                 rng.uniform(-2, 2, n), rng.uniform(-4e-4, 4e-4, n)])

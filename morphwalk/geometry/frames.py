@@ -66,7 +66,8 @@ def moving_frame_axes(com_x: float, com_y: float, com_vx: float, com_vy: float, 
     The frame's heading is the referential heading turned by φ, the angle of the COM about the arc's
     centre, whose cosine and sine are the sides of the triangle that gives φ over its hypotenuse
     ``1 + κΔw``: the frame's cosine and sine follow by the angle-sum identity (equal to those of the
-    heading to rounding; the same numbers when φ = 0, as for κ = 0).
+    heading to rounding; the same numbers when φ = 0, as for κ = 0). φ itself, small over one control
+    period, comes from :func:`small_atan2`.
 
     Returns:
         ``(delta_u, delta_w, v_u, v_w, frame_heading, radius_ratio, cos_heading, sin_heading,
@@ -79,7 +80,7 @@ def moving_frame_axes(com_x: float, com_y: float, com_vx: float, com_vy: float, 
     ka, one_minus_kb = kappa * a, 1.0 - kappa * b
     ratio = math.sqrt(ka * ka + one_minus_kb * one_minus_kb)   # 1 + κΔw
     delta_w = (kappa * (a * a + b * b) - 2.0 * b) / (ratio + 1.0)
-    phi = math.atan2(ka, one_minus_kb)           # angle of the COM about the centre, from the reference
+    phi = small_atan2(ka, one_minus_kb)          # angle of the COM about the centre, from the reference
     delta_u = -(a if kappa == 0.0 else phi / kappa)
     heading = ref_heading + phi
     if phi == 0.0 and math.copysign(1.0, heading) == math.copysign(1.0, ref_heading):
@@ -92,6 +93,17 @@ def moving_frame_axes(com_x: float, com_y: float, com_vx: float, com_vy: float, 
     v_u = ch * com_vx + sh * com_vy
     v_w = -sh * com_vx + ch * com_vy
     return delta_u, delta_w, v_u, v_w, heading, ratio, ch, sh, c, s
+
+
+def small_atan2(y: float, x: float) -> float:
+    """``atan2(y, x)`` [rad], by the series of ``atan(y/x)`` to the 7th power when ``x > 0`` and
+    ``|y| < 10⁻³ x`` (the angle of the COM about the arc's centre over one control period: the next
+    term is below 10⁻²⁴ of the angle, so the two agree to rounding), else by ``math.atan2``."""
+    if x > 0.0 and abs(y) < 1e-3 * x:
+        t = y / x
+        t2 = t * t
+        return t * (1.0 - t2 * (1.0 / 3.0 - t2 * (0.2 - t2 * (1.0 / 7.0))))
+    return math.atan2(y, x)
 
 
 def singular_radius_ratio(ratio: float) -> bool:

@@ -23,6 +23,7 @@ from morphwalk.geometry.frames import (
     moving_frame_coordinates,
     moving_to_world,
     moving_to_world_cs,
+    small_atan2,
     world_to_moving,
     world_to_moving_cs,
 )
@@ -55,6 +56,19 @@ def test_the_moving_frame_gives_the_cosine_and_sine_of_its_heading():
             assert abs(out[6] - math.cos(heading)) <= 4 * math.ulp(1.0)
             assert abs(out[7] - math.sin(heading)) <= 4 * math.ulp(1.0)
             assert out[6] ** 2 + out[7] ** 2 == pytest.approx(1.0, abs=1e-15)
+
+
+def test_the_small_angle_atan2_agrees_with_atan2_to_rounding():
+    """The series within its range (|y| < 10⁻³ x, x > 0): within one unit of the last place of
+    ``atan2``, signed zeros kept; outside it, ``atan2`` itself."""
+    rng = np.random.default_rng(13)
+    for x in rng.uniform(0.2, 3.0, 5000):
+        y = x * float(rng.uniform(-1e-3, 1e-3))
+        assert abs(small_atan2(y, x) - math.atan2(y, x)) <= math.ulp(math.atan2(y, x))
+    for y, x in ((0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (0.5, 1.0), (2e-3, 1.0), (1e-4, -1.0),
+                 (1.0, 0.0), (-3.0, -2.0)):
+        got = small_atan2(y, x)
+        assert got == math.atan2(y, x) and math.copysign(1.0, got) == math.copysign(1.0, math.atan2(y, x))
 
 
 def test_the_advance_on_the_arc_from_the_headings_cosine_equals_the_advance_from_its_angle():
