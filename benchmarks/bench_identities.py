@@ -148,7 +148,7 @@ def main() -> None:
                                 rng.uniform(-2, 2, n), rng.uniform(-4e-4, 4e-4, n)])
     advances = np.column_stack([advances, np.cos(advances[:, 2]), np.sin(advances[:, 2])])
     maths = rng.uniform(-1, 1, (n, 2))
-    cases = [("moving frame (the frame's cos, sin)", _frames, frames),
+    cases = [("moving frame (φ by its series, the frame's cos, sin)", _frames, frames),
              ("landing target (cos, sin of φ_SP)", _landings, landings),
              ("advance on the arc (the chord's direction)", _advances, advances)]
     for _, f, x in cases:                         # compile both forms first
