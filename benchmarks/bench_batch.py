@@ -139,7 +139,7 @@ def cold_start() -> tuple[float, float]:
         for _ in range(2):
             t0 = time.perf_counter()
             subprocess.run([sys.executable, "-m", "morphwalk", "run", "straight", "--no-video", "--quiet", "--out",
-                            str(out / f"r{len(times)}")], check=True, env=env, capture_output=True)
+                            str(out / f"r{len(times)}")], check=True, env=env, capture_output=True, cwd=ROOT)
             times.append(time.perf_counter() - t0)
     finally:
         shutil.rmtree(cache, ignore_errors=True)

@@ -80,11 +80,11 @@ def child(out: Path) -> None:
     print(json.dumps([b - a for a, b in itertools.pairwise(t)] + [b - a for a, b in itertools.pairwise(cpu)]))
 
 
-def timed(cmd: list[str], env: dict[str, str]) -> tuple[float, float, str]:
+def timed(cmd: list[str], env: dict[str, str], cwd: Path | None = None) -> tuple[float, float, str]:
     """Wall and CPU seconds of a child process, and its output."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env).stdout
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env, cwd=cwd).stdout
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime), out
@@ -99,11 +99,12 @@ def measure(trees: list[Path], repeat: int, bytecode: bool) -> list[dict[str, li
     base = {k: v for k, v in os.environ.items() if not (bytecode and k == "PYTHONDONTWRITEBYTECODE")}
     with tempfile.TemporaryDirectory(prefix="morphwalk-warm-") as folder:
         envs = [{**base, "PYTHONPATH": str(tree)} for tree in trees]
-        for j, env in enumerate(envs):
-            subprocess.run([*run, "--out", f"{folder}/first{j}"], check=True, env=env, capture_output=True)
+        # each command runs in its tree's folder: ``python -m`` puts the working folder first on the path
+        for j, (tree, env) in enumerate(zip(trees, envs, strict=True)):
+            subprocess.run([*run, "--out", f"{folder}/first{j}"], check=True, env=env, capture_output=True, cwd=tree)
         for k in range(repeat):
             for j, (tree, env) in enumerate(zip(trees, envs, strict=True)):
-                wall, cpu, _ = timed([*run, "--out", f"{folder}/r{j}-{k}"], env)
+                wall, cpu, _ = timed([*run, "--out", f"{folder}/r{j}-{k}"], env, tree)
                 out[j]["command"].append(wall)
                 out[j]["cpu"].append(cpu)
                 out[j]["python"].append(timed([sys.executable, "-c", "pass"], env)[0])
