@@ -20,7 +20,9 @@ when the package folder is read-only and nothing else was chosen).
 from __future__ import annotations
 
 import functools
+import importlib.abc
 import math
+import sys
 import types
 from collections.abc import Callable
 from pathlib import Path
@@ -53,6 +55,16 @@ def _stamp_once() -> tuple[Any, ...]:
     return sources_stamp()
 
 
+@functools.cache
+def _in_package(py_file: str) -> bool:
+    """Whether ``py_file`` is a file of this package (resolved once per file)."""
+    return Path(py_file).resolve().is_relative_to(_PACKAGE)
+
+
+#: Cache folders found writable in this process.
+_WRITABLE: set[str] = set()
+
+
 def _stamp_the_package_cache() -> None:
     """numba's cache checks the file of a compiled function only, but the function's machine code holds
     the functions it calls from other files too: after an edit of ``feet/reach.py`` alone, the cached
@@ -76,9 +88,17 @@ def _stamp_the_package_cache() -> None:
 
         @classmethod
         def from_function(cls, py_func: Any, py_file: str) -> Any:
-            if not Path(py_file).resolve().is_relative_to(_PACKAGE):
+            if not _in_package(py_file):
                 return None
             return super().from_function(py_func, py_file)      # type: ignore[misc]
+
+        def ensure_cache_path(self) -> None:
+            # numba checks the folder is writable (a temporary file) for every compiled function;
+            # once per folder and process is enough (about a hundred functions share a few folders)
+            path = self.get_cache_path()                        # type: ignore[attr-defined]
+            if path not in _WRITABLE:
+                super().ensure_cache_path()                     # type: ignore[misc]
+                _WRITABLE.add(path)
 
     classes[:0] = [type(f"Package{base.__name__}", (_PackageStamp, base), {}) for base in bases]
 
@@ -215,4 +235,40 @@ def recarray(array: Any) -> Any:
     return array.view(np.recarray) if DISABLED else array
 
 
-__all__ = ["COMPILED_SOURCES", "DISABLED", "compiled_entry", "njit", "recarray", "sources_stamp", "twin"]
+class _NoScipyLinalg(importlib.abc.MetaPathFinder):
+    """An import finder that makes ``scipy.linalg`` unimportable while it is on ``sys.meta_path``."""
+
+    def find_spec(self, name: str, path: Any = None, target: Any = None) -> None:
+        if name == "scipy.linalg" or name.startswith("scipy.linalg."):
+            raise ModuleNotFoundError(f"{name} is held back while numba starts (engine.jit.start_numba)",
+                                      name=name)
+        return None
+
+
+def start_numba(*, with_scipy: bool = True) -> None:
+    """Load numba's typing and lowering registries now (numba does it on the first compiled call).
+
+    Among them, ``numba.np.arraymath`` imports ``scipy.linalg`` when SciPy is installed (about 0.2 s)
+    only to learn whether ``np.convolve`` and ``np.correlate`` may call BLAS in compiled code; the
+    engine uses neither. ``with_scipy=False`` holds ``scipy.linalg`` back during that import, so numba
+    takes its own loop for those two: for a process morphwalk owns (the command line), not for a
+    library import (another user of numba in the process would see that choice). ``scipy.linalg``
+    stays importable afterwards. Nothing happens when numba started already, ``scipy.linalg`` is
+    loaded, or with ``NUMBA_DISABLE_JIT=1``.
+    """
+    if DISABLED or "numba.np.arraymath" in sys.modules:
+        return
+    finder = None if with_scipy or "scipy.linalg" in sys.modules else _NoScipyLinalg()
+    if finder is not None:
+        sys.meta_path.insert(0, finder)
+    try:
+        from numba.core.registry import cpu_target
+
+        cpu_target.target_context.refresh()
+    finally:
+        if finder is not None:
+            sys.meta_path.remove(finder)
+
+
+__all__ = ["COMPILED_SOURCES", "DISABLED", "compiled_entry", "njit", "recarray", "sources_stamp", "start_numba",
+           "twin"]
