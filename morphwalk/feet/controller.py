@@ -54,12 +54,12 @@ from morphwalk.engine.layout import (
 )
 from morphwalk.feet.landing import landing_target_on_side
 from morphwalk.feet.phase import inner_edge_offset_cs, zmp_phase_coordinates, zmp_phase_of
-from morphwalk.feet.reach import limit_to_reach_of, wrap_angle
+from morphwalk.feet.reach import limit_to_reach_cs, wrap_angle
 from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
 from morphwalk.feet.sidestep import sidestep_track
 from morphwalk.feet.swing import lift_height_of_cos, swing_fraction_of_cos
 from morphwalk.geometry.arc import arc_angle_and_offset
-from morphwalk.geometry.frames import moving_to_world, world_to_moving_cs
+from morphwalk.geometry.frames import moving_to_world_cs, world_to_moving_cs
 from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_xy, sole_xy_cs
 
 #: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
@@ -84,7 +84,7 @@ _reflex_horizon_s = twin(reflex_horizon_s)
 _lift_height_of_cos = twin(lift_height_of_cos)
 _swing_fraction_of_cos = twin(swing_fraction_of_cos)
 _arc_angle_and_offset = twin(arc_angle_and_offset)
-_moving_to_world = twin(moving_to_world)
+_moving_to_world = twin(moving_to_world_cs)
 _world_to_moving = twin(world_to_moving_cs)
 
 
@@ -185,15 +185,16 @@ def reflex_landing(s, p, kick: int, support: int, px: float, py: float, xi_x: fl
     Returns ``(x, y, yaw)`` of the landing and the predicted ξ."""
     sign = side_sign(kick)
     sx, sy, syaw = s.foot_x[support], s.foot_y[support], s.foot_yaw[support]
-    lx, ly, _ = limit_to_reach_of(sign, xi_x, xi_y, yaw, sx, sy, syaw, p.max_step_backward_m, p.max_step_forward_m,
-                                  p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad, p.sole_length_m,
-                                  p.sole_width_m)
+    sc, ss = foot_axes(s, support)
+    lx, ly, _ = limit_to_reach_cs(sign, xi_x, xi_y, yaw, sx, sy, syaw, sc, ss, p.max_step_backward_m,
+                                  p.max_step_forward_m, p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad,
+                                  p.sole_length_m, p.sole_width_m)
     horizon = _reflex_horizon_s(elapsed_s, math.hypot(lx - s.foot_x[kick], ly - s.foot_y[kick]),
                                 p.reflex_swing_s, p.max_foot_speed_m_s)
     ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
-    lx, ly, lyaw = limit_to_reach_of(sign, ex, ey, yaw, sx, sy, syaw, p.max_step_backward_m, p.max_step_forward_m,
-                                     p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad, p.sole_length_m,
-                                     p.sole_width_m)
+    lx, ly, lyaw = limit_to_reach_cs(sign, ex, ey, yaw, sx, sy, syaw, sc, ss, p.max_step_backward_m,
+                                     p.max_step_forward_m, p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad,
+                                     p.sole_length_m, p.sole_width_m)
     return lx, ly, lyaw, ex, ey
 
 
@@ -247,12 +248,12 @@ def retarget(s, p, kick: int, support: int, delta_u: float, v_w: float) -> None:
                                                   p.sidestep_lead)
     u_kf, w_kf = _landing_target(side_sign(kick), u_sp, w_sp, track_w, s.kappa, track_distance)
     phi_kf, _ = _arc_angle_and_offset(u_kf, w_kf, s.delta_w, s.kappa)
-    heading = s.frame_heading
-    tx, ty = _moving_to_world(u_kf, w_kf, s.com_x, s.com_y, heading)
-    s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = limit_to_reach_of(
-        side_sign(kick), tx, ty, heading + phi_kf, s.foot_x[support], s.foot_y[support], s.foot_yaw[support],
-        p.max_step_backward_m, p.max_step_forward_m, p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad,
-        p.sole_length_m, p.sole_width_m)
+    tx, ty = _moving_to_world(u_kf, w_kf, s.com_x, s.com_y, s.frame_cos, s.frame_sin)
+    sc, ss = foot_axes(s, support)
+    s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = limit_to_reach_cs(
+        side_sign(kick), tx, ty, s.frame_heading + phi_kf, s.foot_x[support], s.foot_y[support], s.foot_yaw[support],
+        sc, ss, p.max_step_backward_m, p.max_step_forward_m, p.min_step_width_m, p.max_step_width_m,
+        p.max_step_yaw_rad, p.sole_length_m, p.sole_width_m)
 
 
 @njit
@@ -297,7 +298,13 @@ def just_landed(s, foot: int) -> bool:
 def outward_of(side_sign: float, dx: float, dy: float, support_yaw: float) -> float:
     """How far ``(dx, dy)`` [m] (ΣW) points outward, to the kicking foot's side (``side_sign``: +1
     left), across the support foot's heading ``support_yaw`` [rad]."""
-    return side_sign * (-dx * math.sin(support_yaw) + dy * math.cos(support_yaw))
+    return outward_of_cs(side_sign, dx, dy, math.cos(support_yaw), math.sin(support_yaw))
+
+
+@njit
+def outward_of_cs(side_sign: float, dx: float, dy: float, cos_yaw: float, sin_yaw: float) -> float:
+    """:func:`outward_of` from the cosine and sine of the support foot's yaw (kept: :func:`foot_axes`)."""
+    return side_sign * (-dx * sin_yaw + dy * cos_yaw)
 
 
 @njit
@@ -315,8 +322,9 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
                                     p.reflex_swing_s, p.max_foot_speed_m_s)
         ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
         pose_sole_into(tx, ty, tyaw, p, work[0], work[1], 4)
+        sc, ss = foot_axes(s, support)
         s.reflex[kick] = hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m \
-            or outward_of(side_sign(kick), ex - tx, ey - ty, s.foot_yaw[support]) > 0.0 \
+            or outward_of_cs(side_sign(kick), ex - tx, ey - ty, sc, ss) > 0.0 \
             or paper_swing_too_slow(s, p, work, kick, horizon, xi_x, xi_y, px, py)
     if s.reflex[kick]:
         rx, ry, ryaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, elapsed)
