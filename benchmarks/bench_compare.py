@@ -108,8 +108,8 @@ def main() -> None:
              f"reproduce with `nice -n 10 python benchmarks/bench_compare.py --before {args.before} --n {args.n} "
              f"--steps {args.steps} --repeat {args.repeat} --write docs/performance.md`. N = {args.n:,} walking "
              f"robots, {args.steps:,} timed steps, medians of {args.repeat} fresh processes per tree taking "
-             f"turns (load average {load[0]:.1f} on {os.cpu_count()} cores at the start: a loaded machine, so "
-             "the ratios measured in the "
+             f"turns (load average {load[0]:.1f} on {os.cpu_count()} cores at the start; the machine is shared "
+             "with other work, so the ratios measured in the "
              "same process are the figures to compare, and the CPU-time ratio the fairer one).", "",
              f"| tree | ns per robot-step (CPU ns) | C loop ns | one core / C loop (in CPU time) | {cores} cores: "
              "speed-up |", "|---|---:|---:|---:|---:|"]
