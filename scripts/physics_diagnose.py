@@ -42,18 +42,6 @@ from morphwalk.scenarios import load_scenario
 from morphwalk.scenarios.loader import loads_scenario
 
 
-def _rms_outside_planned_touch_downs(result) -> float:
-    """ZMP error RMS [m] leaving out only the 30 ms after each planned touch-down (not the measured contact
-    onsets: a foot that chatters on and off the floor adds a window at every onset)."""
-    e = np.linalg.norm(result.zmp_measured_in_world[:, :2] - result.zmp_applied_in_world[:, :2], axis=1)
-    mask = np.zeros(result.n, dtype=bool)
-    for event in result.events:
-        if event.kind == "touch-down":
-            mask |= (result.time_s >= event.time_s) & (result.time_s < event.time_s + 0.03)
-    e = e[~mask & np.isfinite(e)]
-    return float(np.sqrt(np.mean(e * e))) if e.size else math.nan
-
-
 def error_breakdown(result) -> dict[str, tuple[float, float, float]]:
     """Where the ZMP error outside impacts is: per phase (single support as planned; double support
     planned and measured; planned double support with only the foot that landed last measured in
@@ -135,8 +123,8 @@ def main(argv: list[str] | None = None) -> int:
 
     r = robot_table.run_scenario(robot, scenario, settings, observe)
     print(f"{robot.name} {args.case}: {robot_table.outcome_line(r)}")
-    planned_only = _rms_outside_planned_touch_downs(r)
-    print(f"left out as impacts: {100 * r.impact_mask().mean():.1f} % of the samples, "
+    planned_only = r.zmp_rms_excluding_planned_touch_downs_m
+    print(f"left out as impacts: {100 * r.impact_share:.1f} % of the samples, "
           f"{len(r.touch_down_times_s())} windows; outside the planned touch-downs only: {1e3 * planned_only:.1f} mm")
     print("ZMP error outside impacts by phase (share of the time, share of the squared error, RMS):")
     for label, (time_share, error_share, rms) in error_breakdown(r).items():

@@ -226,29 +226,46 @@ class PhysicsResult:
         """RMS distance between the measured ZMP and the controller's raw desired ZMP in [m]."""
         return _rms(self.zmp_measured_in_world, self.zmp_desired_in_world)
 
-    def touch_down_times_s(self) -> np.ndarray:
-        """Impact times in [s]: the planned touch-downs and every time a sole's touch sensor starts to read."""
+    def touch_down_times_s(self, *, planned_only: bool = False) -> np.ndarray:
+        """Impact times in [s]: the planned touch-downs and (unless ``planned_only``) every time a sole's
+        touch sensor starts to read."""
         planned = [e.time_s for e in self.events if e.kind == "touch-down"]
         measured: list[float] = []
-        for contact in (self.left_contact_measured, self.right_contact_measured):
-            c = np.asarray(contact, dtype=bool)
-            onsets = np.flatnonzero(c[1:] & ~c[:-1]) + 1
-            measured.extend(self.time_s[onsets].tolist())
+        if not planned_only:
+            for contact in (self.left_contact_measured, self.right_contact_measured):
+                c = np.asarray(contact, dtype=bool)
+                onsets = np.flatnonzero(c[1:] & ~c[:-1]) + 1
+                measured.extend(self.time_s[onsets].tolist())
         return np.array(sorted(planned + measured))
 
-    def impact_mask(self, window_s: float = IMPACT_WINDOW_S) -> np.ndarray:
+    def impact_mask(self, window_s: float = IMPACT_WINDOW_S, *, planned_only: bool = False) -> np.ndarray:
         """Samples within ``window_s`` [s] after a touch-down (:meth:`touch_down_times_s`), shape (N,)."""
         t = self.time_s
         mask = np.zeros(t.shape, dtype=bool)
-        for t0 in self.touch_down_times_s():
+        for t0 in self.touch_down_times_s(planned_only=planned_only):
             mask |= (t >= t0) & (t < t0 + window_s)
         return mask
 
     @property
     def zmp_rms_excluding_impacts_m(self) -> float:
-        """As :attr:`zmp_rms_difference_m`, leaving out the :data:`IMPACT_WINDOW_S` after each touch-down, in [m]."""
+        """As :attr:`zmp_rms_difference_m`, leaving out the :data:`IMPACT_WINDOW_S` after each touch-down
+        (planned, or a sole's contact starting), in [m]."""
         keep = ~self.impact_mask()
         return _rms(self.zmp_measured_in_world[keep], self.zmp_applied_in_world[keep])
+
+    @property
+    def zmp_rms_excluding_planned_touch_downs_m(self) -> float:
+        """As :attr:`zmp_rms_excluding_impacts_m`, leaving out only the windows after the planned
+        touch-downs, in [m]. A foot that chatters on and off the floor opens a window at each new
+        contact and so lowers the other figure; not this one."""
+        keep = ~self.impact_mask(planned_only=True)
+        return _rms(self.zmp_measured_in_world[keep], self.zmp_applied_in_world[keep])
+
+    @property
+    def impact_share(self) -> float:
+        """Share of the samples that :attr:`zmp_rms_excluding_impacts_m` leaves out, in [0, 1]."""
+        mask = self.impact_mask()
+        return float(mask.mean()) if mask.size else 0.0
 
     def outcome(self) -> dict[str, Any]:
         """The physics run in a few numbers (``summary.json["physics"]`` of ``morphwalk run --physics``)."""
@@ -256,6 +273,8 @@ class PhysicsResult:
             "robot": self.robot, "fell": self.fell, "fall_time_s": self.fall_time_s, "fall_reason": self.fall_reason,
             "steps": self.steps, "zmp_rms_m": self.zmp_rms_difference_m,
             "zmp_rms_excluding_impacts_m": self.zmp_rms_excluding_impacts_m,
+            "zmp_rms_excluding_planned_touch_downs_m": self.zmp_rms_excluding_planned_touch_downs_m,
+            "impact_share": self.impact_share,
             "com_rms_m": self.com_rms_difference_m, "real_time_factor": self.real_time_factor,
             "max_speed_m_s": self.parameters.limits.max_speed_m_s,
         }

@@ -12,7 +12,8 @@ from morphwalk import cli
 pytest.importorskip("mujoco", reason="physics mode needs the [mujoco] extra")
 
 PHYSICS_KEYS = {"robot", "fell", "fall_time_s", "fall_reason", "steps", "zmp_rms_m", "zmp_rms_excluding_impacts_m",
-                "com_rms_m", "real_time_factor", "max_speed_m_s"}
+                "zmp_rms_excluding_planned_touch_downs_m", "impact_share", "com_rms_m", "real_time_factor",
+                "max_speed_m_s"}
 
 
 def _run(tmp_path: Path, capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, dict]:

@@ -35,6 +35,11 @@ def _check_walk(result, *, min_steps: int) -> None:
     assert result.simulated_s == pytest.approx(result.n * result.parameters.simulation.dt_s, abs=1e-9)
     assert math.isfinite(result.zmp_rms_difference_m)
     assert result.zmp_rms_excluding_impacts_m <= result.zmp_rms_difference_m + 1e-12
+    # the planned touch-downs are a part of the impacts left out; a sole's contact onsets add the rest
+    impacts, planned_impacts = result.impact_mask(), result.impact_mask(planned_only=True)
+    assert planned_impacts.any() and not (planned_impacts & ~impacts).any()
+    assert result.impact_share == pytest.approx(impacts.mean()) and 0.0 < result.impact_share < 0.5
+    assert math.isfinite(result.zmp_rms_excluding_planned_touch_downs_m)
     # the soles the controller plans and the measured ones agree where the plan has the foot on the ground
     planned = result.left_foot_pose_in_world[:, :2][result.left_contact_planned]
     measured = result.left_sole_measured_in_world[:, :2][result.left_contact_planned]
