@@ -227,12 +227,19 @@ class _Stage:
         return None
 
 
+#: Whether this process is the command's own (:func:`console_main`: the ``morphwalk`` script, ``python -m
+#: morphwalk``), not a program or a test calling :func:`main`: only then may the command change
+#: process-wide settings (the garbage collector, how numba starts).
+_OWN_PROCESS = False
+
+
 def _settle_gc() -> None:
     """Keep the objects alive now (the modules just imported: numba's registries, matplotlib) out of
     the garbage collector's passes (``gc.freeze``): in a process that has loaded numba those passes
     took about a tenth of the warm start of ``morphwalk run``, scanning objects that live as long as
-    the process anyway."""
-    gc.freeze()
+    the process anyway. Only in the command's own process (:data:`_OWN_PROCESS`)."""
+    if _OWN_PROCESS:
+        gc.freeze()
 
 
 def _raise_interrupt(signum: int, frame: Any) -> None:
@@ -853,7 +860,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
-    if args.command == "run":     # this process is the command's: numba starts without SciPy (0.2 s)
+    if args.command == "run" and _OWN_PROCESS:   # the command's process: numba starts without SciPy (0.2 s)
         from morphwalk.engine.jit import start_numba
 
         start_numba(with_scipy=False)
@@ -866,3 +873,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted: nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
+
+
+def console_main() -> int:
+    """The ``morphwalk`` script and ``python -m morphwalk``: :func:`main` in a process of its own, which
+    it may tune (:data:`_OWN_PROCESS`: numba started without SciPy, the garbage collector settled)."""
+    global _OWN_PROCESS
+    _OWN_PROCESS = True
+    return main()
