@@ -51,9 +51,10 @@ def child(out: Path) -> None:
         t.append(time.perf_counter())
         cpu.append(time.process_time())
 
-    import morphwalk.cli  # noqa: F401
+    import morphwalk.cli
     mark()
     from morphwalk.cli import _settle_gc
+    morphwalk.cli._OWN_PROCESS = True                         # this stage child stands for the command's process
     from morphwalk.engine.jit import start_numba
     start_numba(with_scipy=False)                             # as morphwalk run does (no scipy.linalg)
     _settle_gc()                                              # and the objects alive kept out of gc passes
