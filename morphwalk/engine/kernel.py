@@ -24,6 +24,7 @@ from numba import get_thread_id, prange
 
 from morphwalk.commands import filter_step
 from morphwalk.control.morphing import desired_zmp
+from morphwalk.control.recovery import lowest_holding_zmp
 from morphwalk.dynamics import LipmStep, lipm_advance
 from morphwalk.engine.jit import njit, twin
 from morphwalk.engine.layout import (
@@ -38,12 +39,13 @@ from morphwalk.engine.layout import (
     FALL_FRAME_SINGULAR,
     FALL_RADIUS_RATIO,
     LEFT,
+    LEFT_SUPPORT,
     RIGHT,
     STANDING,
     STOPPING,
     WALKING,
 )
-from morphwalk.feet.controller import add_event, foot_control, in_contact, sole_into
+from morphwalk.feet.controller import add_event, foot_axes, foot_control, in_contact, side_sign, sole_into
 from morphwalk.feet.reach import wrap_angle
 from morphwalk.geometry.frames import moving_frame_axes, moving_to_world_cs, singular_radius_ratio
 from morphwalk.paths.arcs import advance_on_arc_cs
@@ -59,10 +61,14 @@ PUSH_SLIVER_S = 1e-12
 #: Most events one step can add besides its pushes (a mode change, a lift-off, a touch-down).
 EVENTS_PER_STEP = 4
 
+#: How long the lateral return is held after a catch step, in lateral periods (spec-notes §12).
+RETURN_HOLD_PERIODS = 1.0
+
 #: What :func:`step_once` returns when the event or log buffer is full.
 BUFFER_FULL = 1 << 30
 
 _desired_zmp = twin(desired_zmp)
+_lowest_holding_zmp = twin(lowest_holding_zmp)
 _filter_step = twin(filter_step)
 _lipm_advance = twin(lipm_advance)
 _moving_frame = twin(moving_frame_axes)
@@ -315,6 +321,44 @@ def com_controller(s, p, delta_u: float, v_w: float, time_s: float) -> bool:
     return True
 
 
+@njit
+def hold_return(s, p, reflex_swinging: bool) -> None:
+    """A reflex step of a walking robot just touched down (it swung before foot control and the feet
+    are both down now) with the COM more than d̄ beside the path: bound the lateral return for
+    ``RETURN_HOLD_PERIODS`` lateral periods (:func:`bound_return`, spec-notes §12). Never without a
+    reflex step, nor for a standing robot's recovery steps."""
+    if reflex_swinging and s.phase == DOUBLE_SUPPORT_PHASE and not s.recovering and s.mode != STANDING \
+            and abs(s.delta_w) > p.dbar:
+        s.return_hold_left_s = RETURN_HOLD_PERIODS * p.lateral_period_s
+
+
+@njit
+def bound_return(s, p, time_s: float) -> None:
+    """While the return is bounded, in single support: move the desired ZMP outward along the stance
+    sole's lateral axis to at least :func:`~morphwalk.control.recovery.lowest_holding_zmp`, so that ξ
+    does not pass the sole's centre line outward before the swing can land (half a lateral period
+    after its lift-off, at least ``simulation.reflex_swing_s`` after it); clamped to the sole after."""
+    if s.return_hold_left_s <= 0.0:
+        return
+    s.return_hold_left_s -= p.dt
+    if s.phase == DOUBLE_SUPPORT_PHASE:
+        return
+    support = LEFT if s.phase == LEFT_SUPPORT else RIGHT
+    kick = RIGHT if support == LEFT else LEFT
+    c, sn = foot_axes(s, support)
+    sign = side_sign(support)
+    ox, oy = -sn * sign, c * sign              # outward of the stance sole
+    centre = s.foot_x[support] * ox + s.foot_y[support] * oy
+    xi_o = (s.com_x + s.com_vx / p.zeta) * ox + (s.com_y + s.com_vy / p.zeta) * oy
+    time_left = max(0.5 * p.lateral_period_s - (time_s - s.lift_time[kick]), p.reflex_swing_s
+                    - (time_s - s.lift_time[kick]))
+    lowest = _lowest_holding_zmp(xi_o, centre, p.zeta, time_left)
+    zmp_o = s.zmp_desired_x * ox + s.zmp_desired_y * oy
+    if zmp_o < lowest:
+        s.zmp_desired_x += (lowest - zmp_o) * ox
+        s.zmp_desired_y += (lowest - zmp_o) * oy
+
+
 # -- support region ----------------------------------------------------------------------------------
 @njit
 def update_support(s, p, work) -> bool:
@@ -478,9 +522,12 @@ def step(s, p, ev, log, work, paths, schedules, pushes, use_schedule: bool, log_
     v_w = s.v_w - s.applied_lateral                # relative to the path's own lateral motion
     if not ok or not com_controller(s, p, delta_u, v_w, t):
         return
+    bound_return(s, p, t)
     update_support(s, p, work)
     zx, zy = clamp_zmp(s, p, s.zmp_desired_x, s.zmp_desired_y)
+    reflex_swinging = s.phase != DOUBLE_SUPPORT_PHASE and (s.reflex[LEFT] or s.reflex[RIGHT])
     foot_control(s, p, ev, work, t, delta_u, v_w, zx, zy)
+    hold_return(s, p, reflex_swinging)
     support_region(s, p, work, zx, zy)
     if monitor_every > 0 and s.step_index % monitor_every == 0:
         monitor(s, p, work)

@@ -81,6 +81,8 @@ STATE = np.dtype([
     ("mon_checks", _I), ("mon_zmp_out", _F), ("mon_overlap", _I), ("mon_airborne", _I),
     # buffers
     ("n_events", _I), ("n_logged", _I), ("log_origin", _I),
+    # the lateral return bounded after a catch step (spec-notes §12): time left [s]
+    ("return_hold_left_s", _F),
 ])
 
 PARAMS = np.dtype([(name, _F) for name in (

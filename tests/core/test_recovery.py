@@ -99,3 +99,38 @@ def test_a_command_to_walk_during_recovery_walks():
     assert not r.fell
     assert r.events_of("recover") and not r.events_of("stand")      # it walks on from its recovery steps
     assert r.com_position_in_world[-1, 0] > 0.6
+
+
+@pytest.mark.parametrize("xi_o, edge_o, tau_s", [(0.02, 0.0, 0.3), (-0.01, 0.03, 0.1), (0.1, 0.05, 0.25)])
+def test_the_lowest_holding_zmp_brings_the_capture_point_exactly_to_the_line(xi_o, edge_o, tau_s):
+    """With the ZMP held at the bound, ξ(τ) = p + (ξ − p) e^{ζτ} ends on the line; further out, short of it."""
+    from morphwalk.control.recovery import lowest_holding_zmp
+
+    zeta = mw.Parameters().controller.zeta
+    p = lowest_holding_zmp(xi_o, edge_o, zeta, tau_s)
+    growth = math.exp(zeta * tau_s)
+    assert p + (xi_o - p) * growth == pytest.approx(edge_o, abs=1e-12)
+    assert (p + 0.01) + (xi_o - p - 0.01) * growth < edge_o
+    assert lowest_holding_zmp(xi_o, edge_o, zeta, 0.0) == -math.inf
+
+
+def test_after_a_sideways_catch_step_the_bounded_return_keeps_walking():
+    """Walking 0.3 m/s pushed by 0.4 m/s toward −60° at phase 1/8 (a push map cell): the right reflex step
+    lands with the COM more than d̄ beside the path, and with the regulator's return bounded for one
+    lateral period the robot walks on (it fell with the unbounded return: ξ ran past the stance sole's
+    outer edge, spec-notes §12). The `paper` preset has no reflex and no bound."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+
+    cmd = mw.Command(speed=0.3)
+    for preset in ("default", "paper"):
+        p = mw.Parameters.preset(preset)
+        times, headings = _reference_times("walking", cmd, p, np.arange(8) / 8, SETTLE_S)
+        push = mw.Push.from_velocity_change(times[1], 0.4, headings[1] + math.radians(-60), p.robot.mass_kg, 0.1)
+        r = mw.Simulator(p, cmd, pushes=[push]).run(times[1] + 3.0)
+        reflex_down = [e for e in r.events_of("touch-down") if e.data.get("reflex")]
+        if preset == "default":
+            assert not r.fell and reflex_down
+            i = round(reflex_down[0].time_s / p.simulation.dt_s)
+            assert abs(r.state_in_moving_frame[i, 1]) > p.controller.dbar_m      # the bound starts here
+        else:
+            assert r.fell and not reflex_down
