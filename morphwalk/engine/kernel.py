@@ -64,6 +64,9 @@ EVENTS_PER_STEP = 4
 #: How long the lateral return is held after a catch step, in lateral periods (spec-notes §12).
 RETURN_HOLD_PERIODS = 1.0
 
+#: A swing's target this close to the smallest step width [m] counts as at it (spec-notes §12).
+RETURN_NARROW_TOLERANCE_M = 1e-3
+
 #: What :func:`step_once` returns when the event or log buffer is full.
 BUFFER_FULL = 1 << 30
 
@@ -334,10 +337,12 @@ def hold_return(s, p, reflex_swinging: bool) -> None:
 
 @njit
 def bound_return(s, p, time_s: float) -> None:
-    """While the return is bounded, in single support: move the desired ZMP outward along the stance
-    sole's lateral axis to at least :func:`~morphwalk.control.recovery.lowest_holding_zmp`, so that ξ
-    does not pass the sole's centre line outward before the swing can land (half a lateral period
-    after its lift-off, at least ``simulation.reflex_swing_s`` after it); clamped to the sole after."""
+    """While the return is bounded, in single support: keep the desired ZMP along the stance sole's
+    outward lateral axis ``o`` within the bounds of :func:`~morphwalk.control.recovery.lowest_holding_zmp`
+    for the time until the swing can land (half a lateral period after its lift-off, at least
+    ``simulation.reflex_swing_s`` after it), so that ξ̂ at that time is not outward of the stance
+    sole's centre line and, when the swing's target is at the smallest step width, not beyond that
+    target's outer edge (the lower bound wins when both cannot hold); clamped to the sole after."""
     if s.return_hold_left_s <= 0.0:
         return
     s.return_hold_left_s -= p.dt
@@ -350,13 +355,19 @@ def bound_return(s, p, time_s: float) -> None:
     ox, oy = -sn * sign, c * sign              # outward of the stance sole
     centre = s.foot_x[support] * ox + s.foot_y[support] * oy
     xi_o = (s.com_x + s.com_vx / p.zeta) * ox + (s.com_y + s.com_vy / p.zeta) * oy
-    time_left = max(0.5 * p.lateral_period_s - (time_s - s.lift_time[kick]), p.reflex_swing_s
-                    - (time_s - s.lift_time[kick]))
+    elapsed = time_s - s.lift_time[kick]
+    time_left = max(0.5 * p.lateral_period_s - elapsed, p.reflex_swing_s - elapsed)
     lowest = _lowest_holding_zmp(xi_o, centre, p.zeta, time_left)
+    target = s.target_x[kick] * ox + s.target_y[kick] * oy
+    highest = math.inf
+    if centre - target <= p.min_step_width_m + RETURN_NARROW_TOLERANCE_M:    # the feet cannot part less
+        far_edge = target - 0.5 * p.sole_width_m                              # the target's outer edge
+        highest = -_lowest_holding_zmp(-xi_o, -far_edge, p.zeta, time_left)
     zmp_o = s.zmp_desired_x * ox + s.zmp_desired_y * oy
-    if zmp_o < lowest:
-        s.zmp_desired_x += (lowest - zmp_o) * ox
-        s.zmp_desired_y += (lowest - zmp_o) * oy
+    bounded = max(min(zmp_o, highest), lowest)
+    if bounded != zmp_o:
+        s.zmp_desired_x += (bounded - zmp_o) * ox
+        s.zmp_desired_y += (bounded - zmp_o) * oy
 
 
 # -- support region ----------------------------------------------------------------------------------
