@@ -6,7 +6,8 @@ and once the capture point ξ is at the stance sole's outer edge no ZMP on that 
 between the feet. So ξ must not pass a line ``L`` of the stance sole (its centre line) outward
 before the swing lands. With the ZMP held at ``p`` over the rest ``τ`` of the swing,
 ``ξ(τ) = p + (ξ − p) e^{ζτ}``; along the sole's outward axis ``o`` this stays within ``L`` when
-``p_o ≥ (ξ_o e^{ζτ} − L) / (e^{ζτ} − 1)`` (docs/spec-notes.md §12).
+``p_o ≥ (ξ_o e^{ζτ} − L) / (e^{ζτ} − 1)``. The same formula on the mirrored axis gives the upper
+bound that keeps ξ from overshooting a line on the other side (docs/spec-notes.md §12).
 """
 
 from __future__ import annotations
