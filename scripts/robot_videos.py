@@ -28,15 +28,27 @@ entries = [{ time_s = 0.0, speed = 0.15 }]
               for t, d in ((4.0, 90), (8.0, 0), (12.0, 180), (16.0, -90)))
 
 
+def straight(speed_m_s: float) -> str:
+    """20 s straight at ``speed_m_s`` [m/s] (the case ``straight-V``)."""
+    return (f'name = "straight-{speed_m_s:g}"\nduration_s = 20.0\n[commands]\n'
+            f'entries = [{{ time_s = 0.0, speed = {speed_m_s!r} }}]\n')
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="op3")
-    parser.add_argument("--case", default="figure-eight", help="a built-in scenario or 'pushes'")
+    parser.add_argument("--case", default="figure-eight",
+                        help="a built-in scenario, 'pushes', or 'straight-V' (20 s at V m/s)")
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--speedup", type=float, default=1.0)
     args = parser.parse_args(argv)
     robot = load_robot(args.robot)
-    scenario = loads_scenario(PUSHES, file="<pushes>") if args.case == "pushes" else load_scenario(args.case)
+    if args.case == "pushes":
+        scenario = loads_scenario(PUSHES, file="<pushes>")
+    elif args.case.startswith("straight-"):
+        scenario = loads_scenario(straight(float(args.case.removeprefix("straight-"))), file=f"<{args.case}>")
+    else:
+        scenario = load_scenario(args.case)
     result = run_robot_physics(robot, scenario.parameters, scenario.commands, path=scenario.build_path(),
                                pushes=scenario.pushes, duration_s=scenario.duration_s,
                                initial_pose=scenario.resolved_initial_pose())
