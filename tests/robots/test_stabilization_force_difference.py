@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from robot_files import HUMANOID_FILE
 
 from morphwalk.errors import ParameterError
 from morphwalk.robots.stabilization import (
@@ -143,21 +144,7 @@ def test_swing_leveling_turns_the_ankle_against_the_tilt_and_leaks_on_the_floor(
         SwingLevelingGains(pitch_gain=-1)
 
 
-ROBOT = """
-name = "mine"
-[model]
-mjcf = "morphwalk:humanoid"
-base = "pelvis"
-[feet.left]
-body = "left_foot"
-[feet.right]
-body = "right_foot"
-[legs]
-left = ["left_hip_yaw", "left_hip_roll", "left_hip_pitch", "left_knee", "left_ankle_pitch", "left_ankle_roll"]
-right = ["right_hip_yaw", "right_hip_roll", "right_hip_pitch", "right_knee", "right_ankle_pitch", "right_ankle_roll"]
-[stance]
-com_height_m = 0.26
-"""
+ROBOT = 'name = "mine"\n' + HUMANOID_FILE
 
 
 def test_robot_files_set_the_foot_control_gains() -> None:
