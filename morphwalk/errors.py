@@ -8,6 +8,7 @@ parameter, its value and the valid range, so that a user never has to read a num
 from __future__ import annotations
 
 import importlib
+from collections.abc import Iterable
 from types import ModuleType
 
 
@@ -59,6 +60,29 @@ class ResourceError(MorphwalkError, MemoryError):
 
 class MissingExtraError(MorphwalkError, ImportError):
     """An optional dependency is not installed; the message names the extra that provides it."""
+
+
+def require_in_ranges(record: object, section: str, ranges: Iterable[tuple[str, float, float]], *,
+                      optional: tuple[str, ...] = ()) -> None:
+    """Check that each named field of ``record`` is a number (not a bool) in its closed range.
+
+    Args:
+        record: The object whose attributes are checked (a frozen dataclass in ``__post_init__``).
+        section: Prefix of the names in messages (``"stabilizer"`` gives ``stabilizer.dcm_gain``);
+            ``""`` for none.
+        ranges: ``(name, low, high)`` per field.
+        optional: Fields that may also be None.
+
+    Raises:
+        ParameterError: Naming the field, its value and the range.
+    """
+    prefix = f"{section}." if section else ""
+    for name, low, high in ranges:
+        value = getattr(record, name)
+        if value is None and name in optional:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+            raise ParameterError(f"{prefix}{name} = {value!r} is out of range: must be in [{low:g}, {high:g}]")
 
 
 def require_extra(module_name: str, extra: str) -> ModuleType:

@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from morphwalk.errors import ParameterError
+from morphwalk.errors import require_in_ranges
 
 
 @dataclass(frozen=True)
@@ -75,12 +75,10 @@ class Stabilizer:
     bias_time_s: float = 1.0  # [s]
 
     def __post_init__(self) -> None:
-        for name, low, high in (("blend", 0.0, 1.0), ("dcm_gain", 0.0, 20.0), ("integral_gain", 0.0, 100.0),
-                                ("max_correction_m", 0.0, 0.2), ("measurement_filter_s", 0.0, 1.0),
-                                ("foot_blend", 0.0, 1.0), ("lead_s", 0.0, 0.2), ("bias_time_s", 0.0, 100.0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
-                raise ParameterError(f"stabilizer.{name} = {value!r} is out of range: must be in [{low:g}, {high:g}]")
+        require_in_ranges(self, "stabilizer", (("blend", 0.0, 1.0), ("dcm_gain", 0.0, 20.0),
+                                               ("integral_gain", 0.0, 100.0), ("max_correction_m", 0.0, 0.2),
+                                               ("measurement_filter_s", 0.0, 1.0), ("foot_blend", 0.0, 1.0),
+                                               ("lead_s", 0.0, 0.2), ("bias_time_s", 0.0, 100.0)))
 
     @classmethod
     def off(cls) -> Stabilizer:

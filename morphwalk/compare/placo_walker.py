@@ -37,7 +37,7 @@ import numpy as np
 
 from morphwalk.commands import Command, CommandFilter, CommandSchedule
 from morphwalk.dynamics import lipm_advance, lipm_step_coefficients
-from morphwalk.errors import CommandError, GeometryError, ParameterError, require_extra
+from morphwalk.errors import CommandError, GeometryError, ParameterError, require_extra, require_in_ranges
 from morphwalk.geometry.frames import moving_frame_state
 from morphwalk.parameters import Parameters
 from morphwalk.paths.commanded import CommandedPath
@@ -92,18 +92,12 @@ class PlacoSettings:
     adjust_period_s: float = 0.02
 
     def __post_init__(self) -> None:
-        checks = (("dcm_gain", self.dcm_gain, 0.0, 50.0),
-                  ("single_support_timesteps", self.single_support_timesteps, 2, 200),
-                  ("planned_timesteps", self.planned_timesteps, 10, 2000),
-                  ("replan_period_s", self.replan_period_s, 0.0, 10.0),
-                  ("steps_ahead", self.steps_ahead, 2, 100), ("zmp_margin_m", self.zmp_margin_m, 0.0, 0.05),
-                  ("startend_double_support_ratio", self.startend_double_support_ratio, 0.1, 10.0),
-                  ("lookahead_m", self.lookahead_m, 0.01, 10.0),
-                  ("adjust_threshold_m", self.adjust_threshold_m, 0.0, 1.0),
-                  ("adjust_period_s", self.adjust_period_s, 0.0, 10.0))
-        for name, value, lo, hi in checks:
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
-                raise ParameterError(f"placo.{name} = {value!r} is out of range: must be in [{lo:g}, {hi:g}]")
+        require_in_ranges(self, "placo", (("dcm_gain", 0.0, 50.0), ("single_support_timesteps", 2, 200),
+                                          ("planned_timesteps", 10, 2000), ("replan_period_s", 0.0, 10.0),
+                                          ("steps_ahead", 2, 100), ("zmp_margin_m", 0.0, 0.05),
+                                          ("startend_double_support_ratio", 0.1, 10.0),
+                                          ("lookahead_m", 0.01, 10.0), ("adjust_threshold_m", 0.0, 1.0),
+                                          ("adjust_period_s", 0.0, 10.0)))
         if not isinstance(self.step_adjustment, bool):
             raise ParameterError(f"placo.step_adjustment = {self.step_adjustment!r} must be true or false")
 

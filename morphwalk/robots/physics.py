@@ -44,7 +44,7 @@ from morphwalk.body.physics import (
 )
 from morphwalk.body.stabilizer import Stabilizer, StabilizerState
 from morphwalk.commands import Command, CommandSchedule
-from morphwalk.errors import ParameterError, require_extra
+from morphwalk.errors import ParameterError, require_extra, require_in_ranges
 from morphwalk.parameters import Parameters
 from morphwalk.pushes import Push
 
@@ -152,14 +152,9 @@ class RobotPhysicsSettings:
                 raise ParameterError(f"{name} = {value!r} must be an integer >= 1")
         if not (isinstance(self.timestep_s, (int, float)) and 1e-4 <= self.timestep_s <= 0.01):
             raise ParameterError(f"timestep_s = {self.timestep_s!r} is out of range: must be in [0.0001, 0.01] s")
-        for name, low, high in (("settle_s", 0.0, 10.0), ("fall_height_fraction", 0.0, 1.0),
-                                ("fall_tilt_rad", 0.0, math.pi), ("contact_force_fraction", 0.0, 1.0),
-                                ("video_fps", 0.0, 1000.0)):
-            value = getattr(self, name)
-            if value is None and name == "contact_force_fraction":
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
-                raise ParameterError(f"{name} = {value!r} is out of range: must be in [{low:g}, {high:g}]")
+        require_in_ranges(self, "", (("settle_s", 0.0, 10.0), ("fall_height_fraction", 0.0, 1.0),
+                                     ("fall_tilt_rad", 0.0, math.pi), ("contact_force_fraction", 0.0, 1.0),
+                                     ("video_fps", 0.0, 1000.0)), optional=("contact_force_fraction",))
 
 
     def contact_fraction_of(self, robot: Robot) -> float:

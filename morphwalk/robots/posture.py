@@ -25,7 +25,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from morphwalk.errors import ParameterError
+from morphwalk.errors import require_in_ranges
 
 
 @dataclass(frozen=True)
@@ -47,12 +47,9 @@ class TorsoFeedbackGains:
     max_offset_rad: float = 0.2  # [rad]
 
     def __post_init__(self) -> None:
-        for name, low, high in (("pitch_gain", 0.0, 10.0), ("roll_gain", 0.0, 10.0), ("rate_gain_s", 0.0, 1.0),
-                                ("swing_gain", 0.0, 2.0), ("max_offset_rad", 0.0, 1.0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
-                raise ParameterError(f"torso_feedback.{name} = {value!r} is out of range: must be in "
-                                     f"[{low:g}, {high:g}]")
+        require_in_ranges(self, "torso_feedback", (("pitch_gain", 0.0, 10.0), ("roll_gain", 0.0, 10.0),
+                                                   ("rate_gain_s", 0.0, 1.0), ("swing_gain", 0.0, 2.0),
+                                                   ("max_offset_rad", 0.0, 1.0)))
 
     @property
     def active(self) -> bool:

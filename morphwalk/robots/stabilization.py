@@ -34,7 +34,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from morphwalk.errors import ParameterError
+from morphwalk.errors import ParameterError, require_in_ranges
 
 
 @dataclass(frozen=True)
@@ -53,10 +53,8 @@ class AnkleAdmittanceGains:
     max_offset_rad: float = 0.15  # [rad]
 
     def __post_init__(self) -> None:
-        for name, low, high in (("response_s", 0.0, 10.0), ("leak_s", 1e-3, 100.0), ("max_offset_rad", 0.0, 1.0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
-                raise ParameterError(f"ankle.{name} = {value!r} is out of range: must be in [{low:g}, {high:g}]")
+        require_in_ranges(self, "ankle", (("response_s", 0.0, 10.0), ("leak_s", 1e-3, 100.0),
+                                          ("max_offset_rad", 0.0, 1.0)))
 
 
 def distribute_zmp(zmp: tuple[float, float], left_center: tuple[float, float], right_center: tuple[float, float],
@@ -221,11 +219,8 @@ class ForceDifferenceGains:
     max_offset_m: float = 0.01  # [m]
 
     def __post_init__(self) -> None:
-        for name, low, high in (("response_s", 0.0, 10.0), ("leak_s", 1e-3, 100.0), ("max_offset_m", 0.0, 0.1)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
-                raise ParameterError(f"force_difference.{name} = {value!r} is out of range: "
-                                     f"must be in [{low:g}, {high:g}]")
+        require_in_ranges(self, "force_difference", (("response_s", 0.0, 10.0), ("leak_s", 1e-3, 100.0),
+                                                     ("max_offset_m", 0.0, 0.1)))
 
     @property
     def active(self) -> bool:
@@ -324,12 +319,8 @@ class SwingLevelingGains:
     max_offset_rad: float = 0.15  # [rad]
 
     def __post_init__(self) -> None:
-        for name, low, high in (("pitch_gain", 0.0, 10.0), ("roll_gain", 0.0, 10.0), ("leak_s", 1e-3, 100.0),
-                                ("max_offset_rad", 0.0, 1.0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
-                raise ParameterError(f"swing_leveling.{name} = {value!r} is out of range: "
-                                     f"must be in [{low:g}, {high:g}]")
+        require_in_ranges(self, "swing_leveling", (("pitch_gain", 0.0, 10.0), ("roll_gain", 0.0, 10.0),
+                                                   ("leak_s", 1e-3, 100.0), ("max_offset_rad", 0.0, 1.0)))
 
     @property
     def active(self) -> bool:
