@@ -156,7 +156,6 @@ class RobotPhysicsSettings:
                                      ("fall_tilt_rad", 0.0, math.pi), ("contact_force_fraction", 0.0, 1.0),
                                      ("video_fps", 0.0, 1000.0)), optional=("contact_force_fraction",))
 
-
     def contact_fraction_of(self, robot: Robot) -> float:
         """The loaded-foot threshold for ``robot``, as a share of its weight: this setting, else the robot
         file's ``[sensing] contact_force_fraction``, else :data:`DEFAULT_CONTACT_FORCE_FRACTION`."""
@@ -317,7 +316,8 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     gyro_adr = int(m.sensor(IMU_GYRO).adr[0])
     base = m.body(robot.file.base).id
     torso = m.body(robot.file.torso).id
-    forces_sensor = FootForceSensor(m, (m.body(robot.file.left_foot.body).id, m.body(robot.file.right_foot.body).id))
+    foot_bodies = (m.body(robot.file.left_foot.body).id, m.body(robot.file.right_foot.body).id)
+    forces_sensor = FootForceSensor(m, foot_bodies)
     sole_start = np.array([data.site_xpos[i] for i in sole_ids])
     if settings.estimator == "kinematic":
         estimator: Any = KinematicEstimator(m, sole_ids, sole_start, dt, contact_n)
@@ -352,7 +352,6 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     leveling_gains = SwingLevelingGains(**dict(robot.file.swing_leveling)) \
         if settings.swing_leveling is None else settings.swing_leveling
     leveling = SwingLeveling(leveling_gains, dt) if leveling_gains.active else None
-    foot_bodies = (m.body(robot.file.left_foot.body).id, m.body(robot.file.right_foot.body).id)
     # the feet's orientation: forward kinematics from the IMU and the encoders (the leg odometry's), or MuJoCo's
     kinematics = estimator.data if settings.estimator == "kinematic" else data
     stance_base_height = float(data.qpos[2])
@@ -400,12 +399,13 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
         left, right = sim.feet.left, sim.feet.right
         left_foot = (left.x, left.y, left.z, left.yaw)
         right_foot = (right.x, right.y, right.z, right.yaw)
+        heading = _heading_between(left.yaw, right.yaw)
         # IK at the servo rate
         if k % settings.ik_every == 0:
             half = 0.5 * height_offset
             ik.set_targets((target[0], target[1], robot.com_height_m),
                            ((left.x, left.y, left.z + half, left.yaw), (right.x, right.y, right.z - half, right.yaw)),
-                           _heading_between(left.yaw, right.yaw))
+                           heading)
             qi = ik.step(dt * settings.ik_every)
             joint_targets = qi[ctrl_qpos]
         # ankle admittance: the desired ZMP over the supporting feet, each foot's CoP error → ankle offsets
@@ -442,7 +442,6 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
             ctrl[ra] += rs * roll
         if hips:                     # torso attitude feedback from the IMU onto the hip pitch and roll servos
             quaternion = data.sensordata[quat_adr:quat_adr + 4]
-            heading = _heading_between(left.yaw, right.yaw)
             pitch, roll = torso_tilt_in_heading_frame(quaternion, heading)
             pitch_rate, roll_rate = rate_in_heading_frame(data.sensordata[gyro_adr:gyro_adr + 3], quaternion, heading)
             for side_index, (pa, ps, ra, rs) in enumerate(hips):
