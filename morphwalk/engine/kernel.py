@@ -45,7 +45,15 @@ from morphwalk.engine.layout import (
     STOPPING,
     WALKING,
 )
-from morphwalk.feet.controller import add_event, foot_axes, foot_control, in_contact, side_sign, sole_into
+from morphwalk.feet.controller import (
+    add_event,
+    capture_point,
+    foot_axes,
+    foot_control,
+    in_contact,
+    side_sign,
+    sole_into,
+)
 from morphwalk.feet.reach import wrap_angle
 from morphwalk.geometry.frames import moving_frame_axes, moving_to_world_cs, singular_radius_ratio
 from morphwalk.paths.arcs import advance_on_arc_cs
@@ -153,7 +161,7 @@ def capture_point_lost(s, p) -> bool:
     """Whether the capture point ξ = p + v/ζ, held on by the ZMP at the point p* of the support region
     nearest it, will be more than ``simulation.reflex_margin_m`` away from p* after
     ``simulation.reflex_swing_s``: the ankles alone no longer hold it (spec-notes §13)."""
-    xi_x, xi_y = s.com_x + s.com_vx / p.zeta, s.com_y + s.com_vy / p.zeta
+    xi_x, xi_y = capture_point(s, p)
     d = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, xi_x, xi_y)[2]
     return d * p.reflex_swing_growth > p.reflex_margin_m           # e^{ζ T}, T = reflex_swing_s
 
@@ -354,7 +362,8 @@ def bound_return(s, p, time_s: float) -> None:
     sign = side_sign(support)
     ox, oy = -sn * sign, c * sign              # outward of the stance sole
     centre = s.foot_x[support] * ox + s.foot_y[support] * oy
-    xi_o = (s.com_x + s.com_vx / p.zeta) * ox + (s.com_y + s.com_vy / p.zeta) * oy
+    xi_x, xi_y = capture_point(s, p)
+    xi_o = xi_x * ox + xi_y * oy
     elapsed = time_s - s.lift_time[kick]
     time_left = max(0.5 * p.lateral_period_s - elapsed, p.reflex_swing_s - elapsed)
     lowest = _lowest_holding_zmp(xi_o, centre, p.zeta, time_left)
@@ -504,7 +513,7 @@ def dynamics(s, p) -> None:
 def fall_check(s, p) -> None:
     """A fall: the COM beyond S, or the capture point outside S for a while (spec-notes §7)."""
     time_s = s.step_index * p.dt
-    xi_x, xi_y = s.com_x + s.com_vx / p.zeta, s.com_y + s.com_vy / p.zeta
+    xi_x, xi_y = capture_point(s, p)
     d_cp = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, xi_x, xi_y)[2]
     d_com = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, s.com_x, s.com_y)[2]
     if d_com > p.fall_com_distance_m:

@@ -101,6 +101,12 @@ def in_contact(s, p, foot: int) -> bool:
 
 
 @njit
+def capture_point(s, p) -> tuple[float, float]:
+    """The capture point ξ = p + v/ζ of the COM in ΣW [m] (v/ζ with ζ = sqrt(g/z_c))."""
+    return s.com_x + s.com_vx / p.zeta, s.com_y + s.com_vy / p.zeta
+
+
+@njit
 def foot_axes(s, foot: int) -> tuple[float, float]:
     """Cosine and sine of ``foot``'s yaw, kept in ``s.foot_cos``, ``s.foot_sin`` until the yaw changes."""
     yaw = s.foot_yaw[foot]
@@ -445,8 +451,7 @@ def foot_control(s, p, ev, work, time_s: float, delta_u: float, v_w: float, zmp_
     s.zmp_phase = math.nan
     stepping = s.mode != STANDING
     reflex = (p.stepping_reflex or s.recovering) and stepping
-    xi_x = s.com_x + s.com_vx / p.zeta
-    xi_y = s.com_y + s.com_vy / p.zeta
+    xi_x, xi_y = capture_point(s, p)
     if s.phase == DOUBLE_SUPPORT_PHASE:
         if not stepping:
             return
