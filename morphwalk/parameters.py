@@ -37,6 +37,17 @@ def _range_text(meta: dict[str, Any]) -> str:
     return f"in {left}{lo_s}, {hi_s}{right}"
 
 
+def _out_of_range(value: float, meta: dict[str, Any]) -> str | None:
+    """Why ``value`` is outside the range of a field's metadata (``"0.5 m is out of range: must be > 0.1 m"``,
+    the unit included), or None when it is inside."""
+    too_low = value < meta["lo"] or (meta["lo_open"] and value == meta["lo"])
+    too_high = value > meta["hi"] or (meta["hi_open"] and value == meta["hi"])
+    if not (too_low or too_high):
+        return None
+    unit = f" {meta['unit']}" if meta["unit"] else ""
+    return f"{value:g}{unit} is out of range: must be {_range_text(meta)}{unit}"
+
+
 class _Validated:
     """Mixin: check every field against its metadata range in ``__post_init__``."""
 
@@ -72,12 +83,9 @@ class _Validated:
             meta = f.metadata
             if not meta:
                 continue
-            too_low = value < meta["lo"] or (meta["lo_open"] and value == meta["lo"])
-            too_high = value > meta["hi"] or (meta["hi_open"] and value == meta["hi"])
-            if too_low or too_high:
-                unit = f" {meta['unit']}" if meta["unit"] else ""
-                raise ParameterError(
-                    f"{name} = {value:g}{unit} is out of range: must be {_range_text(meta)}{unit}")
+            reason = _out_of_range(value, meta)
+            if reason is not None:
+                raise ParameterError(f"{name} = {reason}")
         self._check()
 
     def _check(self) -> None:

@@ -464,7 +464,7 @@ def _controller_fields() -> dict[str, tuple[str, Any]]:
 def _controller(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
     """The ``[controller]`` table: controller parameters chosen for this robot, each checked against its own
     range (with the values derived from the model the whole is checked when the model is loaded)."""
-    from morphwalk.parameters import _range_text
+    from morphwalk.parameters import _out_of_range
 
     if "controller" not in data:
         return ()
@@ -483,10 +483,8 @@ def _controller(check: _RobotChecker, data: Mapping[str, Any]) -> tuple[tuple[st
                                   "ControllerParameters, RobotParameters and CommandLimits in morphwalk.parameters)")
         number = check.number(value, key)
         dotted, spec = known[name]
-        meta = spec.metadata
-        if (number < meta["lo"] or (meta["lo_open"] and number == meta["lo"])
-                or number > meta["hi"] or (meta["hi_open"] and number == meta["hi"])):
-            unit = f" {meta['unit']}" if meta["unit"] else ""
-            raise check.fail(key, f"{number:g}{unit} is out of range: must be {_range_text(meta)}{unit}")
+        reason = _out_of_range(number, spec.metadata)
+        if reason is not None:
+            raise check.fail(key, reason)
         out.append((dotted, number))
     return tuple(out)
