@@ -173,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--torso", nargs="*", default=[], metavar="KEY=VALUE",
                         help="torso feedback gains over the robot's (e.g. pitch_gain=1 roll_gain=1)")
     parser.add_argument("--loop", nargs="*", default=[], metavar="KEY=VALUE",
-                        help="fields of RobotPhysicsSettings (e.g. zmp_distribution=centres force_difference_s=0)")
+                        help="fields of RobotPhysicsSettings (e.g. zmp_distribution=soles ik_every=2)")
     parser.add_argument("--json", type=Path, help="write the numbers here")
     args = parser.parse_args(argv)
     robot = load_robot(args.robot)

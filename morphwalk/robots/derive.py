@@ -162,6 +162,23 @@ class Robot:
         return TorsoFeedbackGains(**dict(self.file.torso_feedback))
 
     @property
+    def force_difference(self) -> Any:
+        """The foot force difference control gains of this robot
+        (:class:`~morphwalk.robots.stabilization.ForceDifferenceGains`): its file's ``[force_difference]``
+        table, off when it has none."""
+        from .stabilization import ForceDifferenceGains
+
+        return ForceDifferenceGains(**dict(self.file.force_difference))
+
+    @property
+    def swing_leveling(self) -> Any:
+        """The swing-foot leveling gains of this robot (:class:`~morphwalk.robots.stabilization.SwingLevelingGains`):
+        its file's ``[swing_leveling]`` table, off when it has none."""
+        from .stabilization import SwingLevelingGains
+
+        return SwingLevelingGains(**dict(self.file.swing_leveling))
+
+    @property
     def contact_force_fraction(self) -> float | None:
         """Share of the weight above which a foot counts as loaded, from the file's ``[sensing]`` (None: the
         loop's default)."""

@@ -344,13 +344,11 @@ def run_robot_physics(robot: Robot | str, parameters: Parameters | None, command
     hips = _hip_joints(robot, m) if torso_gains.active else []
     ankle_kp = float(np.mean([j.kp_n_m_rad for j in robot.legs]))
     admittance = AnkleAdmittance(settings.ankle, ankle_kp, dt)
-    difference_gains = ForceDifferenceGains(**dict(robot.file.force_difference)) \
-        if settings.force_difference is None else settings.force_difference
+    difference_gains = robot.force_difference if settings.force_difference is None else settings.force_difference
     force_difference = ForceDifferenceControl(difference_gains, legs_vertical_stiffness(robot, m, q), dt) \
         if difference_gains.active else None
     height_offset = 0.0
-    leveling_gains = SwingLevelingGains(**dict(robot.file.swing_leveling)) \
-        if settings.swing_leveling is None else settings.swing_leveling
+    leveling_gains = robot.swing_leveling if settings.swing_leveling is None else settings.swing_leveling
     leveling = SwingLeveling(leveling_gains, dt) if leveling_gains.active else None
     # the feet's orientation: forward kinematics from the IMU and the encoders (the leg odometry's), or MuJoCo's
     kinematics = estimator.data if settings.estimator == "kinematic" else data
