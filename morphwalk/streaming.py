@@ -55,7 +55,6 @@ FIGURE_MAX_SAMPLES = 20_000
 FIGURE_MAX_FOOTPRINTS = 2_000
 
 
-
 def as_chunk(data: Any) -> Chunk:
     """Logged rows as a :data:`Chunk`: the one place where the engine's log samples meet the sinks.
 

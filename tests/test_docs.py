@@ -118,7 +118,6 @@ def test_no_file_refers_outside_the_repository():
     assert found == [], "\n".join(found)
 
 
-
 def test_spec_notes_has_the_numbered_sections():
     """§1–§10 of docs/spec-notes.md exist (the code cites them), with §4.1 and §4.2."""
     sections = spec_notes_sections()

@@ -202,7 +202,6 @@ class AnkleAdmittance:
         return pitch, roll
 
 
-
 @dataclass(frozen=True)
 class ForceDifferenceGains:
     """Gains of the foot force difference control.

@@ -107,7 +107,6 @@ def test_force_difference_gains_are_validated() -> None:
         ForceDifferenceControl(ForceDifferenceGains(), 0.0, 0.001)
 
 
-
 def test_sole_tilt_of_a_rotated_foot() -> None:
     def rotation_y(angle: float) -> list[float]:
         c, s = math.cos(angle), math.sin(angle)
