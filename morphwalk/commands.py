@@ -313,10 +313,12 @@ def filter_step(speed_now: float, curvature_now: float, yaw_now: float, lateral_
     """
     turn_before = curvature_now * speed_now + yaw_now
     speed = max_speed if speed > max_speed else (-max_speed if speed < -max_speed else speed)
-    lmax = lateral_speed_bound(speed, target_heading_rate(speed, curvature, yaw_rate, max_speed=max_speed,
-                                                          max_turn_rate=max_turn_rate, max_yaw_rate=max_yaw_rate),
-                               max_speed=max_speed, max_lateral_speed=max_lateral_speed, max_turn_rate=max_turn_rate)
-    lateral_speed = lmax if lateral_speed > lmax else (-lmax if lateral_speed < -lmax else lateral_speed)
+    if lateral_speed != 0.0:                   # (a bound, >= 0, leaves 0 as it is)
+        lmax = lateral_speed_bound(speed, target_heading_rate(speed, curvature, yaw_rate, max_speed=max_speed,
+                                                              max_turn_rate=max_turn_rate, max_yaw_rate=max_yaw_rate),
+                                   max_speed=max_speed, max_lateral_speed=max_lateral_speed,
+                                   max_turn_rate=max_turn_rate)
+        lateral_speed = lmax if lateral_speed > lmax else (-lmax if lateral_speed < -lmax else lateral_speed)
     speed_before = speed_now
     speed_now = _approach(speed_now, speed, dv)
     sidestep = lateral_now != 0.0
@@ -349,9 +351,10 @@ def filter_step(speed_now: float, curvature_now: float, yaw_now: float, lateral_
         cap = cap if cap < room else room
     kappa, yaw_now = heading_rate_cap(speed_now, kappa, yaw_now, cap)
     lat_now = _approach(lateral_now, lateral_speed, dlat)
-    lmax = lateral_speed_bound(speed_now, kappa * speed_now + yaw_now, max_speed=max_speed,
-                               max_lateral_speed=max_lateral_speed, max_turn_rate=max_turn_rate)
-    lat_now = lmax if lat_now > lmax else (-lmax if lat_now < -lmax else lat_now)
+    if lat_now != 0.0:
+        lmax = lateral_speed_bound(speed_now, kappa * speed_now + yaw_now, max_speed=max_speed,
+                                   max_lateral_speed=max_lateral_speed, max_turn_rate=max_turn_rate)
+        lat_now = lmax if lat_now > lmax else (-lmax if lat_now < -lmax else lat_now)
     return speed_now, kappa, yaw_now, lat_now
 
 

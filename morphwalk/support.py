@@ -196,6 +196,53 @@ def _nearest_on_edges(px: np.ndarray, py: np.ndarray, n: int, x: float, y: float
     return best_x, best_y, math.sqrt(best_d2)
 
 
+@njit
+def nearest_on_sole(x: float, y: float, cx: float, cy: float, c: float, s: float, length: float,
+                    width: float) -> tuple[float, float, float]:
+    """Nearest point of a sole (a rectangle centred at ``(cx, cy)`` [m], its heading's cosine ``c`` and
+    sine ``s``) to ``(x, y)`` and the distance [m]: :func:`nearest_point_xy` of its corners in closed
+    form (in the sole's frame, the point clamped to the half length and half width; a point inside is
+    returned as it is, distance 0). Equal to :func:`nearest_point_xy` to rounding."""
+    dx, dy = x - cx, y - cy
+    a, b = c * dx + s * dy, -s * dx + c * dy       # along and across the sole
+    hl, hw = 0.5 * length, 0.5 * width
+    if -hl <= a <= hl and -hw <= b <= hw:
+        return x, y, 0.0
+    ca = -hl if a < -hl else (hl if a > hl else a)
+    cb = -hw if b < -hw else (hw if b > hw else b)
+    return cx + c * ca - s * cb, cy + s * ca + c * cb, math.sqrt((a - ca) ** 2 + (b - cb) ** 2)
+
+
+@njit
+def sole_distance(x: float, y: float, cx: float, cy: float, c: float, s: float, length: float,
+                  width: float) -> float:
+    """Distance [m] from ``(x, y)`` to a sole (0 inside): :func:`nearest_on_sole`'s, without the point."""
+    dx, dy = x - cx, y - cy
+    a = abs(c * dx + s * dy) - 0.5 * length
+    b = abs(-s * dx + c * dy) - 0.5 * width
+    a = a if a > 0.0 else 0.0
+    b = b if b > 0.0 else 0.0
+    return math.sqrt(a * a + b * b)
+
+
+@njit
+def in_gap(left_x: float, left_y: float, left_cos: float, left_sin: float, right_x: float, right_y: float,
+           right_cos: float, right_sin: float, length: float, width: float, x: float, y: float) -> bool:
+    """Whether ``(x, y)`` lies strictly inside the quadrilateral of the two soles' inner edges (the left
+    sole's right edge and the right sole's left edge; centres [m], yaws by cosine and sine): the gap
+    between the feet, a part of the hull of the two soles. A sufficient test of the point being in that
+    hull, without building it: a point strictly left of every edge of a closed polygon of hull points
+    (front of the right sole's inner edge → front of the left's → rear of the left's → rear of the
+    right's) is inside the hull, whatever the polygon's shape (its winding number about the point is
+    positive); for feet side by side, heading alike, the polygon is the gap itself."""
+    ax, ay = _corner(right_x, right_y, right_cos, right_sin, length, width, 1)    # right sole, front left
+    bx, by = _corner(left_x, left_y, left_cos, left_sin, length, width, 0)        # left sole, front right
+    cx, cy = _corner(left_x, left_y, left_cos, left_sin, length, width, 3)        # left sole, rear right
+    dx, dy = _corner(right_x, right_y, right_cos, right_sin, length, width, 2)    # right sole, rear left
+    return (_cross(ax, ay, bx, by, x, y) > 0.0 and _cross(bx, by, cx, cy, x, y) > 0.0
+            and _cross(cx, cy, dx, dy, x, y) > 0.0 and _cross(dx, dy, ax, ay, x, y) > 0.0)
+
+
 def _arrays(polygon: Polygon) -> tuple[np.ndarray, np.ndarray]:
     return (np.array([p[0] for p in polygon], dtype=float), np.array([p[1] for p in polygon], dtype=float))
 

@@ -73,6 +73,7 @@ STATE = np.dtype([
     ("lift_x", _F, _FOOT), ("lift_y", _F, _FOOT), ("lift_yaw", _F, _FOOT),
     ("target_x", _F, _FOOT), ("target_y", _F, _FOOT), ("target_yaw", _F, _FOOT),
     ("foot_cos", _F, _FOOT), ("foot_sin", _F, _FOOT), ("foot_trig_yaw", _F, _FOOT),   # cos, sin of that yaw
+    ("target_cos", _F, _FOOT), ("target_sin", _F, _FOOT), ("target_trig_yaw", _F, _FOOT),   # of the target's
     ("progress", _F, _FOOT), ("lift_time", _F, _FOOT), ("reflex", np.int8, _FOOT), ("reflex_lift", np.int8, _FOOT),
     # the support polygon and what it was built from (contacts and sole poses)
     ("poly_x", _F, (MAX_VERTICES,)), ("poly_y", _F, (MAX_VERTICES,)), ("poly_n", _I),
@@ -90,6 +91,7 @@ PARAMS = np.dtype([(name, _F) for name in (
     "lipm_cosh", "lipm_sinh_over_zeta", "lipm_zeta_sinh", "lipm_zeta2",
     "mass_kg", "sole_length_m", "sole_width_m", "foot_distance_m", "max_lift_height_m", "contact_tolerance_m",
     "max_step_forward_m", "max_step_backward_m", "min_step_width_m", "max_step_width_m", "max_step_yaw_rad",
+    "cos_max_step_yaw", "sin_max_step_yaw",
     "max_foot_speed_m_s", "max_foot_step_m", "max_foot_step_m2", "max_foot_turn_rad", "hover_m", "max_swing_s",
     "max_speed_m_s", "max_acceleration_m_s2", "dv", "dk", "dyaw", "dlat", "max_turn_rate_rad_s",
     "curvature_margin", "max_yaw_rate_rad_s", "max_lateral_speed_m_s",
@@ -129,6 +131,7 @@ def parameter_record(parameters: Parameters, out: np.void | None = None) -> np.n
         "contact_tolerance_m": robot.contact_tolerance_m, "max_step_forward_m": robot.max_step_forward_m,
         "max_step_backward_m": robot.max_step_backward_m, "min_step_width_m": robot.min_step_width_m,
         "max_step_width_m": robot.max_step_width_m, "max_step_yaw_rad": robot.max_step_yaw_rad,
+        "cos_max_step_yaw": math.cos(robot.max_step_yaw_rad), "sin_max_step_yaw": math.sin(robot.max_step_yaw_rad),
         "max_foot_speed_m_s": robot.max_foot_speed_m_s, "max_foot_step_m": robot.max_foot_speed_m_s * dt,
         # its square a hair (1e-9) below: a squared distance at most this is surely within the bound
         "max_foot_step_m2": (robot.max_foot_speed_m_s * dt) ** 2 * (1.0 - 1e-9),
@@ -175,5 +178,6 @@ def initial_states(x0: np.ndarray, y0: np.ndarray, h0: np.ndarray, foot_distance
     rec["foot_y"] = np.stack([y0 + c * half, y0 - c * half], axis=1)
     rec["foot_yaw"] = np.stack([h0, h0], axis=1)
     rec["foot_trig_yaw"] = math.nan           # the feet's cos, sin not computed yet
+    rec["target_trig_yaw"] = math.nan         # nor the targets'
     rec["poly_key"] = math.nan                # not built yet
     return rec

@@ -54,13 +54,22 @@ from morphwalk.engine.layout import (
 )
 from morphwalk.feet.landing import landing_target_on_side
 from morphwalk.feet.phase import inner_edge_offset_cs, zmp_phase_coordinates, zmp_phase_of
-from morphwalk.feet.reach import limit_to_reach_cs, wrap_angle
+from morphwalk.feet.reach import limit_to_reach_axes, wrap_angle
 from morphwalk.feet.reflex import predicted_capture_point, reflex_horizon_s
 from morphwalk.feet.sidestep import sidestep_track
 from morphwalk.feet.swing import lift_height_of_cos, swing_fraction_of_cos
-from morphwalk.geometry.arc import arc_angle_and_offset
+from morphwalk.geometry.arc import arc_angle_and_axes
 from morphwalk.geometry.frames import moving_to_world_cs, world_to_moving_cs
-from morphwalk.support import contains_xy, convex_hull_xy, nearest_point_xy, sole_xy, sole_xy_cs
+from morphwalk.support import (
+    contains_xy,
+    convex_hull_xy,
+    in_gap,
+    nearest_on_sole,
+    nearest_point_known_xy,
+    nearest_point_xy,
+    sole_distance,
+    sole_xy_cs,
+)
 
 #: A ZMP this close to a sole [m] counts as inside it (on the edge is inside).
 INSIDE_TOLERANCE_M = 1e-9
@@ -83,7 +92,7 @@ _predicted_capture_point = twin(predicted_capture_point)
 _reflex_horizon_s = twin(reflex_horizon_s)
 _lift_height_of_cos = twin(lift_height_of_cos)
 _swing_fraction_of_cos = twin(swing_fraction_of_cos)
-_arc_angle_and_offset = twin(arc_angle_and_offset)
+_arc_angle_and_axes = twin(arc_angle_and_axes)
 _moving_to_world = twin(moving_to_world_cs)
 _world_to_moving = twin(world_to_moving_cs)
 
@@ -118,6 +127,25 @@ def foot_axes(s, foot: int) -> tuple[float, float]:
 
 
 @njit
+def target_axes(s, foot: int) -> tuple[float, float]:
+    """Cosine and sine of ``foot``'s landing target yaw: those :func:`set_target` kept with it, or
+    computed when the yaw was set otherwise (from Python: ``set_foothold``)."""
+    yaw = s.target_yaw[foot]
+    key = s.target_trig_yaw[foot]
+    if not (key == yaw and math.copysign(1.0, key) == math.copysign(1.0, yaw)):   # NaN: not computed yet
+        s.target_cos[foot], s.target_sin[foot] = math.cos(yaw), math.sin(yaw)
+        s.target_trig_yaw[foot] = yaw
+    return s.target_cos[foot], s.target_sin[foot]
+
+
+@njit
+def set_target(s, foot: int, x: float, y: float, yaw: float, cos_yaw: float, sin_yaw: float) -> None:
+    """``foot``'s landing target, with the cosine and sine of its yaw (kept for :func:`target_axes`)."""
+    s.target_x[foot], s.target_y[foot], s.target_yaw[foot] = x, y, yaw
+    s.target_cos[foot], s.target_sin[foot], s.target_trig_yaw[foot] = cos_yaw, sin_yaw, yaw
+
+
+@njit
 def sole_into(s, p, foot: int, xs, ys, offset: int) -> None:
     """The four corners of ``foot``'s sole into ``xs[offset:offset+4], ys[…]``."""
     c, sn = foot_axes(s, foot)
@@ -127,9 +155,10 @@ def sole_into(s, p, foot: int, xs, ys, offset: int) -> None:
 
 
 @njit
-def pose_sole_into(x: float, y: float, yaw: float, p, xs, ys, offset: int) -> None:
-    """The four corners of a sole at ``(x, y, yaw)`` into ``xs[offset:offset+4], ys[…]``."""
-    cx, cy = sole_xy(x, y, yaw, p.sole_length_m, p.sole_width_m)
+def pose_sole_into(x: float, y: float, cos_yaw: float, sin_yaw: float, p, xs, ys, offset: int) -> None:
+    """The four corners of a sole at ``(x, y)`` whose yaw has cosine ``cos_yaw`` and sine ``sin_yaw``
+    into ``xs[offset:offset+4], ys[…]``."""
+    cx, cy = sole_xy_cs(x, y, cos_yaw, sin_yaw, p.sole_length_m, p.sole_width_m)
     for k in range(4):
         xs[offset + k], ys[offset + k] = cx[k], cy[k]
 
@@ -185,23 +214,27 @@ def lift(s, ev, kick: int, time_s: float, reflex: bool) -> None:
 
 @njit
 def reflex_landing(s, p, kick: int, support: int, px: float, py: float, xi_x: float, xi_y: float, yaw: float,
-                   elapsed_s: float) -> tuple[float, float, float, float, float]:
-    """Landing of a reflex step of ``kick`` from ``support``: the capture point predicted at touch-down
-    with the ZMP held at ``(px, py)``, the point of the support sole nearest ξ, clipped by the reach.
-    Returns ``(x, y, yaw)`` of the landing and the predicted ξ."""
+                   yaw_cos: float, yaw_sin: float,
+                   elapsed_s: float) -> tuple[float, float, float, float, float, float, float]:
+    """Landing of a reflex step of ``kick`` from ``support`` keeping the yaw ``yaw`` (its cosine and
+    sine given): the capture point predicted at touch-down with the ZMP held at ``(px, py)``, the
+    point of the support sole nearest ξ, clipped by the reach. Returns ``(x, y, yaw, cos yaw, sin
+    yaw)`` of the landing and the predicted ξ."""
     sign = side_sign(kick)
     sx, sy, syaw = s.foot_x[support], s.foot_y[support], s.foot_yaw[support]
     sc, ss = foot_axes(s, support)
-    lx, ly, _ = limit_to_reach_cs(sign, xi_x, xi_y, yaw, sx, sy, syaw, sc, ss, p.max_step_backward_m,
-                                  p.max_step_forward_m, p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad,
-                                  p.sole_length_m, p.sole_width_m)
-    horizon = _reflex_horizon_s(elapsed_s, math.hypot(lx - s.foot_x[kick], ly - s.foot_y[kick]),
-                                p.reflex_swing_s, p.max_foot_speed_m_s)
+    lx, ly, _, _, _ = limit_to_reach_axes(sign, xi_x, xi_y, yaw, yaw_cos, yaw_sin, sx, sy, syaw, sc, ss,
+                                          p.max_step_backward_m, p.max_step_forward_m, p.min_step_width_m,
+                                          p.max_step_width_m, p.max_step_yaw_rad, p.cos_max_step_yaw,
+                                          p.sin_max_step_yaw, p.sole_length_m, p.sole_width_m)
+    dx, dy = lx - s.foot_x[kick], ly - s.foot_y[kick]
+    horizon = _reflex_horizon_s(elapsed_s, math.sqrt(dx * dx + dy * dy), p.reflex_swing_s, p.max_foot_speed_m_s)
     ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
-    lx, ly, lyaw = limit_to_reach_cs(sign, ex, ey, yaw, sx, sy, syaw, sc, ss, p.max_step_backward_m,
-                                     p.max_step_forward_m, p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad,
-                                     p.sole_length_m, p.sole_width_m)
-    return lx, ly, lyaw, ex, ey
+    lx, ly, lyaw, lc, ls = limit_to_reach_axes(sign, ex, ey, yaw, yaw_cos, yaw_sin, sx, sy, syaw, sc, ss,
+                                               p.max_step_backward_m, p.max_step_forward_m, p.min_step_width_m,
+                                               p.max_step_width_m, p.max_step_yaw_rad, p.cos_max_step_yaw,
+                                               p.sin_max_step_yaw, p.sole_length_m, p.sole_width_m)
+    return lx, ly, lyaw, lc, ls, ex, ey
 
 
 @njit
@@ -214,8 +247,10 @@ def reflex_foot(s, p, work, xi_x: float, xi_y: float) -> int:
         support = RIGHT if kick == LEFT else LEFT
         sole_into(s, p, support, work[0], work[1], 0)
         px, py, _ = nearest_point_xy(work[0], work[1], 4, xi_x, xi_y)
-        lx, ly, lyaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, s.foot_yaw[kick], 0.0)
-        pose_sole_into(lx, ly, lyaw, p, work[0], work[1], 4)
+        kc, ks = foot_axes(s, kick)
+        lx, ly, _, lc, ls, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, s.foot_yaw[kick], kc,
+                                                   ks, 0.0)
+        pose_sole_into(lx, ly, lc, ls, p, work[0], work[1], 4)
         miss = hull_distance(work, 8, ex, ey)[2]
         if kick == LEFT:
             miss_left = miss
@@ -253,13 +288,17 @@ def retarget(s, p, kick: int, support: int, delta_u: float, v_w: float) -> None:
         track_w, track_distance = _sidestep_track(s.delta_w, s.applied_lateral, track_distance, p.lateral_period_s,
                                                   p.sidestep_lead)
     u_kf, w_kf = _landing_target(side_sign(kick), u_sp, w_sp, track_w, s.kappa, track_distance)
-    phi_kf, _ = _arc_angle_and_offset(u_kf, w_kf, s.delta_w, s.kappa)
-    tx, ty = _moving_to_world(u_kf, w_kf, s.com_x, s.com_y, s.frame_cos, s.frame_sin)
+    phi_kf, cos_kf, sin_kf = _arc_angle_and_axes(u_kf, w_kf, s.delta_w, s.kappa)
+    fc, fs = s.frame_cos, s.frame_sin
+    tx, ty = _moving_to_world(u_kf, w_kf, s.com_x, s.com_y, fc, fs)
     sc, ss = foot_axes(s, support)
-    s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = limit_to_reach_cs(
-        side_sign(kick), tx, ty, s.frame_heading + phi_kf, s.foot_x[support], s.foot_y[support], s.foot_yaw[support],
-        sc, ss, p.max_step_backward_m, p.max_step_forward_m, p.min_step_width_m, p.max_step_width_m,
-        p.max_step_yaw_rad, p.sole_length_m, p.sole_width_m)
+    # the target's yaw is the frame's heading turned by φ_KF: its cosine and sine by the angle-sum identity
+    x, y, yaw, c, sn = limit_to_reach_axes(
+        side_sign(kick), tx, ty, s.frame_heading + phi_kf, fc * cos_kf - fs * sin_kf, fs * cos_kf + fc * sin_kf,
+        s.foot_x[support], s.foot_y[support], s.foot_yaw[support], sc, ss, p.max_step_backward_m,
+        p.max_step_forward_m, p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad, p.cos_max_step_yaw,
+        p.sin_max_step_yaw, p.sole_length_m, p.sole_width_m)
+    set_target(s, kick, x, y, yaw, c, sn)
 
 
 @njit
@@ -268,9 +307,12 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
     """In double support: lift a foot (reflex, or the ZMP entering a sole on its way out)? Returns
     whether one lifted (the phase is then single support)."""
     if reflex:
-        sole_into(s, p, LEFT, work[0], work[1], 0)
-        sole_into(s, p, RIGHT, work[0], work[1], 4)
-        px, py, _ = hull_distance(work, 8, xi_x, xi_y)
+        if s.poly_key[0] == 1.0 and s.poly_key[1] == 1.0:   # S is the hull of both soles (built this step)
+            px, py, _ = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, xi_x, xi_y)
+        else:
+            sole_into(s, p, LEFT, work[0], work[1], 0)
+            sole_into(s, p, RIGHT, work[0], work[1], 4)
+            px, py, _ = hull_distance(work, 8, xi_x, xi_y)
         ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, p.reflex_swing_s)
         if math.hypot(ex - px, ey - py) > p.reflex_margin_m:
             kick = reflex_foot(s, p, work, xi_x, xi_y)
@@ -318,26 +360,59 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
     """Stepping reflex in single support: turn the swing into a reflex swing when the predicted ξ
     misses the planned support region or lies outward of the planned landing's centre (a push away
     from the stance foot: the paper's step would leave ξ on the new sole's outer edge), and then aim
-    it at ξ at touch-down if that lands nearer it."""
-    sole_into(s, p, support, work[0], work[1], 0)
-    px, py, _ = nearest_point_xy(work[0], work[1], 4, xi_x, xi_y)   # p*: the ZMP's best hold on ξ
+    it at ξ at touch-down if that lands nearer it. (Distances compared are roots of sums of squares,
+    or their squares: centimetres, nothing to overflow.)"""
+    sc, ss = foot_axes(s, support)
+    px, py, _ = nearest_on_sole(xi_x, xi_y, s.foot_x[support], s.foot_y[support], sc, ss, p.sole_length_m,
+                                p.sole_width_m)                   # p*: the ZMP's best hold on ξ
     elapsed = time_s - s.lift_time[kick]
     tx, ty, tyaw = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
+    tc, ts = target_axes(s, kick)
     if not s.reflex[kick]:
-        horizon = _reflex_horizon_s(elapsed, math.hypot(tx - s.foot_x[kick], ty - s.foot_y[kick]),
-                                    p.reflex_swing_s, p.max_foot_speed_m_s)
+        dx, dy = tx - s.foot_x[kick], ty - s.foot_y[kick]
+        horizon = _reflex_horizon_s(elapsed, math.sqrt(dx * dx + dy * dy), p.reflex_swing_s, p.max_foot_speed_m_s)
         ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
-        pose_sole_into(tx, ty, tyaw, p, work[0], work[1], 4)
-        sc, ss = foot_axes(s, support)
-        s.reflex[kick] = hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m \
+        s.reflex[kick] = misses_planned_support(s, p, work, kick, support, ex, ey) \
             or outward_of_cs(side_sign(kick), ex - tx, ey - ty, sc, ss) > 0.0 \
             or paper_swing_too_slow(s, p, work, kick, horizon, xi_x, xi_y, px, py)
     if s.reflex[kick]:
-        rx, ry, ryaw, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, elapsed)
-        if math.hypot(rx - ex, ry - ey) < math.hypot(tx - ex, ty - ey):
-            s.target_x[kick], s.target_y[kick], s.target_yaw[kick] = rx, ry, ryaw
+        rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, tc, ts, elapsed)
+        if (rx - ex) ** 2 + (ry - ey) ** 2 < (tx - ex) ** 2 + (ty - ey) ** 2:
+            set_target(s, kick, rx, ry, ryaw, rc, rs)
         reflex_timed(s, p, kick, elapsed)
         reflex_full_speed(s, p, kick, elapsed)
+
+
+@njit
+def planned_support_into(s, p, work, kick: int, support: int) -> None:
+    """The corners of the planned support region (the support sole, then the sole at ``kick``'s
+    landing target) into ``work[0, :8], work[1, :8]``, for :func:`hull_distance`."""
+    sole_into(s, p, support, work[0], work[1], 0)
+    tc, ts = target_axes(s, kick)
+    pose_sole_into(s.target_x[kick], s.target_y[kick], tc, ts, p, work[0], work[1], 4)
+
+
+@njit
+def misses_planned_support(s, p, work, kick: int, support: int, x: float, y: float) -> bool:
+    """Whether ``(x, y)`` lies more than ``simulation.reflex_margin_m`` from the planned support region,
+    the hull of the support sole and the sole at ``kick``'s target. A point within the margin of
+    either sole is within it of their hull, which contains both: the hull is built only otherwise."""
+    margin = p.reflex_margin_m
+    sc, ss = foot_axes(s, support)
+    if sole_distance(x, y, s.foot_x[support], s.foot_y[support], sc, ss, p.sole_length_m, p.sole_width_m) <= margin:
+        return False
+    tc, ts = target_axes(s, kick)
+    if sole_distance(x, y, s.target_x[kick], s.target_y[kick], tc, ts, p.sole_length_m, p.sole_width_m) <= margin:
+        return False
+    if kick == LEFT:
+        lx, ly, rx, ry = s.target_x[kick], s.target_y[kick], s.foot_x[support], s.foot_y[support]
+        if in_gap(lx, ly, tc, ts, rx, ry, sc, ss, p.sole_length_m, p.sole_width_m, x, y):
+            return False
+    elif in_gap(s.foot_x[support], s.foot_y[support], sc, ss, s.target_x[kick], s.target_y[kick], tc, ts,
+                p.sole_length_m, p.sole_width_m, x, y):
+        return False
+    planned_support_into(s, p, work, kick, support)
+    return hull_distance(work, 8, x, y)[2] > margin
 
 
 @njit
@@ -345,14 +420,15 @@ def paper_swing_too_slow(s, p, work, kick: int, horizon_s: float, xi_x: float, x
                          py: float) -> bool:
     """Whether ξ̂ at the time the paper's φ-timed swing would land — the rest of half a lateral period,
     ``(1 − progress) T/2``, when that is longer than ``horizon_s`` — lies behind the planned support
-    region (support sole and the paper's target, in ``work``), along the support foot's heading, by
-    more than ``simulation.reflex_margin_m``."""
+    region (support sole and the paper's target), along the support foot's heading, by more than
+    ``simulation.reflex_margin_m``."""
     if s.v_u > s.applied_speed - SLOW_SWING_SPEED_GAP_M_S or s.applied_lateral != 0.0:
         return False                           # not set back by a push; side-steps: tracks move with the command
     slow = (1.0 - s.progress[kick]) * 0.5 * p.lateral_period_s
     if slow <= horizon_s:
         return False
     ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, slow)
+    planned_support_into(s, p, work, kick, RIGHT if kick == LEFT else LEFT)
     nx, ny, _ = hull_distance(work, 8, ex, ey)
     c, sn = foot_axes(s, RIGHT if kick == LEFT else LEFT)
     return (ex - nx) * c + (ey - ny) * sn < -p.reflex_margin_m     # behind it
@@ -379,7 +455,8 @@ def reflex_full_speed(s, p, kick: int, elapsed_s: float) -> None:
     ``robot.max_foot_speed_m_s``), so it lands after ``max(floor, distance/speed)``, not later."""
     if s.progress[kick] >= FULL_SPEED_PROGRESS:
         return
-    rest = math.hypot(s.target_x[kick] - s.foot_x[kick], s.target_y[kick] - s.foot_y[kick])
+    dx, dy = s.target_x[kick] - s.foot_x[kick], s.target_y[kick] - s.foot_y[kick]
+    rest = math.sqrt(dx * dx + dy * dy)
     if 0.5 * math.pi * rest / p.max_foot_speed_m_s >= p.reflex_swing_s - elapsed_s:
         s.progress[kick] = FULL_SPEED_PROGRESS
 

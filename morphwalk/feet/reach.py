@@ -39,6 +39,26 @@ def limit_to_reach_cs(side_sign: float, target_x: float, target_y: float, target
                       sole_length: float, sole_width: float) -> tuple[float, float, float]:
     """:func:`limit_to_reach_of` with the cosine ``c`` and sine ``s`` of ``support_yaw`` given (the
     support foot's, kept while it stands: ``feet.controller.foot_axes``)."""
+    x, y, yaw, _, _ = limit_to_reach_axes(side_sign, target_x, target_y, target_yaw, math.cos(target_yaw),
+                                          math.sin(target_yaw), support_x, support_y, support_yaw, c, s,
+                                          max_step_backward, max_step_forward, min_step_width, max_step_width,
+                                          max_step_yaw, math.cos(max_step_yaw), math.sin(max_step_yaw),
+                                          sole_length, sole_width)
+    return x, y, yaw
+
+
+@njit
+def limit_to_reach_axes(side_sign: float, target_x: float, target_y: float, target_yaw: float, target_cos: float,
+                        target_sin: float, support_x: float, support_y: float, support_yaw: float, c: float,
+                        s: float, max_step_backward: float, max_step_forward: float, min_step_width: float,
+                        max_step_width: float, max_step_yaw: float, cos_max_step_yaw: float,
+                        sin_max_step_yaw: float, sole_length: float,
+                        sole_width: float) -> tuple[float, float, float, float, float]:
+    """:func:`limit_to_reach_cs` with the cosines and sines of the target's yaw and of the largest yaw
+    step given too, returning the landing yaw's cosine and sine with the pose: ``(x, y, yaw, cos yaw,
+    sin yaw)``. They are the target's when its yaw is within the step's limit (the landing yaw is the
+    target's, or it less a whole turn), else those of the support yaw turned by ``±max_step_yaw`` by
+    the angle-sum identity: no trigonometry (equal to the cosine and sine of the yaw to rounding)."""
     dx, dy = target_x - support_x, target_y - support_y
     forward = c * dx + s * dy
     lateral = -s * dx + c * dy
@@ -46,9 +66,15 @@ def limit_to_reach_cs(side_sign: float, target_x: float, target_y: float, target
     forward = min(max(forward, -max_step_backward), max_step_forward)
     width = min(max(side * lateral, min_step_width), max_step_width)
     dyaw = wrap_angle(target_yaw - support_yaw)
-    dyaw = min(max(dyaw, -max_step_yaw), max_step_yaw)
+    if dyaw > max_step_yaw:                          # the landing sole turns with the target only
+        dyaw = max_step_yaw
+        yaw_c, yaw_s = c * cos_max_step_yaw - s * sin_max_step_yaw, s * cos_max_step_yaw + c * sin_max_step_yaw
+    elif dyaw < -max_step_yaw:
+        dyaw = -max_step_yaw
+        yaw_c, yaw_s = c * cos_max_step_yaw + s * sin_max_step_yaw, s * cos_max_step_yaw - c * sin_max_step_yaw
+    else:
+        yaw_c, yaw_s = target_cos, target_sin
     yaw = support_yaw + dyaw
-    yaw_c, yaw_s = math.cos(yaw), math.sin(yaw)     # the landing sole turns with the target only
     x, y = support_x, support_y
     for _ in range(64):
         x = support_x + c * forward - s * side * width
@@ -57,7 +83,7 @@ def limit_to_reach_cs(side_sign: float, target_x: float, target_y: float, target
                                 SOLE_CLEARANCE_M):
             break
         width += 0.002
-    return x, y, yaw
+    return x, y, yaw, yaw_c, yaw_s
 
 
 def limit_to_reach(kicking_side: str, target_x: float, target_y: float, target_yaw: float,

@@ -52,6 +52,19 @@ def arc_axes_and_offset(u: Real, w: Real, delta_w: Real, kappa: Real) -> tuple[R
     return x / r, y / r, delta_w_p
 
 
+def arc_angle_and_axes(u: Real, w: Real, delta_w: Real, kappa: Real) -> tuple[Real, Real, Real]:
+    """The angle ``φ_P`` [rad] of the point ``(u, w)`` of ΣM, eq. (49), with its cosine and sine
+    (``x/r``, ``y/r`` as in :func:`arc_axes_and_offset`): for a caller that needs the angle and turns
+    by it too.
+
+    Returns:
+        ``(phi_p, cos_phi_p, sin_phi_p)``.
+    """
+    y, x = kappa * u, 1.0 + kappa * delta_w - kappa * w       # tan φ_P = y/x, (49)
+    r = xp.sqrt(x * x + y * y)
+    return xp.atan2(y, x), x / r, y / r
+
+
 def project_onto_path(u: Real, w: Real, delta_w: Real, kappa: Real) -> tuple[Real, Real, Real]:
     """The path point on the radial line of ``(u, w)``, in ΣM: eqs. (43)–(45).
 
