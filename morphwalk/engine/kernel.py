@@ -58,7 +58,13 @@ from morphwalk.feet.reach import wrap_angle
 from morphwalk.geometry.frames import moving_frame_axes, moving_to_world_cs, singular_radius_ratio
 from morphwalk.paths.arcs import advance_on_arc_cs
 from morphwalk.paths.given import pose_on_segments
-from morphwalk.support import convex_hull_xy, edge_lengths_xy, nearest_point_known_xy, polygons_overlap_xy
+from morphwalk.support import (
+    convex_hull_xy,
+    edge_lengths_xy,
+    nearest_point_known_xy,
+    polygons_overlap_xy,
+    sole_distance,
+)
 
 #: A given path is finished this close to its end [m]; the speed is capped to arrive there at rest.
 END_MARGIN_M = 0.005
@@ -510,16 +516,31 @@ def dynamics(s, p) -> None:
 
 
 @njit
+def support_distance(s, p, x: float, y: float) -> float:
+    """Distance [m] from ``(x, y)`` to S (0 inside): in single support, S is one sole, in closed form
+    (:func:`~morphwalk.support.sole_distance`, equal to the polygon's to rounding)."""
+    left, right = s.poly_key[0] == 1.0, s.poly_key[1] == 1.0
+    if left != right:
+        foot = LEFT if left else RIGHT
+        c, sn = foot_axes(s, foot)
+        return sole_distance(x, y, s.foot_x[foot], s.foot_y[foot], c, sn, p.sole_length_m, p.sole_width_m)
+    return nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, x, y)[2]
+
+
+@njit
 def fall_check(s, p) -> None:
     """A fall: the COM beyond S, or the capture point outside S for a while (spec-notes §7)."""
     time_s = s.step_index * p.dt
     xi_x, xi_y = capture_point(s, p)
-    d_cp = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, xi_x, xi_y)[2]
-    d_com = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, s.com_x, s.com_y)[2]
-    if d_com > p.fall_com_distance_m:
-        s.fell = True
-        s.fall_code, s.fall_a, s.fall_time_s = FALL_COM_OUT, d_com, time_s
-        return
+    d_cp = support_distance(s, p, xi_x, xi_y)
+    dx, dy = s.com_x - s.poly_x[0], s.com_y - s.poly_y[0]
+    # within the fall distance of a vertex of S, the COM is within it of S: no need to measure
+    if s.poly_n == 0 or dx * dx + dy * dy > p.fall_com_distance_m * p.fall_com_distance_m:
+        d_com = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, s.com_x, s.com_y)[2]
+        if d_com > p.fall_com_distance_m:
+            s.fell = True
+            s.fall_code, s.fall_a, s.fall_time_s = FALL_COM_OUT, d_com, time_s
+            return
     if d_cp > p.fall_capture_margin_m:
         s.fall_timer_s += p.dt
         if s.fall_timer_s >= p.fall_time_s:
