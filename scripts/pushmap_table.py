@@ -10,6 +10,12 @@ settings and presets reach it:
     nice -n 10 python scripts/pushmap_table.py
     nice -n 10 python scripts/pushmap_table.py --preset paper --label ", paper" --out runs/paper.json
     python scripts/pushmap_table.py --from runs/paper.json           # the tables again, nothing run
+    python scripts/pushmap_table.py --from runs/new.json --against runs/old.json   # cell by cell
+
+``--against`` compares two reports of the same grid cell by cell (a cell: one direction and phase, its
+largest Δv survived at that phase and every smaller one): per gait, the cells up and down, the worst
+cell's ratio to the bound, the cells below 70 % of it and the mean over directions of the every-phase
+ratio, before → after, and every cell that changed.
 """
 
 from __future__ import annotations
@@ -82,6 +88,55 @@ def markdown(report: dict[str, Any], label: str = "") -> str:
     return "\n".join(out + summary) + "\n"
 
 
+#: A cell below this ratio of its bound is a weak cell (the goal of issue 14).
+WEAK_RATIO = 0.7
+
+
+def _cells(report: dict[str, Any]) -> dict[str, dict[tuple[float, int], tuple[float, float]]]:
+    """``{gait title: {(direction [deg], phase index): (survived, bound) [m/s]}}`` of a report."""
+    return {g["title"]: {(float(d), i): (s, b) for d, r in g["directions"].items()
+                         for i, (s, b) in enumerate(zip(r["per_phase_m_s"], r["bound_per_phase_m_s"], strict=True))}
+            for g in report["gaits"].values()}
+
+
+def _mean_every_phase(report_gait: dict[str, Any]) -> float:
+    every = [r["ratio_every_phase"] for r in report_gait["directions"].values() if r["ratio_every_phase"] is not None]
+    return sum(every) / max(len(every), 1)
+
+
+def comparison(before: dict[str, Any], after: dict[str, Any]) -> str:
+    """Cell by cell, the gaits the two reports share: cells up and down, worst cell, weak cells and mean
+    ratio before → after (markdown), then every changed cell."""
+    old, new = _cells(before), _cells(after)
+    means = {g["title"]: _mean_every_phase(g) for g in before["gaits"].values()}
+    means_after = {g["title"]: _mean_every_phase(g) for g in after["gaits"].values()}
+    rows = ["| gait | cells up | cells down | worst cell survived/bound | cells below 70 % of the bound | mean over "
+            "directions (every phase) |", "|---|---:|---:|---:|---:|---:|"]
+    changed = []
+    for title, cells in old.items():
+        if title not in new:
+            continue
+        if new[title].keys() != cells.keys():
+            raise SystemExit(f"{title}: the two reports are not on the same grid")
+        up = down = 0
+        for key in sorted(cells):
+            (s0, b), s1 = cells[key], new[title][key][0]
+            if abs(s1 - s0) > 1e-9:
+                up, down = up + (s1 > s0), down + (s1 < s0)
+                changed.append(f"- {title}, {key[0]:g}°, phase {key[1]}: {s0:.2f} → {s1:.2f} m/s (bound {b:.2f})")
+
+        def worst(c: dict[tuple[float, int], tuple[float, float]]) -> float:
+            return min(s / b for s, b in c.values() if b > 0)
+
+        def weak(c: dict[tuple[float, int], tuple[float, float]]) -> int:
+            return sum(1 for s, b in c.values() if b > 0 and s / b < WEAK_RATIO)
+
+        rows.append(f"| {title} | {up} | {down} | {100 * worst(cells):.0f} → {100 * worst(new[title]):.0f} % | "
+                    f"{weak(cells)} → {weak(new[title])} | "
+                    f"{100 * means[title]:.0f} → {100 * means_after[title]:.0f} % |")
+    return "\n".join([*rows, "", *changed]) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], epilog="other options go to the push map")
     ap.add_argument("--directions", default="24")
@@ -92,9 +147,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--figure", default="/dev/null", help="the push-map figure (default: none kept)")
     ap.add_argument("--from", dest="source", type=Path, default=None,
                     help="print the tables of a report written before (--out) instead of running the maps")
+    ap.add_argument("--against", type=Path, default=None,
+                    help="with --from: compare it cell by cell with this earlier report of the same grid")
     args, rest = ap.parse_known_args(argv)
+    if args.against is not None and args.source is None:
+        ap.error("--against needs --from")
     if args.source is not None:
-        print(markdown(json.loads(args.source.read_text(encoding="utf-8")), args.label))
+        report = json.loads(args.source.read_text(encoding="utf-8"))
+        if args.against is not None:
+            print(comparison(json.loads(args.against.read_text(encoding="utf-8")), report))
+        else:
+            print(markdown(report, args.label))
         return 0
     from morphwalk.batch.pushmap import main as pushmap_main
 

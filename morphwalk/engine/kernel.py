@@ -75,6 +75,14 @@ RETURN_HOLD_PERIODS = 1.0
 #: A swing's target this close to the smallest step width [m] counts as at it (spec-notes §12).
 RETURN_NARROW_TOLERANCE_M = 1e-3
 
+#: Once a push has set the robot back, the applied speed leads the COM's own by at most this [m/s]
+#: (:func:`resync_speed`, spec-notes §12).
+RESYNC_LEAD_M_S = 0.2
+
+#: :func:`resync_speed` acts where the commanded step, speed × half a lateral period, is longer than this
+#: fraction of the reach in its direction (``robot.max_step_forward_m`` or ``max_step_backward_m``).
+RESYNC_REACH_FRACTION = 0.5
+
 #: What :func:`step_once` returns when the event or log buffer is full.
 BUFFER_FULL = 1 << 30
 
@@ -227,6 +235,34 @@ def limit_command(s, p, speed: float, curvature: float, yaw_rate: float, lateral
 
 
 @njit
+def resync_applies(s, p, speed: float) -> bool:
+    """Whether :func:`resync_speed` acts: the stepping reflex on, walking (not a standing robot's
+    recovery), at a target speed [m/s] whose step ``|speed| T/2`` is longer than
+    ``RESYNC_REACH_FRACTION`` of the reach in its direction."""
+    if not p.stepping_reflex or s.recovering or s.mode != WALKING:
+        return False
+    reach = p.max_step_forward_m if speed >= 0.0 else p.max_step_backward_m
+    return abs(speed) * 0.5 * p.lateral_period_s > RESYNC_REACH_FRACTION * reach
+
+
+@njit
+def resync_speed(s, p, speed: float) -> None:
+    """Re-synchronise the command filter's speed with the COM's own speed ``v_u`` after a push from the
+    front (beyond the paper, spec-notes §12), before the filter moves it toward the target ``speed``
+    [m/s]: while a reflex swing is under way it is at most ``v_u``, otherwise at most
+    ``RESYNC_LEAD_M_S`` ahead of it, and never beyond 0 or the applied speed (it only ever slows the
+    command, toward zero); the filter ramps it back at ``limits.max_acceleration_m_s2``. Undisturbed,
+    the COM follows its command far closer than that lead and no reflex swing flies, so it never acts;
+    only where :func:`resync_applies`."""
+    applied = s.filter_speed
+    if applied == 0.0 or not resync_applies(s, p, speed):
+        return
+    lead = 0.0 if (s.reflex[LEFT] or s.reflex[RIGHT]) else RESYNC_LEAD_M_S
+    own = s.v_u + math.copysign(lead, applied)
+    s.filter_speed = min(max(own, min(applied, 0.0)), max(applied, 0.0))
+
+
+@njit
 def commands(s, p, ev, time_s: float) -> None:
     """Raw command → mode → rate limits: the applied ``(v_d, κ, yaw rate, lateral speed)``."""
     update_mode(s, p, ev, time_s)
@@ -240,9 +276,12 @@ def commands(s, p, ev, time_s: float) -> None:
         if s.ref_kappa != 0.0:
             vmax = p.max_turn_rate_rad_s / abs(s.ref_kappa)
             speed = min(max(speed, -vmax), vmax)
+        if walking:
+            resync_speed(s, p, speed)
         limit_command(s, p, speed, 0.0, 0.0, 0.0)
         kappa_cmd = s.ref_kappa
     elif walking:
+        resync_speed(s, p, s.raw_speed)
         limit_command(s, p, s.raw_speed, s.raw_curvature, s.raw_yaw_rate, s.raw_lateral)
         kappa_cmd = s.filter_curvature
     else:
