@@ -315,3 +315,35 @@ def test_morphwalk_pushmap_json_through_the_main_cli(tmp_path, capsys):
     assert set(rep["gaits"]["walking-0.3"]["directions"]) == {"-180", "0"}
     back = PushMapResult.load(data)
     assert back.gaits == ("walking-0.15", "walking-0.3") and back.bound_steps == (0, 1)
+
+
+def test_pushmap_table_compares_two_reports_cell_by_cell():
+    """``scripts/pushmap_table.py --from NEW --against OLD``: cells up and down, worst cell, cells below
+    70 % of the bound and mean every-phase ratio, before → after, and every changed cell."""
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[2] / "scripts" / "pushmap_table.py"
+    spec = importlib.util.spec_from_file_location("pushmap_table", path)
+    table = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(table)
+    bound = np.array([[[0.5, 0.4], [0.4, 0.3]], [[0.5, 0.4], [0.4, 0.3]]])       # N = 0, 3; direction, phase
+    before = np.zeros((2, 3, 2), dtype=bool)
+    before[0, :1, :] = True                         # forward: 0.1 at both phases
+    before[1, :2, :] = True                         # left: 0.2 at both phases
+    after = before.copy()
+    after[0, :3, 0] = True                          # forward, phase 0: 0.1 → 0.3
+    after[1, 1, 1] = False                          # left, phase 1: 0.2 → 0.1
+    reports = []
+    for ok in (before, after):
+        res = _synthetic(ok)
+        res.bound_steps = (0, 3)
+        res.time_aware_bound_m_s = {"walking": bound}
+        reports.append(res.report())
+    text = table.comparison(*reports)
+    # cells before: forward 0.1/0.5, 0.1/0.4, left 0.2/0.4, 0.2/0.3 (worst 20 %, all 4 below 70 %); the
+    # every-phase ratios 0.1/0.4 and 0.2/0.3, mean 46 %. After: 0.3/0.5, 0.1/0.4, 0.2/0.4, 0.1/0.3 (worst
+    # 25 %); every phase 0.1/0.4 and 0.1/0.3, mean 29 %
+    assert "| walking 0.15 m/s | 1 | 1 | 20 → 25 % | 4 → 4 | 46 → 29 % |" in text
+    assert "walking 0.15 m/s, 0°, phase 0: 0.10 → 0.30 m/s (bound 0.50)" in text
+    assert "walking 0.15 m/s, 90°, phase 1: 0.20 → 0.10 m/s (bound 0.30)" in text
