@@ -72,7 +72,7 @@ def test_pushed_from_the_front_at_0_3_m_s_the_applied_speed_restarts_from_the_ro
 
 @pytest.mark.parametrize(("preset", "speed"), [("paper", 0.3), ("default", 0.15)])
 def test_the_paper_preset_and_slow_walking_keep_the_commanded_speed(preset, speed):
-    """The paper's rule has no re-synchronisation; at 0.15 m/s the step (0.065 m) is well inside the
+    """The paper's rule has no re-synchronisation; at 0.15 m/s the step (0.063 m) is well inside the
     reach and the robot regains its speed at once, so the command is left as it is."""
     params = mw.Parameters.preset(preset)
     run, t_push = _pushed_back(params, speed)
