@@ -11,11 +11,15 @@ settings and presets reach it:
     nice -n 10 python scripts/pushmap_table.py --preset paper --label ", paper" --out runs/paper.json
     python scripts/pushmap_table.py --from runs/paper.json           # the tables again, nothing run
     python scripts/pushmap_table.py --from runs/new.json --against runs/old.json   # cell by cell
+    python scripts/pushmap_table.py --cell 180:6:0.75 --speeds 0.3    # one robot of the map, logged
 
 ``--against`` compares two reports of the same grid cell by cell (a cell: one direction and phase, its
 largest Δv survived at that phase and every smaller one): per gait, the cells up and down, the worst
 cell's ratio to the bound, the cells below 70 % of it and the mean over directions of the every-phase
-ratio, before → after, and every cell that changed.
+ratio, before → after, and every cell that changed. ``--cell DIRECTION:PHASE:DV`` runs one robot of the
+walking map (direction [deg], phase index of ``--phases``, Δv [m/s]; the first of ``--speeds``) with
+the single simulator and prints its fall, its steps after the push and, every 50 ms, its speed ``v_u``,
+the applied speed and the lateral offset Δw.
 """
 
 from __future__ import annotations
@@ -137,6 +141,42 @@ def comparison(before: dict[str, Any], after: dict[str, Any]) -> str:
     return "\n".join([*rows, "", *changed]) + "\n"
 
 
+def cell_log(speed_m_s: float, direction_deg: float, phase: int, phases: int, delta_v_m_s: float,
+             preset: str = "default", every_s: float = 0.05) -> str:
+    """One robot of the walking push map, pushed as the map pushes it, logged after its push (text)."""
+    import math
+
+    import numpy as np
+
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+    from morphwalk.commands import Command
+    from morphwalk.parameters import Parameters
+    from morphwalk.pushes import Push
+    from morphwalk.simulator import Simulator
+
+    params = Parameters.preset(preset)
+    command = Command(speed=speed_m_s)
+    times, headings = _reference_times("walking", command, params, np.arange(phases) / phases, SETTLE_S)
+    t_push = times[phase]
+    push = Push.from_velocity_change(t_push, delta_v_m_s, headings[phase] + math.radians(direction_deg),
+                                     params.robot.mass_kg, 0.1)
+    run = Simulator(params, command, pushes=[push]).run(t_push + 3.0)
+    fall = f"fell at {run.fall_time_s:.3f} s: {run.fall_reason}" if run.fell else "no fall"
+    out = [f"walking {speed_m_s:g} m/s, pushed {delta_v_m_s:g} m/s toward {direction_deg:g}° at phase "
+           f"{phase}/{phases} (t = {t_push:.3f} s), preset {preset}: {fall}"]
+    for e in run.events:
+        if e.time_s >= t_push and e.kind in ("lift-off", "touch-down"):
+            out.append(f"  {e.time_s:7.3f} s {e.kind:10s} {e.foot:5s} x = {e.data['x']:.3f} m, y = {e.data['y']:+.3f} m"
+                       + (" (reflex)" if e.data.get("reflex") else ""))
+    i0 = int(np.searchsorted(run.time_s, t_push))
+    stride = max(1, round(every_s / params.simulation.dt_s))
+    out.append("  t [s], v_u [m/s], applied speed [m/s], Δw [m]:")
+    for i in range(i0, run.n, stride):
+        st = run.state_in_moving_frame[i]
+        out.append(f"  {run.time_s[i]:7.3f} {st[2]:+.3f} {run.command_applied[i, 0]:+.3f} {st[1]:+.3f}")
+    return "\n".join(out) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], epilog="other options go to the push map")
     ap.add_argument("--directions", default="24")
@@ -149,7 +189,16 @@ def main(argv: list[str] | None = None) -> int:
                     help="print the tables of a report written before (--out) instead of running the maps")
     ap.add_argument("--against", type=Path, default=None,
                     help="with --from: compare it cell by cell with this earlier report of the same grid")
+    ap.add_argument("--cell", default=None, metavar="DIRECTION:PHASE:DV",
+                    help="log one robot of the walking map (the first of --speeds) instead of running the maps")
+    ap.add_argument("--preset", default="default", help="parameter preset (goes to the push map too)")
     args, rest = ap.parse_known_args(argv)
+    if args.cell is not None:
+        direction, phase, dv = args.cell.split(":")
+        print(cell_log(float(args.speeds.split(",")[0]), float(direction), int(phase), int(args.phases), float(dv),
+                       args.preset), end="")
+        return 0
+    rest = [*rest, "--preset", args.preset]
     if args.against is not None and args.source is None:
         ap.error("--against needs --from")
     if args.source is not None:

@@ -317,7 +317,7 @@ def test_morphwalk_pushmap_json_through_the_main_cli(tmp_path, capsys):
     assert back.gaits == ("walking-0.15", "walking-0.3") and back.bound_steps == (0, 1)
 
 
-def test_pushmap_table_compares_two_reports_cell_by_cell():
+def test_pushmap_table_compares_two_reports_cell_by_cell_and_logs_one_robot():
     """``scripts/pushmap_table.py --from NEW --against OLD``: cells up and down, worst cell, cells below
     70 % of the bound and mean every-phase ratio, before → after, and every changed cell."""
     import importlib.util
@@ -341,6 +341,9 @@ def test_pushmap_table_compares_two_reports_cell_by_cell():
         res.time_aware_bound_m_s = {"walking": bound}
         reports.append(res.report())
     text = table.comparison(*reports)
+    log = table.cell_log(0.15, 90.0, 0, 4, 0.2, every_s=0.5)          # pushed left, lightly: it walks on
+    assert log.startswith("walking 0.15 m/s, pushed 0.2 m/s toward 90° at phase 0/4") and "no fall" in log
+    assert "touch-down" in log and len(log.splitlines()) > 8
     # cells before: forward 0.1/0.5, 0.1/0.4, left 0.2/0.4, 0.2/0.3 (worst 20 %, all 4 below 70 %); the
     # every-phase ratios 0.1/0.4 and 0.2/0.3, mean 46 %. After: 0.3/0.5, 0.1/0.4, 0.2/0.4, 0.1/0.3 (worst
     # 25 %); every phase 0.1/0.4 and 0.1/0.3, mean 29 %
