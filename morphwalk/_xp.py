@@ -40,33 +40,9 @@ def tan(x: Real) -> Real:
 
 
 def atan2(y: Real, x: Real) -> Real:
-    """``atan2(y, x)`` [rad]: numpy's for arrays, :func:`atan2_from_atan` for floats."""
     if isinstance(y, np.ndarray) or isinstance(x, np.ndarray):
         return np.arctan2(y, x)
-    return atan2_from_atan(y, x)
-
-
-_HALF_PI = 0.5 * math.pi
-
-
-def atan2_from_atan(y: float, x: float) -> float:
-    """``atan2(y, x)`` [rad] of floats from the one-argument arc tangent of the smaller of ``|y|``,
-    ``|x|`` over the larger (at most 1) and the quadrant: within two units of the last place of
-    ``math.atan2`` (``tests/core/test_xp.py``), with the same signed zeros and ±π, for about half of
-    its cost in compiled code (the library's two-argument form takes a slower path to round
-    correctly). Both zero, an infinity or a NaN: ``math.atan2`` itself."""
-    ax, ay = abs(x), abs(y)
-    if ax >= ay:
-        if not 0.0 < ax < math.inf:
-            return math.atan2(y, x)
-        a = math.atan(ay / ax)
-    else:
-        if not ay < math.inf:
-            return math.atan2(y, x)
-        a = _HALF_PI - math.atan(ax / ay)
-    if x < 0.0:
-        a = math.pi - a
-    return math.copysign(a, y)
+    return math.atan2(y, x)
 
 
 def maximum(a: Real, b: Real) -> Real:

@@ -169,12 +169,9 @@ def _scalar_xp() -> types.ModuleType:
     def any_true(cond: bool) -> bool:
         return bool(cond)
 
-    from morphwalk._xp import atan2_from_atan
-
     for name, f in (("sqrt", math.sqrt), ("exp", math.exp), ("sin", math.sin), ("cos", math.cos),
-                    ("tan", math.tan)):
+                    ("tan", math.tan), ("atan2", math.atan2)):
         setattr(mod, name, f)
-    mod.atan2 = njit(atan2_from_atan)
     for f in (maximum, minimum, where, any_true):
         setattr(mod, f.__name__, njit(f))
     mod.is_array = njit(is_array)

@@ -61,8 +61,8 @@ def zmp_phase_of(re: float, im: float, a: float, side_sign: float) -> float:
         return math.nan
     if side_sign * (re - a) < 0.0:                       # not in the sole
         return 0.0 if side_sign * im < 0.0 else 1.0
-    beta = xp.atan2(math.sqrt(chord2), a)
-    theta = xp.atan2(im, re)
+    beta = math.atan2(math.sqrt(chord2), a)
+    theta = math.atan2(im, re)
     if side_sign > 0.0:
         phi = ccw_angle(theta + beta) / (2.0 * beta)
     else:
