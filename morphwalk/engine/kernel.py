@@ -13,12 +13,11 @@ stopping early at its fall or when its event or log buffer is full; Python drain
 calls again. The given inputs are tables the kernel reads: :class:`Tables` (paths as constant-curvature
 segments, command schedules, pushes), shared between robots by id.
 
-The step and the blocks it calls once per control period that take buffers (events, scratch, the
-tables) are inlined into their callers by numba (``inline="always"``; the foot block's in
-:mod:`morphwalk.feet.controller` too): a compiled call passes each array as its seven to nine fields,
-and those copies at every call were about a seventh of the step's time (docs/performance.md). Blocks
-without buffers stay calls that LLVM inlines or not as it sees fit; inlining them all at numba's level
-too saved a few nanoseconds more for seconds of compile time.
+The step is inlined into the run loops, and the foot block (:func:`~morphwalk.feet.controller.foot_control`)
+into the step, by numba (``inline="always"``): a compiled call passes each array argument as its seven to
+nine fields, and the step and the foot block take five and two buffers (events, log, scratch, tables).
+The other blocks stay calls that LLVM inlines or not as it sees fit: inlining every block that takes a
+buffer saved about 6 % more of the step's time for 4 s more of the first compile (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -212,7 +211,7 @@ def feet_abreast(s, p) -> bool:
     return abs(along) <= p.stand_alignment_m and abs(dyaw) <= 0.25 * p.max_step_yaw_rad
 
 
-@njit(inline="always")
+@njit
 def update_mode(s, p, ev, time_s: float) -> None:
     """Standing / walking / stopping from the raw command; ρ → 0 only in double support (spec-notes §6);
     with ``simulation.standing_steps`` a standing robot whose capture point is lost steps (§13)."""
@@ -275,7 +274,7 @@ def resync_speed(s, p, speed: float) -> None:
     s.filter_speed = min(max(own, min(applied, 0.0)), max(applied, 0.0))
 
 
-@njit(inline="always")
+@njit
 def commands(s, p, ev, time_s: float) -> None:
     """Raw command → mode → rate limits: the applied ``(v_d, κ, yaw rate, lateral speed)``."""
     update_mode(s, p, ev, time_s)
@@ -321,7 +320,7 @@ def geometry_fall(s, code: int, a: float, b: float, time_s: float) -> bool:
     return False
 
 
-@njit(inline="always")
+@njit
 def reference_and_estimate(s, p, paths: np.ndarray, time_s: float) -> tuple[bool, float]:
     """Reference update (spec-notes §5) and the state in ΣM. Returns ``(ok, Δu)`` with Δu as the
     controller sees it (0 on a commanded path: the referential point stays abreast of the COM);
@@ -432,7 +431,7 @@ def bound_return(s, p, time_s: float) -> None:
 
 
 # -- support region ----------------------------------------------------------------------------------
-@njit(inline="always")
+@njit
 def update_support(s, p, work) -> bool:
     """The support region S (3): the convex hull of the soles in contact (rebuilt when they change).
     Returns whether it was rebuilt."""
@@ -477,7 +476,7 @@ def clamp_zmp(s, p, x: float, y: float) -> tuple[float, float]:
     return cx, cy
 
 
-@njit(inline="always")
+@njit
 def support_region(s, p, work, zmp_x: float, zmp_y: float) -> None:
     """S after foot control, and the ZMP applied to the dynamics: ``(zmp_x, zmp_y)``, the desired ZMP
     clamped to S before foot control, unless a foot's contact or pose changed S."""
@@ -502,7 +501,7 @@ def monitor(s, p, work) -> None:
 
 
 # -- external force, log, dynamics, fall ---------------------------------------------------------------
-@njit(inline="always")
+@njit
 def external_force(s, p, ev, pushes: np.ndarray, time_s: float) -> None:
     """Pushes over ``[t, t + dt]`` averaged over the period (an input, logged with this sample)."""
     own = pushes[p.push_id]

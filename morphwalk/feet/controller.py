@@ -301,7 +301,7 @@ def retarget(s, p, kick: int, support: int, delta_u: float, v_w: float) -> None:
     set_target(s, kick, x, y, yaw, c, sn)
 
 
-@njit(inline="always")
+@njit
 def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: float, zmp_x: float, zmp_y: float,
                    reflex: bool, xi_x: float, xi_y: float) -> bool:
     """In double support: lift a foot (reflex, or the ZMP entering a sole on its way out)? Returns
@@ -355,7 +355,7 @@ def outward_of_cs(side_sign: float, dx: float, dy: float, cos_yaw: float, sin_ya
     return side_sign * (-dx * sin_yaw + dy * cos_yaw)
 
 
-@njit(inline="always")
+@njit
 def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: float, xi_y: float) -> None:
     """Stepping reflex in single support: turn the swing into a reflex swing when the predicted ξ
     misses the planned support region or lies outward of the planned landing's centre (a push away
@@ -392,7 +392,7 @@ def planned_support_into(s, p, work, kick: int, support: int) -> None:
     pose_sole_into(s.target_x[kick], s.target_y[kick], tc, ts, p, work[0], work[1], 4)
 
 
-@njit(inline="always")
+@njit
 def misses_planned_support(s, p, work, kick: int, support: int, x: float, y: float) -> bool:
     """Whether ``(x, y)`` lies more than ``simulation.reflex_margin_m`` from the planned support region,
     the hull of the support sole and the sole at ``kick``'s target. A point within the margin of
@@ -480,7 +480,7 @@ def swing_progress(s, p, kick: int, phi: float, time_s: float) -> float:
     return s.progress[kick]
 
 
-@njit(inline="always")
+@njit
 def move_swing_foot(s, p, ev, kick: int, progress: float, c_z_magnitude: float, time_s: float) -> None:
     """Where the smooth swing profile wants the foot, reached at a bounded foot speed; touch-down at
     the end of the swing when the foot is on its target."""
