@@ -116,26 +116,27 @@ def capture_point(s, p) -> tuple[float, float]:
 
 
 @njit
+def kept_axes(angle: float, keys, cosines, sines, i: int) -> tuple[float, float]:
+    """Cosine and sine of ``angle`` [rad] kept in ``cosines[i]``, ``sines[i]`` for the angle ``keys[i]``:
+    computed again only when that is another number (the sign of a zero counts; NaN: none kept yet)."""
+    key = keys[i]
+    if not (key == angle and math.copysign(1.0, key) == math.copysign(1.0, angle)):
+        cosines[i], sines[i] = math.cos(angle), math.sin(angle)
+        keys[i] = angle
+    return cosines[i], sines[i]
+
+
+@njit
 def foot_axes(s, foot: int) -> tuple[float, float]:
     """Cosine and sine of ``foot``'s yaw, kept in ``s.foot_cos``, ``s.foot_sin`` until the yaw changes."""
-    yaw = s.foot_yaw[foot]
-    key = s.foot_trig_yaw[foot]
-    if not (key == yaw and math.copysign(1.0, key) == math.copysign(1.0, yaw)):   # NaN: not computed yet
-        s.foot_cos[foot], s.foot_sin[foot] = math.cos(yaw), math.sin(yaw)
-        s.foot_trig_yaw[foot] = yaw
-    return s.foot_cos[foot], s.foot_sin[foot]
+    return kept_axes(s.foot_yaw[foot], s.foot_trig_yaw, s.foot_cos, s.foot_sin, foot)
 
 
 @njit
 def target_axes(s, foot: int) -> tuple[float, float]:
     """Cosine and sine of ``foot``'s landing target yaw: those :func:`set_target` kept with it, or
     computed when the yaw was set otherwise (from Python: ``set_foothold``)."""
-    yaw = s.target_yaw[foot]
-    key = s.target_trig_yaw[foot]
-    if not (key == yaw and math.copysign(1.0, key) == math.copysign(1.0, yaw)):   # NaN: not computed yet
-        s.target_cos[foot], s.target_sin[foot] = math.cos(yaw), math.sin(yaw)
-        s.target_trig_yaw[foot] = yaw
-    return s.target_cos[foot], s.target_sin[foot]
+    return kept_axes(s.target_yaw[foot], s.target_trig_yaw, s.target_cos, s.target_sin, foot)
 
 
 @njit
