@@ -397,7 +397,8 @@ def planned_support_into(s, p, work, kick: int, support: int) -> None:
 def misses_planned_support(s, p, work, kick: int, support: int, x: float, y: float) -> bool:
     """Whether ``(x, y)`` lies more than ``simulation.reflex_margin_m`` from the planned support region,
     the hull of the support sole and the sole at ``kick``'s target. A point within the margin of
-    either sole is within it of their hull, which contains both: the hull is built only otherwise."""
+    either sole is within it of their hull, which contains both, and a point in the gap between the
+    soles (:func:`~morphwalk.support.in_gap`) is in the hull: the hull is built only otherwise."""
     margin = p.reflex_margin_m
     sc, ss = foot_axes(s, support)
     if sole_distance(x, y, s.foot_x[support], s.foot_y[support], sc, ss, p.sole_length_m, p.sole_width_m) <= margin:
