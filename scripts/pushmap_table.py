@@ -143,7 +143,10 @@ def comparison(before: dict[str, Any], after: dict[str, Any]) -> str:
 
 def cell_log(speed_m_s: float, direction_deg: float, phase: int, phases: int, delta_v_m_s: float,
              preset: str = "default", every_s: float = 0.05) -> str:
-    """One robot of the walking push map, pushed as the map pushes it, logged after its push (text)."""
+    """One robot of the walking push map, pushed as the map pushes it, logged after its push (text): every
+    lift-off and touch-down from the lift-off before the push, with the capture point ξ = p + v/ζ then
+    (at a touch-down also ξ along the landed sole's outward lateral axis from its centre, > 0: toward its
+    outer edge), then Δw and the speeds."""
     import math
 
     import numpy as np
@@ -164,10 +167,22 @@ def cell_log(speed_m_s: float, direction_deg: float, phase: int, phases: int, de
     fall = f"fell at {run.fall_time_s:.3f} s: {run.fall_reason}" if run.fell else "no fall"
     out = [f"walking {speed_m_s:g} m/s, pushed {delta_v_m_s:g} m/s toward {direction_deg:g}° at phase "
            f"{phase}/{phases} (t = {t_push:.3f} s), preset {preset}: {fall}"]
+    zeta = params.controller.zeta
+    lifts = [e.time_s for e in run.events if e.kind == "lift-off" and e.time_s < t_push]
+    t_from = lifts[-1] if lifts else t_push                  # from the lift-off of the foot swinging then
     for e in run.events:
-        if e.time_s >= t_push and e.kind in ("lift-off", "touch-down"):
-            out.append(f"  {e.time_s:7.3f} s {e.kind:10s} {e.foot:5s} x = {e.data['x']:.3f} m, y = {e.data['y']:+.3f} m"
-                       + (" (reflex)" if e.data.get("reflex") else ""))
+        if e.time_s >= t_from and e.kind in ("lift-off", "touch-down"):
+            k = min(int(np.searchsorted(run.time_s, e.time_s)), run.n - 1)
+            xi_x, xi_y = run.com_position_in_world[k] + run.com_velocity_in_world[k] / zeta
+            line = (f"  {e.time_s:7.3f} s {e.kind:10s} {e.foot:5s} x = {e.data['x']:.3f} m, y = {e.data['y']:+.3f} m, "
+                    f"ξ = ({xi_x:.3f}, {xi_y:+.3f}) m")
+            if e.kind == "touch-down":
+                # ξ along the landed sole's outward lateral axis (away from the other foot), from its centre
+                side = 1.0 if e.foot == "left" else -1.0
+                yaw = e.data.get("yaw", 0.0)
+                outward = side * (-(xi_x - e.data["x"]) * math.sin(yaw) + (xi_y - e.data["y"]) * math.cos(yaw))
+                line += f", ξ {outward:+.3f} m outward of its centre"
+            out.append(line + (" (reflex)" if e.data.get("reflex") else ""))
     i0 = int(np.searchsorted(run.time_s, t_push))
     stride = max(1, round(every_s / params.simulation.dt_s))
     out.append("  t [s], v_u [m/s], applied speed [m/s], Δw [m]:")

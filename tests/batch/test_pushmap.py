@@ -344,6 +344,12 @@ def test_pushmap_table_compares_two_reports_cell_by_cell_and_logs_one_robot():
     log = table.cell_log(0.15, 90.0, 0, 4, 0.2, every_s=0.5)          # pushed left, lightly: it walks on
     assert log.startswith("walking 0.15 m/s, pushed 0.2 m/s toward 90° at phase 0/4") and "no fall" in log
     assert "touch-down" in log and len(log.splitlines()) > 8
+    assert log.splitlines()[1].split()[2] == "lift-off"     # from the lift-off of the foot swinging then
+    downs = [line for line in log.splitlines() if "touch-down" in line]
+    # ξ along each landed sole's outward axis: the walk settles again, and undisturbed ξ lands inboard of
+    # the sole's centre (by about 3 cm), so the last touch-downs have it inboard
+    outward = [float(line.split("ξ ")[-1].split(" m outward")[0]) for line in downs]
+    assert all("ξ = (" in line for line in downs) and max(outward[-2:]) < -0.01
     # cells before: forward 0.1/0.5, 0.1/0.4, left 0.2/0.4, 0.2/0.3 (worst 20 %, all 4 below 70 %); the
     # every-phase ratios 0.1/0.4 and 0.2/0.3, mean 46 %. After: 0.3/0.5, 0.1/0.4, 0.2/0.4, 0.1/0.3 (worst
     # 25 %); every phase 0.1/0.4 and 0.1/0.3, mean 29 %
