@@ -84,6 +84,8 @@ STATE = np.dtype([
     ("n_events", _I), ("n_logged", _I), ("log_origin", _I),
     # the lateral return bounded after a catch step (spec-notes §12): time left [s]
     ("return_hold_left_s", _F),
+    # when a swing turned into a reflex swing after its progress had reached 1 [s] (spec-notes §12)
+    ("reflex_late_since", _F, _FOOT),
 ])
 
 PARAMS = np.dtype([(name, _F) for name in (

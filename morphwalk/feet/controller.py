@@ -82,6 +82,11 @@ FULL_SPEED_PROGRESS = 1.0 - 1e-9
 #: backward included, the COM follows its command far closer than that.
 SLOW_SWING_SPEED_GAP_M_S = 0.25
 
+#: A walking swing that a push turns into a reflex swing only once its progress has reached 1 and its
+#: time floor has passed aims at ξ̂ as if it had flown this long already [s] (:func:`reflex_elapsed_s`):
+#: its horizon is the rest of ``simulation.reflex_swing_s`` after that, 0.075 s at the default 0.15 s.
+LATE_REFLEX_HEAD_START_S = 0.075
+
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
@@ -361,7 +366,8 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
     misses the planned support region or lies outward of the planned landing's centre (a push away
     from the stance foot: the paper's step would leave ξ on the new sole's outer edge), and then aim
     it at ξ at touch-down if that lands nearer it. (Distances compared are roots of sums of squares,
-    or their squares: centimetres, nothing to overflow.)"""
+    or their squares: centimetres, nothing to overflow.) A late swing's landing looks further ahead
+    (:func:`reflex_elapsed_s`)."""
     sc, ss = foot_axes(s, support)
     px, py, _ = nearest_on_sole(xi_x, xi_y, s.foot_x[support], s.foot_y[support], sc, ss, p.sole_length_m,
                                 p.sole_width_m)                   # p*: the ZMP's best hold on ξ
@@ -372,11 +378,19 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
         dx, dy = tx - s.foot_x[kick], ty - s.foot_y[kick]
         horizon = _reflex_horizon_s(elapsed, math.sqrt(dx * dx + dy * dy), p.reflex_swing_s, p.max_foot_speed_m_s)
         ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
-        s.reflex[kick] = misses_planned_support(s, p, work, kick, support, ex, ey) \
-            or outward_of_cs(side_sign(kick), ex - tx, ey - ty, sc, ss) > 0.0 \
+        outward = outward_of_cs(side_sign(kick), ex - tx, ey - ty, sc, ss) > 0.0
+        s.reflex[kick] = misses_planned_support(s, p, work, kick, support, ex, ey) or outward \
             or paper_swing_too_slow(s, p, work, kick, horizon, xi_x, xi_y, px, py)
+        if outward and s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s and s.applied_speed > 0.0:
+            s.reflex_late_since[kick] = time_s
     if s.reflex[kick]:
-        rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, tc, ts, elapsed)
+        rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, tc, ts,
+                                                      reflex_elapsed_s(s, kick, time_s))
+        if s.reflex_late_since[kick] > s.lift_time[kick] and (rx - ex) ** 2 + (ry - ey) ** 2 > 1e-6:
+            # a late swing whose landing the reach clips (more than 1 mm from ξ̂): the usual horizon
+            s.reflex_late_since[kick] = s.lift_time[kick]
+            rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, tc, ts,
+                                                          elapsed)
         if (rx - ex) ** 2 + (ry - ey) ** 2 < (tx - ex) ** 2 + (ty - ey) ** 2:
             set_target(s, kick, rx, ry, ryaw, rc, rs)
         reflex_timed(s, p, kick, elapsed)
@@ -432,6 +446,21 @@ def paper_swing_too_slow(s, p, work, kick: int, horizon_s: float, xi_x: float, x
     nx, ny, _ = hull_distance(work, 8, ex, ey)
     c, sn = foot_axes(s, RIGHT if kick == LEFT else LEFT)
     return (ex - nx) * c + (ey - ny) * sn < -p.reflex_margin_m     # behind it
+
+
+@njit
+def reflex_elapsed_s(s, kick: int, time_s: float) -> float:
+    """The time a reflex swing of ``kick`` has flown, for its landing's horizon [s]: since its lift-off,
+    or, for a *late* one, :data:`LATE_REFLEX_HEAD_START_S` plus the time since it turned into a reflex
+    swing (beyond the paper, spec-notes §12). A late swing is a paper swing of a robot walking forward
+    that the outward test turns into a reflex swing once its progress has reached 1 and its time floor
+    ``simulation.reflex_swing_s`` has passed: the foot is about to land where the paper put it while the
+    push still drives ξ outward, and the usual horizon (what is left of the foot's way at its speed
+    bound) aims it next to that target. Its landing, frozen from then on, is ξ̂ that much further ahead
+    instead, unless the reach clips it (:func:`reflex_retarget` then falls back on the usual horizon)."""
+    if s.reflex_late_since[kick] > s.lift_time[kick]:
+        return time_s - s.reflex_late_since[kick] + LATE_REFLEX_HEAD_START_S
+    return time_s - s.lift_time[kick]
 
 
 @njit

@@ -209,3 +209,49 @@ def test_walking_undisturbed_the_slow_swing_test_never_acts(speed):
     i0 = round(3.0 / params.simulation.dt_s)
     v_along = run.com_velocity_in_world[i0:, 0]
     assert float(np.max(np.abs(v_along - speed))) < SLOW_SWING_SPEED_GAP_M_S
+
+
+def test_the_late_reflex_horizon_counts_from_the_late_turn_with_its_head_start():
+    """``reflex_elapsed_s``: the time since lift-off, unless the swing turned into a reflex swing after
+    its lift-off as a late one; then the head start plus the time since that turn."""
+    from morphwalk.engine.layout import STATE
+    from morphwalk.feet.controller import LATE_REFLEX_HEAD_START_S, reflex_elapsed_s
+
+    states = np.zeros(1, STATE)
+    states["lift_time"][0, 1] = 4.33
+    states["reflex_late_since"][0, 1] = 1.0             # a turn of an older swing: not this one's
+    assert reflex_elapsed_s(states[0], 1, 4.50) == pytest.approx(0.17)
+    states["reflex_late_since"][0, 1] = 4.57            # this swing turned late at 4.57 s
+    assert reflex_elapsed_s(states[0], 1, 4.60) == pytest.approx(0.03 + LATE_REFLEX_HEAD_START_S)
+    assert reflex_elapsed_s(states[0], 0, 4.60) == pytest.approx(4.60)   # the other foot: since its lift-off
+
+
+def test_pushed_outward_late_in_a_swing_the_catch_step_lands_wider_and_the_robot_walks_on():
+    """Walking 0.3 m/s, pushed to the right (−90°) by 0.45 m/s 183 ms into a right swing (push map phase
+    5/8): the push rushes φ to 1 after the swing's time floor, while ξ̂ still lies inward of the paper's
+    target; by the time the outward test fires the foot is about to land, and aimed with the usual
+    horizon it came down 0.097 m from the left foot with ξ 25 mm outward of its centre, and a cascade
+    to the right felled the robot. A late reflex swing aims at ξ̂ a head start further ahead
+    (``feet.controller.reflex_elapsed_s``): it lands wider, the left foot lands on its own track with ξ
+    well inboard of it, and the robot walks on."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+
+    params = mw.Parameters()
+    times, headings = _reference_times("walking", FAST, params, np.arange(8) / 8, SETTLE_S)
+    t_push = float(times[5])                    # the map's phase 5/8: 183 ms after a right lift-off
+    assert t_push - _right_lift_after(FAST) == pytest.approx(0.183, abs=1e-3)
+    result = _pushed(params, FAST, t_push, 0.45, float(headings[5]) + math.radians(-90))
+    assert not result.fell and _clean(result)
+    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
+    assert first.data.get("reflex")
+    i = round(first.time_s / params.simulation.dt_s)
+    xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
+    across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], first.data["yaw"])
+    assert 0.0 < across < 0.022                 # ξ on the outer half, but farther in (it was 25 mm outward)
+    assert first.data["y"] < -0.06              # the step went out wider (it landed at −0.047 m)
+    left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
+    k = round(left.time_s / params.simulation.dt_s)
+    xi = result.com_position_in_world[k] + result.com_velocity_in_world[k] / params.controller.zeta
+    # the next step is not squeezed to the smallest width next to the right foot (it was, and ξ ran off)
+    assert left.data["y"] - first.data["y"] > params.robot.min_step_width_m + 0.02
+    assert outward_of(1.0, xi[0] - left.data["x"], xi[1] - left.data["y"], left.data["yaw"]) < -0.03
