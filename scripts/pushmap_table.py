@@ -79,14 +79,13 @@ def markdown(report: dict[str, Any], label: str = "") -> str:
             out.append("| " + " | ".join(["survived/bound, every phase [%]", *_pairs(ratio, "r", ".0f")]) + " |")
             out.append("| " + " | ".join(["survived/bound, worst phase [%]", *_pairs(ratio, "w", ".0f")]) + " |")
             worst = min(r["w"] for r in ratio.values())
-            every = [r["r"] for r in ratio.values() if r["r"] is not None]
             bmin = min(r["b"] for r in bound_rows.values())
             cells = [(s, b) for r in rows.values() for s, b in zip(r["per_phase_m_s"], r["bound_per_phase_m_s"],
                                                                     strict=True) if b > 0]
             top = max(s / b for s, b in cells) if cells else 0.0
             above = sum(1 for s, b in cells if s > b)
             summary.append(f"| {g['title']}{label} | {g['every_direction_m_s']:.2f} | {bmin:.2f} | {worst:.0f} % | "
-                           f"{sum(every) / max(len(every), 1):.0f} % | {100 * top:.0f} % | {above} of "
+                           f"{100 * _mean_every_phase(g):.0f} % | {100 * top:.0f} % | {above} of "
                            f"{sum(len(r['per_phase_m_s']) for r in rows.values())} |")
         out.append("")
     return "\n".join(out + summary) + "\n"
@@ -153,6 +152,7 @@ def cell_log(speed_m_s: float, direction_deg: float, phase: int, phases: int, de
 
     from morphwalk.batch.pushmap import SETTLE_S, _reference_times
     from morphwalk.commands import Command
+    from morphwalk.feet.controller import outward_of
     from morphwalk.parameters import Parameters
     from morphwalk.pushes import Push
     from morphwalk.simulator import Simulator
@@ -178,9 +178,8 @@ def cell_log(speed_m_s: float, direction_deg: float, phase: int, phases: int, de
                     f"ξ = ({xi_x:.3f}, {xi_y:+.3f}) m")
             if e.kind == "touch-down":
                 # ξ along the landed sole's outward lateral axis (away from the other foot), from its centre
-                side = 1.0 if e.foot == "left" else -1.0
-                yaw = e.data.get("yaw", 0.0)
-                outward = side * (-(xi_x - e.data["x"]) * math.sin(yaw) + (xi_y - e.data["y"]) * math.cos(yaw))
+                outward = outward_of(1.0 if e.foot == "left" else -1.0, xi_x - e.data["x"], xi_y - e.data["y"],
+                                     e.data.get("yaw", 0.0))
                 line += f", ξ {outward:+.3f} m outward of its centre"
             out.append(line + (" (reflex)" if e.data.get("reflex") else ""))
     i0 = int(np.searchsorted(run.time_s, t_push))
