@@ -182,7 +182,7 @@ def capture_point_lost(s, p) -> bool:
     nearest it, will be more than ``simulation.reflex_margin_m`` away from p* after
     ``simulation.reflex_swing_s``: the ankles alone no longer hold it (spec-notes §13)."""
     xi_x, xi_y = capture_point(s, p)
-    d = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, xi_x, xi_y)[2]
+    d = support_distance(s, p, xi_x, xi_y)
     return d * p.reflex_swing_growth > p.reflex_margin_m           # e^{ζ T}, T = reflex_swing_s
 
 
