@@ -87,6 +87,10 @@ SLOW_SWING_SPEED_GAP_M_S = 0.25
 #: its horizon is the rest of ``simulation.reflex_swing_s`` after that, 0.075 s at the default 0.15 s.
 LATE_REFLEX_HEAD_START_S = 0.075
 
+#: ξ drifting from the LIPM's prediction faster than this [m/s] means a push acts (:func:`pushed`): a
+#: push of Δv over T drives it at Δv/(ζT), 0.08 m/s for the push map's smallest (0.05 m/s over 0.1 s).
+PUSH_DRIFT_M_S = 0.05
+
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
@@ -325,6 +329,14 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
             s.phase = RIGHT_SUPPORT if kick == LEFT else LEFT_SUPPORT
             lift(s, ev, kick, time_s, True)
             return True
+        kick = -1
+        if s.ds_xi_time_s > 0.0 and abs(time_s - p.dt - s.ds_xi_time_s) < 0.5 * p.dt and pushed(s, p, xi_x, xi_y):
+            kick = outward_kick(s, p, work, xi_x, xi_y, (xi_x - s.ds_xi_x) / p.dt, (xi_y - s.ds_xi_y) / p.dt)
+        s.ds_xi_x, s.ds_xi_y, s.ds_xi_time_s = xi_x, xi_y, time_s
+        if kick >= 0:
+            s.phase = RIGHT_SUPPORT if kick == LEFT else LEFT_SUPPORT
+            lift(s, ev, kick, time_s, True)
+            return True
     for support in (LEFT, RIGHT):
         sole_into(s, p, support, work[0], work[1], 0)
         if not contains_xy(work[0], work[1], 4, zmp_x, zmp_y, INSIDE_TOLERANCE_M):
@@ -338,6 +350,53 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
             lift(s, ev, kick, time_s, False)
             return True
     return False
+
+
+@njit
+def pushed(s, p, xi_x: float, xi_y: float) -> bool:
+    """Whether ξ moved over the last control step by more than ``PUSH_DRIFT_M_S`` dt away from where
+    the LIPM with the applied ZMP ``(s.zmp_x, s.zmp_y)`` held takes it, ``p + (ξ₋ − p) e^{ζ dt}`` from
+    ``ξ₋`` = ``(s.ds_xi_x, s.ds_xi_y)``: an external force acts (undisturbed the two agree to rounding)."""
+    growth = math.exp(p.zeta * p.dt)
+    dx = xi_x - (s.zmp_x + (s.ds_xi_x - s.zmp_x) * growth)
+    dy = xi_y - (s.zmp_y + (s.ds_xi_y - s.zmp_y) * growth)
+    return dx * dx + dy * dy > (PUSH_DRIFT_M_S * p.dt) ** 2
+
+
+@njit
+def outward_kick(s, p, work, xi_x: float, xi_y: float, vx: float, vy: float) -> int:
+    """The rear foot a push toward its side lifts at once in double support (beyond the paper,
+    spec-notes §12), or -1. Walking forward, not side-stepping, while a push acts (:func:`pushed`,
+    checked by the caller): the foot that did not land last, when it is not ahead of the one that did,
+    and ξ moved on at its measured velocity ``(vx, vy)`` [m/s] for ``simulation.reflex_swing_s`` — the
+    point ξₑ — lies more than ``simulation.reflex_margin_m`` outward of that foot's centre (across the
+    landed foot's heading) and outside the hull of both soles, and both ξ and ξₑ lie more than the
+    margin ahead of that foot's sole (behind its front edge the ZMP on it can still hold ξ). The
+    double-support reflex of :func:`double_support` waits for ξ itself to leave the hull; pushed
+    toward the rear foot just after a touch-down, ξ leaves it by the front corner of that sole, fast,
+    and the catch step, lifted then, lands with ξ beyond its outer edge."""
+    if s.recovering or s.applied_lateral != 0.0 or s.applied_speed <= 0.0:
+        return -1
+    if just_landed(s, LEFT):
+        landed, kick = LEFT, RIGHT
+    elif just_landed(s, RIGHT):
+        landed, kick = RIGHT, LEFT
+    else:
+        return -1
+    c, sn = foot_axes(s, landed)
+    if (s.foot_x[kick] - s.foot_x[landed]) * c + (s.foot_y[kick] - s.foot_y[landed]) * sn > 0.0:
+        return -1                              # the foot to lift is the one ahead: not a rear foot left behind
+    ex, ey = xi_x + vx * p.reflex_swing_s, xi_y + vy * p.reflex_swing_s
+    dx, dy = ex - s.foot_x[kick], ey - s.foot_y[kick]
+    if outward_of_cs(side_sign(kick), dx, dy, c, sn) <= p.reflex_margin_m:
+        return -1
+    kc, ks = foot_axes(s, kick)
+    front = s.foot_x[kick] * kc + s.foot_y[kick] * ks + 0.5 * p.sole_length_m + p.reflex_margin_m
+    if min(xi_x * kc + xi_y * ks, ex * kc + ey * ks) <= front:
+        return -1                              # ξ not ahead of the kicking sole, nor heading there: it can hold it
+    sole_into(s, p, LEFT, work[0], work[1], 0)
+    sole_into(s, p, RIGHT, work[0], work[1], 4)
+    return kick if hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m else -1
 
 
 @njit
