@@ -114,13 +114,13 @@ def test_the_lowest_holding_zmp_brings_the_capture_point_exactly_to_the_line(xi_
     assert lowest_holding_zmp(xi_o, edge_o, zeta, 0.0) == -math.inf
 
 
-@pytest.mark.parametrize("direction_deg", [-60.0, -90.0])
-def test_after_a_sideways_catch_step_the_bounded_return_keeps_walking(direction_deg):
-    """Walking 0.3 m/s pushed by 0.4 m/s toward −60° or −90° at phase 1/8 (push map cells; −90° was the
-    worst of the map): the right reflex step lands with the COM more than d̄ beside the path, and with
-    the regulator's return bounded for one lateral period the robot walks on. With the unbounded
-    return both fell: ξ ran past the narrow left step's outer edge and then the left sole's (spec-notes
-    §12). At −90° the left foot, at the smallest step width, now lands with ξ inboard of its centre.
+@pytest.mark.parametrize("direction_deg, phase", [(-60.0, 1), (-90.0, 0)])
+def test_after_a_sideways_catch_step_the_bounded_return_keeps_walking(direction_deg, phase):
+    """Walking 0.3 m/s pushed by 0.5 m/s toward −60° at phase 1/8 or −90° at phase 0/8 (push map cells):
+    the right reflex step lands with the COM more than d̄ beside the path, the regulator's return is
+    bounded for one lateral period, the left foot lands with ξ inboard of its centre, and the robot walks
+    on (spec-notes §12). (At 0.4 m/s, the cells this test had before the seventh round, the right foot
+    now lifts at the push and its step lands with the COM within d̄ of the path: no bound is needed.)
     The `paper` preset has no reflex and no bound, and falls."""
     from morphwalk.batch.pushmap import SETTLE_S, _reference_times
 
@@ -128,9 +128,9 @@ def test_after_a_sideways_catch_step_the_bounded_return_keeps_walking(direction_
     for preset in ("default", "paper"):
         p = mw.Parameters.preset(preset)
         times, headings = _reference_times("walking", cmd, p, np.arange(8) / 8, SETTLE_S)
-        push = mw.Push.from_velocity_change(times[1], 0.4, headings[1] + math.radians(direction_deg),
+        push = mw.Push.from_velocity_change(times[phase], 0.5, headings[phase] + math.radians(direction_deg),
                                             p.robot.mass_kg, 0.1)
-        r = mw.Simulator(p, cmd, pushes=[push]).run(times[1] + 3.0)
+        r = mw.Simulator(p, cmd, pushes=[push]).run(times[phase] + 3.0)
         reflex_down = [e for e in r.events_of("touch-down") if e.data.get("reflex")]
         if preset == "paper":
             assert r.fell and not reflex_down
@@ -139,8 +139,7 @@ def test_after_a_sideways_catch_step_the_bounded_return_keeps_walking(direction_
         dt = p.simulation.dt_s
         i = round(reflex_down[0].time_s / dt)
         assert abs(r.state_in_moving_frame[i, 1]) > p.controller.dbar_m      # the bound starts here
-        if direction_deg == -90.0:
-            left = next(e for e in r.events_of("touch-down") if e.foot == "left" and e.time_s > reflex_down[0].time_s)
-            j = round(left.time_s / dt)
-            xi_y = r.com_position_in_world[j, 1] + r.com_velocity_in_world[j, 1] / p.controller.zeta
-            assert xi_y < r.left_foot_pose_in_world[j, 1]                     # heading 0: inboard = −y
+        left = next(e for e in r.events_of("touch-down") if e.foot == "left" and e.time_s > reflex_down[0].time_s)
+        j = round(left.time_s / dt)
+        xi_y = r.com_position_in_world[j, 1] + r.com_velocity_in_world[j, 1] / p.controller.zeta
+        assert xi_y < r.left_foot_pose_in_world[j, 1]                         # heading 0: inboard = −y

@@ -255,3 +255,62 @@ def test_pushed_outward_late_in_a_swing_the_catch_step_lands_wider_and_the_robot
     # the next step is not squeezed to the smallest width next to the right foot (it was, and ξ ran off)
     assert left.data["y"] - first.data["y"] > params.robot.min_step_width_m + 0.02
     assert outward_of(1.0, xi[0] - left.data["x"], xi[1] - left.data["y"], left.data["yaw"]) < -0.03
+
+
+def test_the_push_test_compares_the_capture_point_with_the_lipm_and_the_applied_zmp():
+    """``pushed``: ξ where the LIPM with the applied ZMP held takes it, ``p + (ξ₋ − p) e^{ζ dt}``, is no
+    push; ξ off that by more than ``PUSH_DRIFT_M_S`` dt is one. In a logged run the same residual is at
+    rounding when nothing pushes and above the drift while the push acts."""
+    from morphwalk.engine.layout import PARAMS, STATE
+    from morphwalk.feet.controller import PUSH_DRIFT_M_S, pushed
+
+    params = mw.Parameters()
+    zeta, dt = params.controller.zeta, params.simulation.dt_s
+    p = np.zeros(1, PARAMS)
+    p["zeta"], p["dt"] = zeta, dt
+    s = np.zeros(1, STATE)
+    s["zmp_x"], s["zmp_y"], s["ds_xi_x"], s["ds_xi_y"] = 1.00, 0.05, 1.02, 0.03
+    growth = math.exp(zeta * dt)
+    x, y = 1.00 + 0.02 * growth, 0.05 - 0.02 * growth
+    assert not pushed(s[0], p[0], x, y)
+    assert not pushed(s[0], p[0], x, y - 0.9 * PUSH_DRIFT_M_S * dt)
+    assert pushed(s[0], p[0], x, y - 1.1 * PUSH_DRIFT_M_S * dt)
+
+    t_push = 4.3
+    run = _pushed(params, FAST, t_push, 0.05, -math.pi / 2)          # the push map's smallest push
+    xi = run.com_position_in_world + run.com_velocity_in_world / zeta
+    zmp = run.zmp_in_world
+    residual = np.hypot(*(xi[1:] - (zmp[:-1] + (xi[:-1] - zmp[:-1]) * growth)).T)
+    during = (run.time_s[:-1] >= t_push) & (run.time_s[:-1] < t_push + 0.1 - 1e-9)
+    assert float(np.max(residual[~during])) < 1e-12
+    assert float(np.min(residual[during])) > PUSH_DRIFT_M_S * dt
+
+
+@pytest.mark.parametrize("speed, direction_deg, phase, delta_v", [(0.3, -75.0, 0, 0.45), (0.15, -90.0, 1, 0.65)])
+def test_pushed_toward_the_rear_foot_just_after_a_touch_down_it_lifts_at_once(speed, direction_deg, phase,
+                                                                               delta_v):
+    """Walking, pushed to the right just after a left touch-down (push map phases 0–1): the right foot,
+    the rear one, lifted only once ξ had left the hull of both soles, 67 ms (0.3 m/s, −75°, 0.45 m/s, the
+    map's worst cell) or 84 ms (0.15 m/s, −90°, 0.65 m/s) after the push, and its catch step at the
+    full width landed with ξ beyond its outer edge; the robot fell. Now it lifts while the push acts,
+    as soon as ξ moving on would be ahead of its sole and outward of it (``feet.controller.outward_kick``),
+    lands with ξ inside its sole and walks on. The `paper` preset falls."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+
+    command = mw.Command(speed=speed)
+    for preset in ("default", "paper"):
+        params = mw.Parameters.preset(preset)
+        times, headings = _reference_times("walking", command, params, np.arange(8) / 8, SETTLE_S)
+        t_push = float(times[phase])
+        result = _pushed(params, command, t_push, delta_v, float(headings[phase]) + math.radians(direction_deg))
+        if preset == "paper":
+            assert result.fell
+            continue
+        assert not result.fell and _clean(result)
+        lift = next(e for e in result.events if e.kind == "lift-off" and e.time_s >= t_push)
+        assert lift.foot == "right" and lift.data.get("reflex") and lift.time_s - t_push < 0.01
+        down = next(e for e in result.events if e.kind == "touch-down" and e.time_s > lift.time_s)
+        i = round(down.time_s / params.simulation.dt_s)
+        xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
+        across = outward_of(-1.0, xi[0] - down.data["x"], xi[1] - down.data["y"], down.data["yaw"])
+        assert across < 0.5 * params.robot.sole_width_m                   # ξ inside the catch step's sole
