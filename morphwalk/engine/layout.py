@@ -86,8 +86,10 @@ STATE = np.dtype([
     ("return_hold_left_s", _F),
     # when a swing turned into a reflex swing after its progress had reached 1 [s] (spec-notes §12)
     ("reflex_late_since", _F, _FOOT),
-    # the capture point at the last double-support control step and its time [m, m, s] (spec-notes §12)
-    ("ds_xi_x", _F), ("ds_xi_y", _F), ("ds_xi_time_s", _F),
+    # the capture point at the last control step the stepping reflex saw, and its time [m, m, s] (spec-notes §12)
+    ("reflex_xi_x", _F), ("reflex_xi_y", _F), ("reflex_xi_time_s", _F),
+    # whether the swing of each foot was lifted by a push toward it in double support (spec-notes §12)
+    ("push_lift", np.int8, _FOOT),
 ])
 
 PARAMS = np.dtype([(name, _F) for name in (

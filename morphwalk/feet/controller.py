@@ -328,14 +328,16 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
             kick = reflex_foot(s, p, work, xi_x, xi_y)
             s.phase = RIGHT_SUPPORT if kick == LEFT else LEFT_SUPPORT
             lift(s, ev, kick, time_s, True)
+            s.push_lift[kick] = False
             return True
         kick = -1
-        if s.ds_xi_time_s > 0.0 and abs(time_s - p.dt - s.ds_xi_time_s) < 0.5 * p.dt and pushed(s, p, xi_x, xi_y):
-            kick = outward_kick(s, p, work, xi_x, xi_y, (xi_x - s.ds_xi_x) / p.dt, (xi_y - s.ds_xi_y) / p.dt)
-        s.ds_xi_x, s.ds_xi_y, s.ds_xi_time_s = xi_x, xi_y, time_s
+        if previous_step_seen(s, p, time_s) and pushed(s, p, xi_x, xi_y):
+            kick = outward_kick(s, p, work, xi_x, xi_y, (xi_x - s.reflex_xi_x) / p.dt, (xi_y - s.reflex_xi_y) / p.dt)
+        s.reflex_xi_x, s.reflex_xi_y, s.reflex_xi_time_s = xi_x, xi_y, time_s
         if kick >= 0:
             s.phase = RIGHT_SUPPORT if kick == LEFT else LEFT_SUPPORT
             lift(s, ev, kick, time_s, True)
+            s.push_lift[kick] = True
             return True
     for support in (LEFT, RIGHT):
         sole_into(s, p, support, work[0], work[1], 0)
@@ -348,19 +350,44 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
         if phi == phi and phi < 0.5:
             s.phase = LEFT_SUPPORT if support == LEFT else RIGHT_SUPPORT
             lift(s, ev, kick, time_s, False)
+            s.push_lift[kick] = False
             return True
     return False
+
+
+@njit
+def previous_step_seen(s, p, time_s: float) -> bool:
+    """Whether the stepping reflex stored ξ (``s.reflex_xi_x``, ``s.reflex_xi_y``) at the control step
+    just before ``time_s`` [s] (:func:`pushed` compares with it)."""
+    return s.reflex_xi_time_s > 0.0 and abs(time_s - p.dt - s.reflex_xi_time_s) < 0.5 * p.dt
 
 
 @njit
 def pushed(s, p, xi_x: float, xi_y: float) -> bool:
     """Whether ξ moved over the last control step by more than ``PUSH_DRIFT_M_S`` dt away from where
     the LIPM with the applied ZMP ``(s.zmp_x, s.zmp_y)`` held takes it, ``p + (ξ₋ − p) e^{ζ dt}`` from
-    ``ξ₋`` = ``(s.ds_xi_x, s.ds_xi_y)``: an external force acts (undisturbed the two agree to rounding)."""
-    growth = math.exp(p.zeta * p.dt)
-    dx = xi_x - (s.zmp_x + (s.ds_xi_x - s.zmp_x) * growth)
-    dy = xi_y - (s.zmp_y + (s.ds_xi_y - s.zmp_y) * growth)
+    ``ξ₋`` = ``(s.reflex_xi_x, s.reflex_xi_y)``: an external force acts (undisturbed the two agree to rounding)."""
+    dx, dy = push_drift(s, p, xi_x, xi_y)
     return dx * dx + dy * dy > (PUSH_DRIFT_M_S * p.dt) ** 2
+
+
+@njit
+def push_drift(s, p, xi_x: float, xi_y: float) -> tuple[float, float]:
+    """ξ less where the LIPM with the applied ZMP held over the last control step takes it from
+    ``(s.reflex_xi_x, s.reflex_xi_y)`` [m]: ``(w/ζ)(e^{ζ dt} − 1)`` for a push adding ``w`` to ξ̇."""
+    growth = math.exp(p.zeta * p.dt)
+    return (xi_x - (s.zmp_x + (s.reflex_xi_x - s.zmp_x) * growth),
+            xi_y - (s.zmp_y + (s.reflex_xi_y - s.zmp_y) * growth))
+
+
+@njit
+def pushed_hold(s, p, px: float, py: float, xi_x: float, xi_y: float) -> tuple[float, float]:
+    """The point ``(px, py)`` [m] where the ZMP holds ξ, moved by ``−w/ζ`` for the push measured over the
+    last control step (:func:`push_drift`): with ``ξ̇ = ζ(ξ − p) + w``, ``ξ(T) = p' + (ξ − p') e^{ζT}``
+    for ``p' = p − w/ζ``, so :func:`reflex_landing` given ``p'`` predicts ξ̂ with the push kept on."""
+    dx, dy = push_drift(s, p, xi_x, xi_y)
+    k = 1.0 / (math.exp(p.zeta * p.dt) - 1.0)  # the drift over dt is (w/ζ)(e^{ζ dt} − 1)
+    return px - dx * k, py - dy * k
 
 
 @njit
@@ -434,6 +461,10 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
     elapsed = time_s - s.lift_time[kick]
     tx, ty, tyaw = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
     tc, ts = target_axes(s, kick)
+    hx, hy = px, py                            # the ZMP's hold for the landing's ξ̂
+    if s.push_lift[kick] and previous_step_seen(s, p, time_s) and pushed(s, p, xi_x, xi_y):
+        hx, hy = pushed_hold(s, p, px, py, xi_x, xi_y)
+    s.reflex_xi_x, s.reflex_xi_y, s.reflex_xi_time_s = xi_x, xi_y, time_s
     if not s.reflex[kick]:
         dx, dy = tx - s.foot_x[kick], ty - s.foot_y[kick]
         horizon = _reflex_horizon_s(elapsed, math.sqrt(dx * dx + dy * dy), p.reflex_swing_s, p.max_foot_speed_m_s)
@@ -444,12 +475,12 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
         if outward and s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s and s.applied_speed > 0.0:
             s.reflex_late_since[kick] = time_s
     if s.reflex[kick]:
-        rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, tc, ts,
+        rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, hx, hy, xi_x, xi_y, tyaw, tc, ts,
                                                       reflex_elapsed_s(s, kick, time_s))
         if s.reflex_late_since[kick] > s.lift_time[kick] and (rx - ex) ** 2 + (ry - ey) ** 2 > 1e-6:
             # a late swing whose landing the reach clips (more than 1 mm from ξ̂): the usual horizon
             s.reflex_late_since[kick] = s.lift_time[kick]
-            rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, tc, ts,
+            rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, hx, hy, xi_x, xi_y, tyaw, tc, ts,
                                                           elapsed)
         if (rx - ex) ** 2 + (ry - ey) ** 2 < (tx - ex) ** 2 + (ty - ey) ** 2:
             set_target(s, kick, rx, ry, ryaw, rc, rs)

@@ -269,7 +269,7 @@ def test_the_push_test_compares_the_capture_point_with_the_lipm_and_the_applied_
     p = np.zeros(1, PARAMS)
     p["zeta"], p["dt"] = zeta, dt
     s = np.zeros(1, STATE)
-    s["zmp_x"], s["zmp_y"], s["ds_xi_x"], s["ds_xi_y"] = 1.00, 0.05, 1.02, 0.03
+    s["zmp_x"], s["zmp_y"], s["reflex_xi_x"], s["reflex_xi_y"] = 1.00, 0.05, 1.02, 0.03
     growth = math.exp(zeta * dt)
     x, y = 1.00 + 0.02 * growth, 0.05 - 0.02 * growth
     assert not pushed(s[0], p[0], x, y)
