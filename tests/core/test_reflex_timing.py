@@ -314,3 +314,54 @@ def test_pushed_toward_the_rear_foot_just_after_a_touch_down_it_lifts_at_once(sp
         xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
         across = outward_of(-1.0, xi[0] - down.data["x"], xi[1] - down.data["y"], down.data["yaw"])
         assert across < 0.5 * params.robot.sole_width_m                   # ξ inside the catch step's sole
+
+
+def test_the_pushed_hold_is_the_zmp_moved_by_the_push_over_zeta():
+    """``pushed_hold``: ξ̇ = ζ(ξ − p) + w over one control step moves ξ by (w/ζ)(e^{ζ dt} − 1) beyond the
+    LIPM's own step; the hold returned is p − w/ζ, so ξ̂ = p' + (ξ − p') e^{ζT} keeps the push on."""
+    from morphwalk.engine.layout import PARAMS, STATE
+    from morphwalk.feet.controller import pushed_hold
+
+    params = mw.Parameters()
+    zeta, dt = params.controller.zeta, params.simulation.dt_s
+    p = np.zeros(1, PARAMS)
+    p["zeta"], p["dt"] = zeta, dt
+    s = np.zeros(1, STATE)
+    s["zmp_x"], s["zmp_y"], s["reflex_xi_x"], s["reflex_xi_y"] = 0.60, 0.05, 0.60, 0.02
+    growth = math.exp(zeta * dt)
+    wx, wy = 0.1, -1.2                                                # [m/s]: a push to the right
+    x = 0.60 + 0.0 * growth + wx / zeta * (growth - 1.0)
+    y = 0.05 - 0.03 * growth + wy / zeta * (growth - 1.0)
+    hx, hy = pushed_hold(s[0], p[0], 0.61, 0.014, x, y)
+    assert hx == pytest.approx(0.61 - wx / zeta, abs=1e-9)
+    assert hy == pytest.approx(0.014 - wy / zeta, abs=1e-9)
+
+
+def test_a_rear_foot_lifted_by_a_push_aims_at_where_the_push_takes_the_capture_point():
+    """Walking 0.15 m/s pushed toward −90° by 0.75 m/s 52 ms after a left touch-down (push map phase 1/8):
+    the right foot lifts at the push (``outward_kick``). Aimed at ξ̂ without the push still acting, its
+    target started at the smallest step width next to the left foot and ran out to the full width only
+    0.14 s later; the foot chased it and landed 0.197 s after its lift-off with ξ 9 mm beyond its outer
+    edge, and the robot fell (from 0.7 m/s). Aimed with the push kept on
+    (``feet.controller.pushed_hold``) the target is at the full width from the first milliseconds, the
+    foot lands within 0.17 s, and the robot walks on."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+
+    params = mw.Parameters()
+    command = mw.Command(speed=0.15)
+    times, headings = _reference_times("walking", command, params, np.arange(8) / 8, SETTLE_S)
+    t_push = float(times[1])
+    push = [mw.Push.from_velocity_change(t_push, 0.75, float(headings[1]) - math.pi / 2, params.robot.mass_kg, 0.1)]
+    sim = mw.Simulator(params, command, pushes=push)
+    widths = []
+    while sim.time_s < t_push + 0.05:
+        sim.step()
+        kick = sim.feet.kicking
+        if kick is not None and sim.time_s > t_push + 0.01:
+            widths.append(sim.feet.left.y - kick.target_y)
+    assert widths and min(widths) > params.robot.max_step_width_m - 1e-3     # at the full width at once
+    result = _pushed(params, command, t_push, 0.75, float(headings[1]) - math.pi / 2)
+    assert not result.fell and _clean(result)
+    lift = next(e for e in result.events if e.kind == "lift-off" and e.time_s >= t_push)
+    down = next(e for e in result.events if e.kind == "touch-down" and e.time_s > lift.time_s)
+    assert lift.foot == down.foot == "right" and down.time_s - lift.time_s < 0.17
