@@ -107,7 +107,8 @@ PARAMS = np.dtype([(name, _F) for name in (
     "stand_alignment_m",
     "path_segment_m", "path_length_m")] + [
     ("constrain_zmp", _B), ("stepping_reflex", _B), ("standing_steps", _B), ("path_id", _I), ("path_segments", _I),
-    ("schedule_id", _I), ("push_id", _I)])
+    ("schedule_id", _I), ("push_id", _I),
+    ("xi_step_growth", _F)])                  # e^{ζ dt}: ξ's growth over a control step (spec-notes §12)
 
 EVENT = np.dtype([("time_s", _F), ("x", _F), ("y", _F), ("yaw", _F), ("index", np.int32), ("kind", np.int8),
                   ("foot", np.int8), ("reflex", _B)])
@@ -153,7 +154,7 @@ def parameter_record(parameters: Parameters, out: np.void | None = None) -> np.n
         "stop_speed_threshold_m_s": sim.stop_speed_threshold_m_s,
         "fall_capture_margin_m": sim.fall_capture_margin_m, "fall_time_s": sim.fall_time_s,
         "fall_com_distance_m": sim.fall_com_distance_m, "reflex_margin_m": sim.reflex_margin_m,
-        "reflex_swing_growth": math.exp(zeta * sim.reflex_swing_s),
+        "reflex_swing_growth": math.exp(zeta * sim.reflex_swing_s), "xi_step_growth": math.exp(zeta * dt),
         "reflex_swing_s": sim.reflex_swing_s, "stand_alignment_m": sim.stand_alignment_m,
         "constrain_zmp": sim.constrain_zmp, "stepping_reflex": sim.stepping_reflex,
         "standing_steps": sim.standing_steps,

@@ -375,7 +375,7 @@ def pushed(s, p, xi_x: float, xi_y: float) -> bool:
 def push_drift(s, p, xi_x: float, xi_y: float) -> tuple[float, float]:
     """ξ less where the LIPM with the applied ZMP held over the last control step takes it from
     ``(s.reflex_xi_x, s.reflex_xi_y)`` [m]: ``(w/ζ)(e^{ζ dt} − 1)`` for a push adding ``w`` to ξ̇."""
-    growth = math.exp(p.zeta * p.dt)
+    growth = p.xi_step_growth                  # e^{ζ dt}
     return (xi_x - (s.zmp_x + (s.reflex_xi_x - s.zmp_x) * growth),
             xi_y - (s.zmp_y + (s.reflex_xi_y - s.zmp_y) * growth))
 
@@ -386,7 +386,7 @@ def pushed_hold(s, p, px: float, py: float, xi_x: float, xi_y: float) -> tuple[f
     last control step (:func:`push_drift`): with ``ξ̇ = ζ(ξ − p) + w``, ``ξ(T) = p' + (ξ − p') e^{ζT}``
     for ``p' = p − w/ζ``, so :func:`reflex_landing` given ``p'`` predicts ξ̂ with the push kept on."""
     dx, dy = push_drift(s, p, xi_x, xi_y)
-    k = 1.0 / (math.exp(p.zeta * p.dt) - 1.0)  # the drift over dt is (w/ζ)(e^{ζ dt} − 1)
+    k = 1.0 / (p.xi_step_growth - 1.0)         # the drift over dt is (w/ζ)(e^{ζ dt} − 1)
     return px - dx * k, py - dy * k
 
 

@@ -267,7 +267,7 @@ def test_the_push_test_compares_the_capture_point_with_the_lipm_and_the_applied_
     params = mw.Parameters()
     zeta, dt = params.controller.zeta, params.simulation.dt_s
     p = np.zeros(1, PARAMS)
-    p["zeta"], p["dt"] = zeta, dt
+    p["zeta"], p["dt"], p["xi_step_growth"] = zeta, dt, math.exp(zeta * dt)
     s = np.zeros(1, STATE)
     s["zmp_x"], s["zmp_y"], s["reflex_xi_x"], s["reflex_xi_y"] = 1.00, 0.05, 1.02, 0.03
     growth = math.exp(zeta * dt)
@@ -325,7 +325,7 @@ def test_the_pushed_hold_is_the_zmp_moved_by_the_push_over_zeta():
     params = mw.Parameters()
     zeta, dt = params.controller.zeta, params.simulation.dt_s
     p = np.zeros(1, PARAMS)
-    p["zeta"], p["dt"] = zeta, dt
+    p["zeta"], p["dt"], p["xi_step_growth"] = zeta, dt, math.exp(zeta * dt)
     s = np.zeros(1, STATE)
     s["zmp_x"], s["zmp_y"], s["reflex_xi_x"], s["reflex_xi_y"] = 0.60, 0.05, 0.60, 0.02
     growth = math.exp(zeta * dt)
