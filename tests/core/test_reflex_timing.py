@@ -255,3 +255,113 @@ def test_pushed_outward_late_in_a_swing_the_catch_step_lands_wider_and_the_robot
     # the next step is not squeezed to the smallest width next to the right foot (it was, and ξ ran off)
     assert left.data["y"] - first.data["y"] > params.robot.min_step_width_m + 0.02
     assert outward_of(1.0, xi[0] - left.data["x"], xi[1] - left.data["y"], left.data["yaw"]) < -0.03
+
+
+def test_the_push_test_compares_the_capture_point_with_the_lipm_and_the_applied_zmp():
+    """``pushed``: ξ where the LIPM with the applied ZMP held takes it, ``p + (ξ₋ − p) e^{ζ dt}``, is no
+    push; ξ off that by more than ``PUSH_DRIFT_M_S`` dt is one. In a logged run the same residual is at
+    rounding when nothing pushes and above the drift while the push acts."""
+    from morphwalk.engine.layout import PARAMS, STATE
+    from morphwalk.feet.controller import PUSH_DRIFT_M_S, pushed
+
+    params = mw.Parameters()
+    zeta, dt = params.controller.zeta, params.simulation.dt_s
+    p = np.zeros(1, PARAMS)
+    p["zeta"], p["dt"], p["xi_step_growth"] = zeta, dt, math.exp(zeta * dt)
+    s = np.zeros(1, STATE)
+    s["zmp_x"], s["zmp_y"], s["reflex_xi_x"], s["reflex_xi_y"] = 1.00, 0.05, 1.02, 0.03
+    growth = math.exp(zeta * dt)
+    x, y = 1.00 + 0.02 * growth, 0.05 - 0.02 * growth
+    assert not pushed(s[0], p[0], x, y)
+    assert not pushed(s[0], p[0], x, y - 0.9 * PUSH_DRIFT_M_S * dt)
+    assert pushed(s[0], p[0], x, y - 1.1 * PUSH_DRIFT_M_S * dt)
+
+    t_push = 4.3
+    run = _pushed(params, FAST, t_push, 0.05, -math.pi / 2)          # the push map's smallest push
+    xi = run.com_position_in_world + run.com_velocity_in_world / zeta
+    zmp = run.zmp_in_world
+    residual = np.hypot(*(xi[1:] - (zmp[:-1] + (xi[:-1] - zmp[:-1]) * growth)).T)
+    during = (run.time_s[:-1] >= t_push) & (run.time_s[:-1] < t_push + 0.1 - 1e-9)
+    assert float(np.max(residual[~during])) < 1e-12
+    assert float(np.min(residual[during])) > PUSH_DRIFT_M_S * dt
+
+
+@pytest.mark.parametrize("speed, direction_deg, phase, delta_v", [(0.3, -75.0, 0, 0.45), (0.15, -90.0, 1, 0.65)])
+def test_pushed_toward_the_rear_foot_just_after_a_touch_down_it_lifts_at_once(speed, direction_deg, phase,
+                                                                               delta_v):
+    """Walking, pushed to the right just after a left touch-down (push map phases 0–1): the right foot,
+    the rear one, lifted only once ξ had left the hull of both soles, 67 ms (0.3 m/s, −75°, 0.45 m/s, the
+    map's worst cell) or 84 ms (0.15 m/s, −90°, 0.65 m/s) after the push, and its catch step at the
+    full width landed with ξ beyond its outer edge; the robot fell. Now it lifts while the push acts,
+    as soon as ξ moving on would be ahead of its sole and outward of it (``feet.controller.outward_kick``),
+    lands with ξ inside its sole and walks on. The `paper` preset falls."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+
+    command = mw.Command(speed=speed)
+    for preset in ("default", "paper"):
+        params = mw.Parameters.preset(preset)
+        times, headings = _reference_times("walking", command, params, np.arange(8) / 8, SETTLE_S)
+        t_push = float(times[phase])
+        result = _pushed(params, command, t_push, delta_v, float(headings[phase]) + math.radians(direction_deg))
+        if preset == "paper":
+            assert result.fell
+            continue
+        assert not result.fell and _clean(result)
+        lift = next(e for e in result.events if e.kind == "lift-off" and e.time_s >= t_push)
+        assert lift.foot == "right" and lift.data.get("reflex") and lift.time_s - t_push < 0.01
+        down = next(e for e in result.events if e.kind == "touch-down" and e.time_s > lift.time_s)
+        i = round(down.time_s / params.simulation.dt_s)
+        xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
+        across = outward_of(-1.0, xi[0] - down.data["x"], xi[1] - down.data["y"], down.data["yaw"])
+        assert across < 0.5 * params.robot.sole_width_m                   # ξ inside the catch step's sole
+
+
+def test_the_pushed_hold_is_the_zmp_moved_by_the_push_over_zeta():
+    """``pushed_hold``: ξ̇ = ζ(ξ − p) + w over one control step moves ξ by (w/ζ)(e^{ζ dt} − 1) beyond the
+    LIPM's own step; the hold returned is p − w/ζ, so ξ̂ = p' + (ξ − p') e^{ζT} keeps the push on."""
+    from morphwalk.engine.layout import PARAMS, STATE
+    from morphwalk.feet.controller import pushed_hold
+
+    params = mw.Parameters()
+    zeta, dt = params.controller.zeta, params.simulation.dt_s
+    p = np.zeros(1, PARAMS)
+    p["zeta"], p["dt"], p["xi_step_growth"] = zeta, dt, math.exp(zeta * dt)
+    s = np.zeros(1, STATE)
+    s["zmp_x"], s["zmp_y"], s["reflex_xi_x"], s["reflex_xi_y"] = 0.60, 0.05, 0.60, 0.02
+    growth = math.exp(zeta * dt)
+    wx, wy = 0.1, -1.2                                                # [m/s]: a push to the right
+    x = 0.60 + 0.0 * growth + wx / zeta * (growth - 1.0)
+    y = 0.05 - 0.03 * growth + wy / zeta * (growth - 1.0)
+    hx, hy = pushed_hold(s[0], p[0], 0.61, 0.014, x, y)
+    assert hx == pytest.approx(0.61 - wx / zeta, abs=1e-9)
+    assert hy == pytest.approx(0.014 - wy / zeta, abs=1e-9)
+
+
+def test_a_rear_foot_lifted_by_a_push_aims_at_where_the_push_takes_the_capture_point():
+    """Walking 0.15 m/s pushed toward −90° by 0.75 m/s 52 ms after a left touch-down (push map phase 1/8):
+    the right foot lifts at the push (``outward_kick``). Aimed at ξ̂ without the push still acting, its
+    target started at the smallest step width next to the left foot and ran out to the full width only
+    0.14 s later; the foot chased it and landed 0.197 s after its lift-off with ξ 9 mm beyond its outer
+    edge, and the robot fell (from 0.7 m/s). Aimed with the push kept on
+    (``feet.controller.pushed_hold``) the target is at the full width from the first milliseconds, the
+    foot lands within 0.17 s, and the robot walks on."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+
+    params = mw.Parameters()
+    command = mw.Command(speed=0.15)
+    times, headings = _reference_times("walking", command, params, np.arange(8) / 8, SETTLE_S)
+    t_push = float(times[1])
+    push = [mw.Push.from_velocity_change(t_push, 0.75, float(headings[1]) - math.pi / 2, params.robot.mass_kg, 0.1)]
+    sim = mw.Simulator(params, command, pushes=push)
+    widths = []
+    while sim.time_s < t_push + 0.05:
+        sim.step()
+        kick = sim.feet.kicking
+        if kick is not None and sim.time_s > t_push + 0.01:
+            widths.append(sim.feet.left.y - kick.target_y)
+    assert widths and min(widths) > params.robot.max_step_width_m - 1e-3     # at the full width at once
+    result = _pushed(params, command, t_push, 0.75, float(headings[1]) - math.pi / 2)
+    assert not result.fell and _clean(result)
+    lift = next(e for e in result.events if e.kind == "lift-off" and e.time_s >= t_push)
+    down = next(e for e in result.events if e.kind == "touch-down" and e.time_s > lift.time_s)
+    assert lift.foot == down.foot == "right" and down.time_s - lift.time_s < 0.17
