@@ -15,6 +15,9 @@ from __future__ import annotations
 from morphwalk import _xp as xp
 from morphwalk._xp import Real
 
+#: ``e^x`` is finite for ``x`` below this (``math.exp`` overflows beyond about 709.78).
+EXP_FINITE_BELOW = 709.0
+
 
 def predicted_capture_point(xi_x: Real, xi_y: Real, zmp_x: Real, zmp_y: Real, *, omega: Real,
                             horizon_s: Real) -> tuple[Real, Real]:
@@ -27,8 +30,12 @@ def predicted_capture_point(xi_x: Real, xi_y: Real, zmp_x: Real, zmp_y: Real, *,
         horizon_s: Time ahead ``T`` [s] (>= 0).
 
     Returns:
-        ``p + (ξ − p) e^{ωT}`` [m].
+        ``p + (ξ − p) e^{ωT}`` [m]. A capture point at ``p`` stays there: for floats, ``p + 0`` without
+        the exponential while ``e^{ωT}`` is finite (the same numbers, sign of zero included).
     """
+    if not xp.is_array(xi_x, xi_y, zmp_x, zmp_y, omega, horizon_s) and xi_x == zmp_x and xi_y == zmp_y \
+            and omega * horizon_s < EXP_FINITE_BELOW:
+        return zmp_x + 0.0, zmp_y + 0.0
     gain = xp.exp(omega * horizon_s)
     return zmp_x + (xi_x - zmp_x) * gain, zmp_y + (xi_y - zmp_y) * gain
 
