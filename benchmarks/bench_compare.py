@@ -1,7 +1,7 @@
 """Before and after: the engine at one N, of an earlier revision and of this tree, against the C loop.
 
 Run: nice -n 10 python benchmarks/bench_compare.py --before REV [--n 10000] [--steps 1000] [--repeat 3]
-     [--write docs/performance.md]
+     [--rounds 1] [--one-core] [--write docs/performance.md]
 
 Each measurement is a fresh process (one per tree and repetition, the two trees taking turns, so both
 see the same load on a shared machine) that builds the C loop of ``benchmarks/limit.c`` and times it,
@@ -12,7 +12,9 @@ a function's own file only, not of a function it calls from another file: a shar
 stale copy of the step), and the compile is not timed. Prints the medians over the repetitions: ns per
 robot-step (wall and CPU), the one-core ratio to the C loop measured in the same process, and the
 speed-up on every core; ``--write`` puts the table into the section "Before and after" of that file.
-Never asserts on time.
+``--rounds K`` times the one-core engine K times in each process and keeps the fastest (in CPU time;
+a loaded machine only ever adds time), and the table then also gives the fastest over all processes;
+``--one-core`` skips the run on every core (a quicker A/B). Never asserts on time.
 """
 
 from __future__ import annotations
@@ -32,8 +34,9 @@ ROOT = Path(__file__).resolve().parent.parent
 BEGIN, END = "<!-- bench_compare: begin -->", "<!-- bench_compare: end -->"
 
 
-def worker(tree: Path, n: int, steps: int) -> None:
-    """In a fresh process: the C loop, then the engine of ``tree`` on one core and on every core (JSON)."""
+def worker(tree: Path, n: int, steps: int, rounds: int = 1, both_cores: bool = True) -> None:
+    """In a fresh process: the C loop, then the engine of ``tree`` on one core (the fastest of ``rounds``
+    in CPU time) and on every core (JSON)."""
     sys.path.insert(0, str(tree))
     sys.path.insert(0, str(tree / "benchmarks"))
     import bench_batch as bb
@@ -44,8 +47,8 @@ def worker(tree: Path, n: int, steps: int) -> None:
     bb.engine_rate(10, 10, 0, 1)                      # compile (or load) both kernels
     bb.engine_rate(10, 10, 0, cores)
     c_ns, c_cpu_ns = bb.c_limit(n, 2000)
-    one = bb.engine_rate(n, steps, 300, 1)
-    both = bb.engine_rate(n, steps, 300, cores)
+    one = min((bb.engine_rate(n, steps, 300, 1) for _ in range(rounds)), key=lambda r: r["cpu_ns"])
+    both = bb.engine_rate(n, steps, 300, cores) if both_cores else one
     print(json.dumps({"c_ns": c_ns, "c_cpu_ns": c_cpu_ns, "one": one, "both": both, "cores": cores}))
 
 
@@ -57,10 +60,11 @@ def export(rev: str, folder: Path) -> Path:
     return folder
 
 
-def measure(tree: Path, cache: Path, n: int, steps: int) -> dict:
+def measure(tree: Path, cache: Path, n: int, steps: int, rounds: int = 1, both_cores: bool = True) -> dict:
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(tree)}
     out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--worker", str(tree), "--n", str(n),
-                          "--steps", str(steps)], check=True, capture_output=True, text=True, env=env).stdout
+                          "--steps", str(steps), "--rounds", str(rounds)] + ([] if both_cores else ["--one-core"]),
+                         check=True, capture_output=True, text=True, env=env).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -70,6 +74,7 @@ def summary(runs: list[dict]) -> dict[str, float]:
             "c_ns": med(r["c_ns"] for r in runs),
             "ratio": med(r["one"]["ns"] / r["c_ns"] for r in runs),
             "cpu_ratio": med(r["one"]["cpu_ns"] / r["c_cpu_ns"] for r in runs),
+            "min_cpu_ns": min(r["one"]["cpu_ns"] for r in runs),
             "speedup": med(r["both"]["rate"] / r["one"]["rate"] for r in runs),
             "cores": runs[0]["cores"]}
 
@@ -80,11 +85,13 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=10_000, help="robots")
     ap.add_argument("--steps", type=int, default=1000, help="timed steps (while walking)")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=1, help="one-core timings per process (the fastest is kept)")
+    ap.add_argument("--one-core", action="store_true", help="skip the run on every core")
     ap.add_argument("--write", type=Path, default=None, help="file whose 'Before and after' section to replace")
     ap.add_argument("--worker", type=Path, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker is not None:
-        worker(args.worker, args.n, args.steps)
+        worker(args.worker, args.n, args.steps, args.rounds, not args.one_core)
         return
     scratch = Path(tempfile.mkdtemp(prefix="morphwalk-compare-"))
     try:
@@ -95,7 +102,7 @@ def main() -> None:
         load = os.getloadavg()
         for rep in range(args.repeat):
             for name, (tree, cache) in trees.items():
-                runs[name].append(measure(tree, cache, args.n, args.steps))
+                runs[name].append(measure(tree, cache, args.n, args.steps, args.rounds, not args.one_core))
                 one = runs[name][-1]["one"]
                 print(f"[{rep + 1}/{args.repeat}] {name}: {one['ns']:.0f} ns per robot-step ({one['cpu_ns']:.0f} CPU), "
                       f"C loop {runs[name][-1]['c_ns']:.0f} ns", flush=True)
@@ -103,19 +110,26 @@ def main() -> None:
         shutil.rmtree(scratch, ignore_errors=True)
     rows = {name: summary(r) for name, r in runs.items()}
     cores = next(iter(rows.values()))["cores"]
+    options = (f" --rounds {args.rounds}" if args.rounds > 1 else "") + (" --one-core" if args.one_core else "")
+    fastest = args.rounds > 1
     lines = [BEGIN, "## Before and after", "",
              f"Written by `benchmarks/bench_compare.py` ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}); "
              f"reproduce with `nice -n 10 python benchmarks/bench_compare.py --before {args.before} --n {args.n} "
-             f"--steps {args.steps} --repeat {args.repeat} --write docs/performance.md`. N = {args.n:,} walking "
-             f"robots, {args.steps:,} timed steps, medians of {args.repeat} fresh processes per tree taking "
+             f"--steps {args.steps} --repeat {args.repeat}{options} --write docs/performance.md`. N = {args.n:,} "
+             f"walking robots, {args.steps:,} timed steps, medians of {args.repeat} fresh processes per tree taking "
              f"turns (load average {load[0]:.1f} on {os.cpu_count()} cores at the start; the machine is shared "
              "with other work, so the ratios measured in the "
-             "same process are the figures to compare, and the CPU-time ratio the fairer one).", "",
-             f"| tree | ns per robot-step (CPU ns) | C loop ns | one core / C loop (in CPU time) | {cores} cores: "
-             "speed-up |", "|---|---:|---:|---:|---:|"]
+             "same process are the figures to compare, and the CPU-time ratio the fairer one)"
+             + (f"; each process keeps the fastest of {args.rounds} one-core timings, and the fastest over the "
+                "processes is given too (load only ever adds time)" if fastest else "") + ".", "",
+             "| tree | ns per robot-step (CPU ns) | C loop ns | one core / C loop (in CPU time) | "
+             + ("fastest CPU ns | " if fastest else "")
+             + ("speed-up |" if args.one_core else f"{cores} cores: speed-up |"),
+             "|---|---:|---:|---:|" + ("---:|" if fastest else "") + "---:|"]
     for name, s in rows.items():
         lines.append(f"| {name} | {s['ns']:.0f} ({s['cpu_ns']:.0f}) | {s['c_ns']:.0f} | 1/{s['ratio']:.1f} "
-                     f"(1/{s['cpu_ratio']:.1f}) | {s['speedup']:.2f}× |")
+                     f"(1/{s['cpu_ratio']:.1f}) | " + (f"{s['min_cpu_ns']:.0f} | " if fastest else "")
+                     + ("– |" if args.one_core else f"{s['speedup']:.2f}× |"))
     lines.append(END)
     text = "\n".join(lines)
     print(text)
