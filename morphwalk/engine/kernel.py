@@ -235,15 +235,48 @@ def update_mode(s, p, ev, time_s: float) -> None:
 
 
 @njit
+def same_number(a: float, b: float) -> bool:
+    """Whether ``a`` and ``b`` are the same number: equal, and of the same sign when zero (NaN never is)."""
+    return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
+
+
+@njit
+def filter_holds(s, p, speed: float, curvature: float, yaw_rate: float, lateral: float) -> bool:
+    """Whether the command filter's step would leave the applied command as it is: its last step did
+    (``s.filter_fixed``) with these targets [m/s, 1/m, rad/s, m/s], from the command it left, which no
+    one has changed since, and ``|Δw|`` is again within ``robot.foot_distance_m``. Then every input of
+    :func:`~morphwalk.commands.filter_step` that its result depends on is the same number as then (Δw
+    enters only through the geometric bound ``(1 − margin)/max(|Δw|, l)``, which is ``(1 − margin)/l``
+    for both), and so is its result."""
+    return s.filter_fixed and abs(s.delta_w) <= p.foot_distance_m \
+        and same_number(speed, s.fixed_target_speed) and same_number(curvature, s.fixed_target_curvature) \
+        and same_number(yaw_rate, s.fixed_target_yaw_rate) and same_number(lateral, s.fixed_target_lateral) \
+        and same_number(s.filter_speed, s.fixed_speed) and same_number(s.filter_curvature, s.fixed_curvature) \
+        and same_number(s.filter_yaw_rate, s.fixed_yaw_rate) and same_number(s.filter_lateral, s.fixed_lateral)
+
+
+@njit
 def limit_command(s, p, speed: float, curvature: float, yaw_rate: float, lateral: float) -> None:
     """Move the filtered command one step toward the targets: :func:`~morphwalk.commands.filter_step`
     (the rule of ``CommandFilter.update``, spec-notes §6–§7, with the transition rules of
     docs/sidestep.md "Changing commands") on the robot's record (an edit of ``commands.py`` recompiles
-    it: the cache is stamped with every compiled source, ``engine.jit.COMPILED_SOURCES``)."""
-    s.filter_speed, s.filter_curvature, s.filter_yaw_rate, s.filter_lateral = _filter_step(
-        s.filter_speed, s.filter_curvature, s.filter_yaw_rate, s.filter_lateral, speed, curvature, yaw_rate,
-        lateral, s.delta_w, p.max_speed_m_s, p.max_turn_rate_rad_s, p.max_yaw_rate_rad_s,
-        p.max_lateral_speed_m_s, p.curvature_margin, p.foot_distance_m, p.dv, p.dk, p.dyaw, p.dlat)
+    it: the cache is stamped with every compiled source, ``engine.jit.COMPILED_SOURCES``). Once the
+    applied command has reached its targets the filter is a fixed point: while :func:`filter_holds`,
+    the step is not taken again (the same numbers)."""
+    if filter_holds(s, p, speed, curvature, yaw_rate, lateral):
+        return
+    v0, k0, y0, l0 = s.filter_speed, s.filter_curvature, s.filter_yaw_rate, s.filter_lateral
+    v1, k1, y1, l1 = _filter_step(
+        v0, k0, y0, l0, speed, curvature, yaw_rate, lateral, s.delta_w, p.max_speed_m_s, p.max_turn_rate_rad_s,
+        p.max_yaw_rate_rad_s, p.max_lateral_speed_m_s, p.curvature_margin, p.foot_distance_m, p.dv, p.dk, p.dyaw,
+        p.dlat)
+    s.filter_speed, s.filter_curvature, s.filter_yaw_rate, s.filter_lateral = v1, k1, y1, l1
+    s.filter_fixed = abs(s.delta_w) <= p.foot_distance_m and same_number(v1, v0) and same_number(k1, k0) \
+        and same_number(y1, y0) and same_number(l1, l0)
+    if s.filter_fixed:
+        s.fixed_target_speed, s.fixed_target_curvature = speed, curvature
+        s.fixed_target_yaw_rate, s.fixed_target_lateral = yaw_rate, lateral
+        s.fixed_speed, s.fixed_curvature, s.fixed_yaw_rate, s.fixed_lateral = v1, k1, y1, l1
 
 
 @njit

@@ -56,6 +56,11 @@ STATE = np.dtype([
     ("sched_ptr", _I), ("raw_speed", _F), ("raw_curvature", _F), ("raw_yaw_rate", _F), ("raw_lateral", _F),
     ("raw_wants", _B),
     ("filter_speed", _F), ("filter_curvature", _F), ("filter_yaw_rate", _F), ("filter_lateral", _F),
+    # the filter's last step left the command as it was (a fixed point, |Δw| within l): with which
+    # targets, and the command it left (kernel.limit_command takes the same numbers again)
+    ("filter_fixed", _B), ("fixed_target_speed", _F), ("fixed_target_curvature", _F), ("fixed_target_yaw_rate", _F),
+    ("fixed_target_lateral", _F), ("fixed_speed", _F), ("fixed_curvature", _F), ("fixed_yaw_rate", _F),
+    ("fixed_lateral", _F),
     ("applied_speed", _F), ("applied_curvature", _F), ("applied_yaw_rate", _F), ("applied_lateral", _F),
     # mode
     ("mode", _I), ("rho", _F), ("lifted_since_start", _B), ("kick_left_s", _F), ("recovering", _B),
