@@ -11,6 +11,9 @@ from morphwalk import _xp as xp
 from morphwalk._xp import Real
 from morphwalk.control._checks import radius_ratio
 
+#: ``e^x`` is finite for ``x`` below this (``math.exp`` overflows beyond about 709.78).
+EXP_FINITE_BELOW = 709.0
+
 
 def lateral_energy(delta_w: Real, v_w: Real, *, zeta: float, q_w: float) -> Real:
     """Energy-like radius ``d = sqrt(Δw² + v_w²/(ζ² q_w))`` [m] of the lateral state, eq. (26)."""
@@ -23,7 +26,10 @@ def morphing_gain(d: Real, *, q_w: float, k: float, dbar: float, rho: Real) -> R
     ``γ < 0`` inside the limit cycle (the oscillation grows), ``γ > 0`` outside (it decays).
     """
     ratio = (q_w + 1.0) * d / dbar
-    return 1.0 - rho * xp.exp(k * (1.0 - ratio * ratio))
+    exponent = k * (1.0 - ratio * ratio)
+    if not xp.is_array(d, rho) and rho == 0.0 and exponent < EXP_FINITE_BELOW:
+        return 1.0                             # standing: 1 − 0·e^x is 1 for any finite e^x (no exp)
+    return 1.0 - rho * xp.exp(exponent)
 
 
 def desired_zmp(delta_u: Real, delta_w: Real, v_u: Real, v_w: Real, *, v_ref: Real, kappa: Real,

@@ -14,9 +14,7 @@ from __future__ import annotations
 
 from morphwalk import _xp as xp
 from morphwalk._xp import Real
-
-#: ``e^x`` is finite for ``x`` below this (``math.exp`` overflows beyond about 709.78).
-EXP_FINITE_BELOW = 709.0
+from morphwalk.control.morphing import EXP_FINITE_BELOW
 
 
 def predicted_capture_point(xi_x: Real, xi_y: Real, zmp_x: Real, zmp_y: Real, *, omega: Real,
