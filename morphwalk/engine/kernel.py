@@ -61,7 +61,7 @@ from morphwalk.feet.controller import (
     sole_into,
 )
 from morphwalk.feet.reach import wrap_angle
-from morphwalk.geometry.frames import moving_frame_axes, moving_to_world_cs, singular_radius_ratio
+from morphwalk.geometry.frames import moving_frame_axes_cs, moving_to_world_cs, singular_radius_ratio
 from morphwalk.paths.arcs import advance_on_arc_cs
 from morphwalk.paths.given import pose_on_segments
 from morphwalk.support import (
@@ -102,7 +102,7 @@ _desired_zmp = twin(desired_zmp)
 _lowest_holding_zmp = twin(lowest_holding_zmp)
 _filter_step = twin(filter_step)
 _lipm_advance = twin(lipm_advance)
-_moving_frame = twin(moving_frame_axes)
+_moving_frame_cs = twin(moving_frame_axes_cs)
 _singular = twin(singular_radius_ratio)
 _moving_to_world = twin(moving_to_world_cs)
 _advance_on_arc = twin(advance_on_arc_cs)
@@ -354,13 +354,24 @@ def geometry_fall(s, code: int, a: float, b: float, time_s: float) -> bool:
 
 
 @njit
+def moving_frame(s, cx: float, cy: float, cvx: float, cvy: float, ref_x: float, ref_y: float, heading: float,
+                 kappa: float):
+    """:func:`~morphwalk.geometry.frames.moving_frame_axes` of the COM ``(cx, cy, cvx, cvy)`` about the
+    referential pose, with the cosine and sine of ``heading`` [rad] kept in ``s.ref_cos``, ``s.ref_sin``
+    until the heading changes (standing, or walking a straight path, it does not: no trigonometry)."""
+    if not same_number(heading, s.ref_trig_heading):
+        s.ref_cos, s.ref_sin, s.ref_trig_heading = math.cos(heading), math.sin(heading), heading
+    return _moving_frame_cs(cx, cy, cvx, cvy, ref_x, ref_y, heading, s.ref_cos, s.ref_sin, kappa)
+
+
+@njit
 def reference_and_estimate(s, p, paths: np.ndarray, time_s: float) -> tuple[bool, float]:
     """Reference update (spec-notes §5) and the state in ΣM. Returns ``(ok, Δu)`` with Δu as the
     controller sees it (0 on a commanded path: the referential point stays abreast of the COM);
     ``ok`` is False on a geometry fall (the COM at the centre of the path's arc)."""
     cx, cy, cvx, cvy = s.com_x, s.com_y, s.com_vx, s.com_vy
     if s.mode == STANDING:
-        st = _moving_frame(cx, cy, cvx, cvy, s.stand_x, s.stand_y, s.stand_heading, 0.0)
+        st = moving_frame(s, cx, cy, cvx, cvy, s.stand_x, s.stand_y, s.stand_heading, 0.0)
         if _singular(st[5]):
             return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], 0.0, time_s), 0.0
         kappa = 0.0
@@ -376,13 +387,13 @@ def reference_and_estimate(s, p, paths: np.ndarray, time_s: float) -> tuple[bool
                 d_lat = s.applied_lateral * dt
                 s.ref_x -= d_lat * math.sin(s.ref_heading)
                 s.ref_y += d_lat * math.cos(s.ref_heading)
-        st = _moving_frame(cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa)
+        st = moving_frame(s, cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa)
         if _singular(st[5]):
             return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], s.ref_kappa, time_s), 0.0
         if given:
             s.path_s = min(max(s.path_s - st[0], 0.0), p.path_length_m)
             given_path_pose(s, p, paths)
-            st = _moving_frame(cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa)
+            st = moving_frame(s, cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa)
             if _singular(st[5]):
                 return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], s.ref_kappa, time_s), 0.0
             delta_u = st[0]
@@ -588,8 +599,12 @@ def dynamics(s, p) -> None:
     """Closed-form LIPM over dt with the ZMP and the external force held, eqs. (1)(2)."""
     lipm = LipmStep(p.lipm_cosh, p.lipm_sinh_over_zeta, p.lipm_zeta_sinh, p.lipm_zeta2)
     m = p.mass_kg
-    s.com_x, s.com_vx = _lipm_advance(s.com_x, s.com_vx, s.zmp_x, s.push_fx / m, lipm)
-    s.com_y, s.com_vy = _lipm_advance(s.com_y, s.com_vy, s.zmp_y, s.push_fy / m, lipm)
+    fx, fy = s.push_fx, s.push_fy
+    # without a push no division: ±0/m is ±0 (m > 0)
+    ax = fx / m if fx != 0.0 else fx
+    ay = fy / m if fy != 0.0 else fy
+    s.com_x, s.com_vx = _lipm_advance(s.com_x, s.com_vx, s.zmp_x, ax, lipm)
+    s.com_y, s.com_vy = _lipm_advance(s.com_y, s.com_vy, s.zmp_y, ay, lipm)
     s.step_index += 1
 
 
@@ -631,8 +646,10 @@ def fall_check(s, p) -> None:
 # -- one control step ----------------------------------------------------------------------------------
 @njit(inline="always")
 def step(s, p, ev, log, work, paths, schedules, pushes, use_schedule: bool, log_every: int,
-         monitor_every: int) -> None:
-    """One control period of one robot (the block diagram)."""
+         monitor_every: int, support_current: bool = False) -> None:
+    """One control period of one robot (the block diagram). ``support_current``: S is as the previous
+    step left it (the run loop's steps after its first: between the support region at the end of a
+    step and the next step nothing moves a foot or a contact), so it is not checked again."""
     t = s.step_index * p.dt
     if use_schedule:
         read_schedule(s, p, schedules, t)
@@ -642,7 +659,8 @@ def step(s, p, ev, log, work, paths, schedules, pushes, use_schedule: bool, log_
     if not ok or not com_controller(s, p, delta_u, v_w, t):
         return
     bound_return(s, p, t)
-    update_support(s, p, work)
+    if not support_current:
+        update_support(s, p, work)
     zx, zy = clamp_zmp(s, p, s.zmp_desired_x, s.zmp_desired_y)
     reflex_swinging = s.phase != DOUBLE_SUPPORT_PHASE and (s.reflex[LEFT] or s.reflex[RIGHT])
     foot_control(s, p, ev, work, t, delta_u, v_w, zx, zy)
@@ -668,8 +686,10 @@ def run_robot(states, params, events, logs, paths, schedules, pushes, work, i: i
     ev, log = events[i], logs[i]
     event_limit = ev.shape[0] - EVENTS_PER_STEP - pushes.shape[1]
     log_room = log.shape[0] if log_every > 0 else 1 << 62
+    first = True                               # S checked on the first step: Python may have moved a foot
     while s.step_index < end_step and not s.fell and s.n_events <= event_limit and s.n_logged < log_room:
-        step(s, p, ev, log, work, paths, schedules, pushes, use_schedule, log_every, monitor_every)
+        step(s, p, ev, log, work, paths, schedules, pushes, use_schedule, log_every, monitor_every, not first)
+        first = False
 
 
 @njit

@@ -67,6 +67,7 @@ STATE = np.dtype([
     ("stand_x", _F), ("stand_y", _F), ("stand_heading", _F),
     # the referential point (commanded path, or arc length on the given path)
     ("ref_x", _F), ("ref_y", _F), ("ref_heading", _F), ("ref_kappa", _F), ("path_s", _F),
+    ("ref_trig_heading", _F), ("ref_cos", _F), ("ref_sin", _F),   # cos, sin of the heading the frame took last
     # the state in ΣM and the controller's outputs
     ("delta_u", _F), ("delta_w", _F), ("v_u", _F), ("v_w", _F), ("frame_heading", _F), ("kappa", _F),
     ("frame_cos", _F), ("frame_sin", _F),     # cos, sin of frame_heading (computed with it)
@@ -187,4 +188,5 @@ def initial_states(x0: np.ndarray, y0: np.ndarray, h0: np.ndarray, foot_distance
     rec["foot_trig_yaw"] = math.nan           # the feet's cos, sin not computed yet
     rec["target_trig_yaw"] = math.nan         # nor the targets'
     rec["poly_key"] = math.nan                # not built yet
+    rec["ref_trig_heading"] = math.nan        # the reference heading's cos, sin not computed yet
     return rec

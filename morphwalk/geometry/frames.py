@@ -73,7 +73,15 @@ def moving_frame_axes(com_x: float, com_y: float, com_vx: float, com_vy: float, 
         ``(delta_u, delta_w, v_u, v_w, frame_heading, radius_ratio, cos_heading, sin_heading,
         cos_ref_heading, sin_ref_heading)``.
     """
-    c, s = math.cos(ref_heading), math.sin(ref_heading)
+    return moving_frame_axes_cs(com_x, com_y, com_vx, com_vy, ref_x, ref_y, ref_heading, math.cos(ref_heading),
+                                math.sin(ref_heading), kappa)
+
+
+def moving_frame_axes_cs(com_x: float, com_y: float, com_vx: float, com_vy: float, ref_x: float, ref_y: float,
+                         ref_heading: float, c: float, s: float,
+                         kappa: float) -> tuple[float, float, float, float, float, float, float, float, float, float]:
+    """:func:`moving_frame_axes` from the cosine ``c`` and sine ``s`` of the referential heading (kept
+    by a caller whose heading did not change: the same numbers)."""
     dx, dy = com_x - ref_x, com_y - ref_y
     a = c * dx + s * dy          # COM ahead of the referential point, along its tangent [m]
     b = -s * dx + c * dy         # COM left of the referential point [m]
