@@ -241,29 +241,25 @@ def same_number(a: float, b: float) -> bool:
 
 
 @njit
-def filter_holds(s, p, speed: float, curvature: float, yaw_rate: float, lateral: float) -> bool:
-    """Whether the command filter's step would leave the applied command as it is: its last step did
-    (``s.filter_fixed``) with these targets [m/s, 1/m, rad/s, m/s], from the command it left, which no
-    one has changed since, and ``|Δw|`` is again within ``robot.foot_distance_m``. Then every input of
-    :func:`~morphwalk.commands.filter_step` that its result depends on is the same number as then (Δw
-    enters only through the geometric bound ``(1 − margin)/max(|Δw|, l)``, which is ``(1 − margin)/l``
-    for both), and so is its result."""
-    return s.filter_fixed and abs(s.delta_w) <= p.foot_distance_m \
-        and same_number(speed, s.fixed_target_speed) and same_number(curvature, s.fixed_target_curvature) \
-        and same_number(yaw_rate, s.fixed_target_yaw_rate) and same_number(lateral, s.fixed_target_lateral) \
-        and same_number(s.filter_speed, s.fixed_speed) and same_number(s.filter_curvature, s.fixed_curvature) \
-        and same_number(s.filter_yaw_rate, s.fixed_yaw_rate) and same_number(s.filter_lateral, s.fixed_lateral)
-
-
-@njit
 def limit_command(s, p, speed: float, curvature: float, yaw_rate: float, lateral: float) -> None:
     """Move the filtered command one step toward the targets: :func:`~morphwalk.commands.filter_step`
     (the rule of ``CommandFilter.update``, spec-notes §6–§7, with the transition rules of
     docs/sidestep.md "Changing commands") on the robot's record (an edit of ``commands.py`` recompiles
     it: the cache is stamped with every compiled source, ``engine.jit.COMPILED_SOURCES``). Once the
-    applied command has reached its targets the filter is a fixed point: while :func:`filter_holds`,
-    the step is not taken again (the same numbers)."""
-    if filter_holds(s, p, speed, curvature, yaw_rate, lateral):
+    applied command has reached its targets the filter is a fixed point, and its step is not taken
+    again while nothing it depends on moved (the same numbers).
+
+    The filter's step holds the command where it is when its last step did (``s.filter_fixed``) with
+    these targets, from the command it left, which no one has changed since (the speed's
+    re-synchronisation, a stop), and ``|Δw|`` is again within ``robot.foot_distance_m``: then every
+    input of :func:`~morphwalk.commands.filter_step` that its result depends on is the same number as
+    then (Δw enters only through the geometric bound ``(1 − margin)/max(|Δw|, l)``, which is
+    ``(1 − margin)/l`` for both), and so is its result."""
+    if s.filter_fixed and abs(s.delta_w) <= p.foot_distance_m \
+            and same_number(speed, s.fixed_target_speed) and same_number(curvature, s.fixed_target_curvature) \
+            and same_number(yaw_rate, s.fixed_target_yaw_rate) and same_number(lateral, s.fixed_target_lateral) \
+            and same_number(s.filter_speed, s.fixed_speed) and same_number(s.filter_curvature, s.fixed_curvature) \
+            and same_number(s.filter_yaw_rate, s.fixed_yaw_rate) and same_number(s.filter_lateral, s.fixed_lateral):
         return
     v0, k0, y0, l0 = s.filter_speed, s.filter_curvature, s.filter_yaw_rate, s.filter_lateral
     v1, k1, y1, l1 = _filter_step(
@@ -354,14 +350,13 @@ def geometry_fall(s, code: int, a: float, b: float, time_s: float) -> bool:
 
 
 @njit
-def moving_frame(s, cx: float, cy: float, cvx: float, cvy: float, ref_x: float, ref_y: float, heading: float,
-                 kappa: float):
-    """:func:`~morphwalk.geometry.frames.moving_frame_axes` of the COM ``(cx, cy, cvx, cvy)`` about the
-    referential pose, with the cosine and sine of ``heading`` [rad] kept in ``s.ref_cos``, ``s.ref_sin``
-    until the heading changes (standing, or walking a straight path, it does not: no trigonometry)."""
+def reference_axes(s, heading: float) -> tuple[float, float]:
+    """Cosine and sine of the referential heading ``heading`` [rad] (or the stance's, standing), kept in
+    ``s.ref_cos``, ``s.ref_sin`` until it changes (standing, or walking a straight path, it does not: no
+    trigonometry)."""
     if not same_number(heading, s.ref_trig_heading):
         s.ref_cos, s.ref_sin, s.ref_trig_heading = math.cos(heading), math.sin(heading), heading
-    return _moving_frame_cs(cx, cy, cvx, cvy, ref_x, ref_y, heading, s.ref_cos, s.ref_sin, kappa)
+    return s.ref_cos, s.ref_sin
 
 
 @njit
@@ -371,7 +366,8 @@ def reference_and_estimate(s, p, paths: np.ndarray, time_s: float) -> tuple[bool
     ``ok`` is False on a geometry fall (the COM at the centre of the path's arc)."""
     cx, cy, cvx, cvy = s.com_x, s.com_y, s.com_vx, s.com_vy
     if s.mode == STANDING:
-        st = moving_frame(s, cx, cy, cvx, cvy, s.stand_x, s.stand_y, s.stand_heading, 0.0)
+        c, sn = reference_axes(s, s.stand_heading)
+        st = _moving_frame_cs(cx, cy, cvx, cvy, s.stand_x, s.stand_y, s.stand_heading, c, sn, 0.0)
         if _singular(st[5]):
             return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], 0.0, time_s), 0.0
         kappa = 0.0
@@ -387,13 +383,15 @@ def reference_and_estimate(s, p, paths: np.ndarray, time_s: float) -> tuple[bool
                 d_lat = s.applied_lateral * dt
                 s.ref_x -= d_lat * math.sin(s.ref_heading)
                 s.ref_y += d_lat * math.cos(s.ref_heading)
-        st = moving_frame(s, cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa)
+        c, sn = reference_axes(s, s.ref_heading)
+        st = _moving_frame_cs(cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, c, sn, s.ref_kappa)
         if _singular(st[5]):
             return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], s.ref_kappa, time_s), 0.0
         if given:
             s.path_s = min(max(s.path_s - st[0], 0.0), p.path_length_m)
             given_path_pose(s, p, paths)
-            st = moving_frame(s, cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, s.ref_kappa)
+            c, sn = reference_axes(s, s.ref_heading)
+            st = _moving_frame_cs(cx, cy, cvx, cvy, s.ref_x, s.ref_y, s.ref_heading, c, sn, s.ref_kappa)
             if _singular(st[5]):
                 return geometry_fall(s, FALL_FRAME_SINGULAR, st[5], s.ref_kappa, time_s), 0.0
             delta_u = st[0]

@@ -83,10 +83,13 @@ def test_the_moving_frame_from_kept_axes_is_the_moving_frame():
             moving_frame_axes(*args, float(row[7]))
 
 
+_frame_cs = twin(moving_frame_axes_cs)
+
+
 @njit
 def _kernel_frame(states, heading):
-    s = states[0]
-    return kernel.moving_frame(s, 0.01, 0.02, 0.2, 0.0, 0.0, 0.0, heading, 0.5)
+    c, sn = kernel.reference_axes(states[0], heading)
+    return _frame_cs(0.01, 0.02, 0.2, 0.0, 0.0, 0.0, heading, c, sn, 0.5)
 
 
 def test_the_kernel_keeps_the_reference_headings_axes_until_the_heading_changes():
