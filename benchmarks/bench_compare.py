@@ -12,8 +12,10 @@ a function's own file only, not of a function it calls from another file: a shar
 stale copy of the step), and the compile is not timed. Prints the medians over the repetitions: ns per
 robot-step (wall and CPU), the one-core ratio to the C loop measured in the same process, and the
 speed-up on every core; ``--write`` puts the table into the section "Before and after" of that file.
-``--rounds K`` times the one-core engine K times in each process and keeps the fastest (in CPU time;
-a loaded machine only ever adds time), and the table then also gives the fastest over all processes;
+``--rounds K`` times the engine K times in each process, on one core and on every core in turns, and
+keeps the fastest of each (in CPU time on one core, wall time on every core; a loaded machine only ever
+adds time: the speed-up is then of the two fastest), and the table also gives the fastest over all
+processes;
 ``--one-core`` skips the run on every core (a quicker A/B). Never asserts on time.
 """
 
@@ -35,8 +37,8 @@ BEGIN, END = "<!-- bench_compare: begin -->", "<!-- bench_compare: end -->"
 
 
 def worker(tree: Path, n: int, steps: int, rounds: int = 1, both_cores: bool = True) -> None:
-    """In a fresh process: the C loop, then the engine of ``tree`` on one core (the fastest of ``rounds``
-    in CPU time) and on every core (JSON)."""
+    """In a fresh process: the C loop, then the engine of ``tree`` on one core and on every core, in turns
+    ``rounds`` times, the fastest of each (JSON)."""
     sys.path.insert(0, str(tree))
     sys.path.insert(0, str(tree / "benchmarks"))
     import bench_batch as bb
@@ -47,8 +49,13 @@ def worker(tree: Path, n: int, steps: int, rounds: int = 1, both_cores: bool = T
     bb.engine_rate(10, 10, 0, 1)                      # compile (or load) both kernels
     bb.engine_rate(10, 10, 0, cores)
     c_ns, c_cpu_ns = bb.c_limit(n, 2000)
-    one = min((bb.engine_rate(n, steps, 300, 1) for _ in range(rounds)), key=lambda r: r["cpu_ns"])
-    both = bb.engine_rate(n, steps, 300, cores) if both_cores else one
+    ones, boths = [], []
+    for _ in range(rounds):                           # one core and every core in turns, the fastest of each
+        ones.append(bb.engine_rate(n, steps, 300, 1))
+        if both_cores:
+            boths.append(bb.engine_rate(n, steps, 300, cores))
+    one = min(ones, key=lambda r: r["cpu_ns"])
+    both = min(boths, key=lambda r: r["ns"]) if both_cores else one
     print(json.dumps({"c_ns": c_ns, "c_cpu_ns": c_cpu_ns, "one": one, "both": both, "cores": cores}))
 
 
@@ -120,8 +127,9 @@ def main() -> None:
              f"turns (load average {load[0]:.1f} on {os.cpu_count()} cores at the start; the machine is shared "
              "with other work, so the ratios measured in the "
              "same process are the figures to compare, and the CPU-time ratio the fairer one)"
-             + (f"; each process keeps the fastest of {args.rounds} one-core timings, and the fastest over the "
-                "processes is given too (load only ever adds time)" if fastest else "") + ".", "",
+             + (f"; each process keeps the fastest of {args.rounds} timings on one core and on every core, taken "
+                "in turns, and the fastest over the processes is given too (load only ever adds time)"
+                if fastest else "") + ".", "",
              "| tree | ns per robot-step (CPU ns) | C loop ns | one core / C loop (in CPU time) | "
              + ("fastest CPU ns | " if fastest else "")
              + ("speed-up |" if args.one_core else f"{cores} cores: speed-up |"),
