@@ -12,7 +12,7 @@ import morphwalk as mw
 from morphwalk.commands import filter_step
 from morphwalk.control.morphing import EXP_FINITE_BELOW, morphing_gain
 from morphwalk.engine import kernel
-from morphwalk.engine.jit import njit, recarray, twin
+from morphwalk.engine.jit import DISABLED, njit, recarray, twin
 from morphwalk.engine.layout import initial_states, parameter_record
 from morphwalk.feet.reflex import predicted_capture_point
 from morphwalk.geometry.frames import moving_frame_axes, moving_frame_axes_cs
@@ -21,6 +21,16 @@ from morphwalk.geometry.frames import moving_frame_axes, moving_frame_axes_cs
 def _bits(values) -> list[tuple[float, float]]:
     """Each number with the sign of its zero (``==`` alone says 0.0 == -0.0)."""
     return [(v, math.copysign(1.0, v)) for v in values]
+
+
+def _overflows(call) -> None:
+    """What an overflowed exponential gives: NaN compiled, OverflowError in plain Python."""
+    if DISABLED:
+        with pytest.raises(OverflowError):
+            call()
+    else:
+        out = call()
+        assert all(math.isnan(v) for v in (out if isinstance(out, tuple) else (out,)))
 
 
 def _former_predicted(xi_x, xi_y, zmp_x, zmp_y, omega, horizon_s):
@@ -41,7 +51,7 @@ def test_a_capture_point_at_the_held_zmp_stays_there_as_the_exponential_says():
             for f in (lambda *a: predicted_capture_point(*a[:4], omega=a[4], horizon_s=a[5]), compiled):
                 assert _bits(f(xi_x, xi_y, px, py, 6.26, horizon)) == _bits(expected)
     # e^{ωT} overflows: the formula's own outcome, not p (compiled 0 · inf is NaN; Python's exp raises)
-    assert all(math.isnan(v) for v in compiled(0.1, 0.2, 0.1, 0.2, 10.0, 80.0))
+    _overflows(lambda: compiled(0.1, 0.2, 0.1, 0.2, 10.0, 80.0))
     with pytest.raises(OverflowError):
         predicted_capture_point(0.1, 0.2, 0.1, 0.2, omega=10.0, horizon_s=80.0)
     rng = np.random.default_rng(5)
@@ -67,7 +77,7 @@ def test_the_morphing_gain_of_a_standing_robot_is_one_without_the_exponential():
     # e^x overflows (x = 800 beyond EXP_FINITE_BELOW): the formula's own outcome (compiled 1 − 0 · inf
     # is NaN; Python's exp raises)
     assert EXP_FINITE_BELOW < 800.0
-    assert math.isnan(compiled(0.0, 1.5, 800.0, 0.05, 0.0))
+    _overflows(lambda: compiled(0.0, 1.5, 800.0, 0.05, 0.0))
     with pytest.raises(OverflowError):
         morphing_gain(0.0, q_w=1.5, k=800.0, dbar=0.05, rho=0.0)
     gains = morphing_gain(np.array([0.0, 0.02]), q_w=1.5, k=1.0, dbar=0.05, rho=np.array([0.0, 1.0]))
