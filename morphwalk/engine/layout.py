@@ -56,12 +56,18 @@ STATE = np.dtype([
     ("sched_ptr", _I), ("raw_speed", _F), ("raw_curvature", _F), ("raw_yaw_rate", _F), ("raw_lateral", _F),
     ("raw_wants", _B),
     ("filter_speed", _F), ("filter_curvature", _F), ("filter_yaw_rate", _F), ("filter_lateral", _F),
+    # the filter's last step left the command as it was (a fixed point, |Δw| within l): with which
+    # targets, and the command it left (kernel.limit_command takes the same numbers again)
+    ("filter_fixed", _B), ("fixed_target_speed", _F), ("fixed_target_curvature", _F), ("fixed_target_yaw_rate", _F),
+    ("fixed_target_lateral", _F), ("fixed_speed", _F), ("fixed_curvature", _F), ("fixed_yaw_rate", _F),
+    ("fixed_lateral", _F),
     ("applied_speed", _F), ("applied_curvature", _F), ("applied_yaw_rate", _F), ("applied_lateral", _F),
     # mode
     ("mode", _I), ("rho", _F), ("lifted_since_start", _B), ("kick_left_s", _F), ("recovering", _B),
     ("stand_x", _F), ("stand_y", _F), ("stand_heading", _F),
     # the referential point (commanded path, or arc length on the given path)
     ("ref_x", _F), ("ref_y", _F), ("ref_heading", _F), ("ref_kappa", _F), ("path_s", _F),
+    ("ref_trig_heading", _F), ("ref_cos", _F), ("ref_sin", _F),   # cos, sin of the heading the frame took last
     # the state in ΣM and the controller's outputs
     ("delta_u", _F), ("delta_w", _F), ("v_u", _F), ("v_w", _F), ("frame_heading", _F), ("kappa", _F),
     ("frame_cos", _F), ("frame_sin", _F),     # cos, sin of frame_heading (computed with it)
@@ -187,4 +193,5 @@ def initial_states(x0: np.ndarray, y0: np.ndarray, h0: np.ndarray, foot_distance
     rec["foot_trig_yaw"] = math.nan           # the feet's cos, sin not computed yet
     rec["target_trig_yaw"] = math.nan         # nor the targets'
     rec["poly_key"] = math.nan                # not built yet
+    rec["ref_trig_heading"] = math.nan        # the reference heading's cos, sin not computed yet
     return rec
