@@ -91,6 +91,10 @@ LATE_REFLEX_HEAD_START_S = 0.075
 #: push of Δv over T drives it at Δv/(ζT), 0.08 m/s for the push map's smallest (0.05 m/s over 0.1 s).
 PUSH_DRIFT_M_S = 0.05
 
+#: A late swing that a push still drives aims with the push kept on only when that lands it farther
+#: outward by more than this share of ``robot.sole_width_m`` (:func:`late_pushed_landing_wins`).
+LATE_PUSHED_GAIN_SOLE_WIDTHS = 0.25
+
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
@@ -454,7 +458,8 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
     from the stance foot: the paper's step would leave ξ on the new sole's outer edge), and then aim
     it at ξ at touch-down if that lands nearer it. (Distances compared are roots of sums of squares,
     or their squares: centimetres, nothing to overflow.) A late swing's landing looks further ahead
-    (:func:`reflex_elapsed_s`)."""
+    (:func:`reflex_elapsed_s`); one that a push still drives may aim with the push kept on instead
+    (:func:`late_pushed_landing_wins`)."""
     sc, ss = foot_axes(s, support)
     px, py, _ = nearest_on_sole(xi_x, xi_y, s.foot_x[support], s.foot_y[support], sc, ss, p.sole_length_m,
                                 p.sole_width_m)                   # p*: the ZMP's best hold on ξ
@@ -462,9 +467,14 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
     tx, ty, tyaw = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
     tc, ts = target_axes(s, kick)
     hx, hy = px, py                            # the ZMP's hold for the landing's ξ̂
-    if s.push_lift[kick] and previous_step_seen(s, p, time_s) and pushed(s, p, xi_x, xi_y):
-        hx, hy = pushed_hold(s, p, px, py, xi_x, xi_y)
+    qx, qy = px, py                            # the hold with the push kept on (pushed_hold), if one acts
+    push_on = previous_step_seen(s, p, time_s) and pushed(s, p, xi_x, xi_y)
+    if push_on:
+        qx, qy = pushed_hold(s, p, px, py, xi_x, xi_y)
+        if s.push_lift[kick]:
+            hx, hy = qx, qy
     s.reflex_xi_x, s.reflex_xi_y, s.reflex_xi_time_s = xi_x, xi_y, time_s
+    late_pushed = False
     if not s.reflex[kick]:
         dx, dy = tx - s.foot_x[kick], ty - s.foot_y[kick]
         horizon = _reflex_horizon_s(elapsed, math.sqrt(dx * dx + dy * dy), p.reflex_swing_s, p.max_foot_speed_m_s)
@@ -474,6 +484,7 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
             or paper_swing_too_slow(s, p, work, kick, horizon, xi_x, xi_y, px, py)
         if outward and s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s and s.applied_speed > 0.0:
             s.reflex_late_since[kick] = time_s
+            late_pushed = push_on
     if s.reflex[kick]:
         rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, hx, hy, xi_x, xi_y, tyaw, tc, ts,
                                                       reflex_elapsed_s(s, kick, time_s))
@@ -482,10 +493,33 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
             s.reflex_late_since[kick] = s.lift_time[kick]
             rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, hx, hy, xi_x, xi_y, tyaw, tc, ts,
                                                           elapsed)
+        if late_pushed:                        # a late swing the push still drives: aim with it kept on?
+            ax, ay, ayaw, ac, a_s, bx, by = reflex_landing(s, p, kick, support, qx, qy, xi_x, xi_y, tyaw, tc, ts,
+                                                           elapsed)
+            if late_pushed_landing_wins(p, side_sign(kick), sc, ss, rx, ry, ax, ay, bx, by):
+                rx, ry, ryaw, rc, rs, ex, ey = ax, ay, ayaw, ac, a_s, bx, by
         if (rx - ex) ** 2 + (ry - ey) ** 2 < (tx - ex) ** 2 + (ty - ey) ** 2:
             set_target(s, kick, rx, ry, ryaw, rc, rs)
         reflex_timed(s, p, kick, elapsed)
         reflex_full_speed(s, p, kick, elapsed)
+
+
+@njit
+def late_pushed_landing_wins(p, side_sign: float, cos_yaw: float, sin_yaw: float, x: float, y: float, ax: float,
+                             ay: float, ex: float, ey: float) -> bool:
+    """Whether a late swing that a push still drives lands at ``(ax, ay)`` [m] (ΣW), aimed at ξ̂ = ``(ex,
+    ey)`` with the push kept on (:func:`pushed_hold`) for the rest of the foot's way, rather than at
+    ``(x, y)``, aimed as if the push had ended with the late head start (beyond the paper, spec-notes
+    §12). Only when the reach does not clip it (within 1 mm of ξ̂), it lies more than
+    :data:`LATE_PUSHED_GAIN_SOLE_WIDTHS` of the sole's width farther outward (``side_sign``: the
+    kicking foot's side, +1 left, across the support foot's heading given by its cosine and sine) and
+    more outward than ahead or behind: a smaller or a mostly forward shift costs more flight time at
+    the foot speed bound than it gains while the push drives ξ out."""
+    if (ax - ex) ** 2 + (ay - ey) ** 2 > 1e-6:
+        return False                           # the reach clips it: ξ̂ would land beyond that sole
+    gain = outward_of_cs(side_sign, ax - x, ay - y, cos_yaw, sin_yaw)
+    return gain > LATE_PUSHED_GAIN_SOLE_WIDTHS * p.sole_width_m and gain > abs((ax - x) * cos_yaw
+                                                                              + (ay - y) * sin_yaw)
 
 
 @njit

@@ -365,3 +365,31 @@ def test_a_rear_foot_lifted_by_a_push_aims_at_where_the_push_takes_the_capture_p
     lift = next(e for e in result.events if e.kind == "lift-off" and e.time_s >= t_push)
     down = next(e for e in result.events if e.kind == "touch-down" and e.time_s > lift.time_s)
     assert lift.foot == down.foot == "right" and down.time_s - lift.time_s < 0.17
+
+
+def test_a_late_swing_the_push_still_drives_aims_with_the_push_kept_on():
+    """Walking 0.3 m/s, pushed toward −60° by 0.45 m/s 183 ms into a right swing (push map phase 5/8):
+    the outward test turns the swing late (its progress at 1, its floor passed) 58 ms after the push,
+    which acts 42 ms more. Aimed as if the push had ended (the head-start horizon, ``pushed_hold`` not
+    used) the foot came down at −0.057 m, next to the paper's target, with ξ 34 mm outward of its
+    centre; the left foot landed at the smallest width next to it and a cascade to the right felled
+    the robot 1.2 s after the push. Aimed with the push kept on for the rest of the foot's way
+    (``feet.controller.reflex_retarget``: that landing lies more than a quarter sole width farther
+    out than the other, more out than ahead, and within reach), the step lands wider with ξ nearer
+    its centre, the left foot lands on its own track with ξ well inboard of it, and the robot walks on."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+
+    params = mw.Parameters()
+    times, headings = _reference_times("walking", FAST, params, np.arange(8) / 8, SETTLE_S)
+    t_push = float(times[5])
+    result = _pushed(params, FAST, t_push, 0.45, float(headings[5]) + math.radians(-60))
+    assert not result.fell and _clean(result)
+    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
+    assert first.data.get("reflex")
+    i = round(first.time_s / params.simulation.dt_s)
+    xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
+    across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], first.data["yaw"])
+    assert 0.0 < across < 0.025                 # ξ on the sole's outer half, inside it (it was 34 mm out)
+    assert first.data["y"] < -0.075             # wider than the paper's target (it landed at −0.057 m)
+    left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
+    assert left.data["y"] - first.data["y"] > params.robot.min_step_width_m + 0.05   # not squeezed in
