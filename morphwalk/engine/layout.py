@@ -96,7 +96,7 @@ STATE = np.dtype([
     ("reflex_xi_x", _F), ("reflex_xi_y", _F), ("reflex_xi_time_s", _F),
     # whether the swing of each foot was lifted by a push toward it in double support (spec-notes §12)
     ("push_lift", np.int8, _FOOT),
-])
+], align=True)
 
 PARAMS = np.dtype([(name, _F) for name in (
     "dt", "zeta", "q_u", "q_w", "k", "dbar", "lateral_period_s", "sidestep_lead",
@@ -114,7 +114,7 @@ PARAMS = np.dtype([(name, _F) for name in (
     "path_segment_m", "path_length_m")] + [
     ("constrain_zmp", _B), ("stepping_reflex", _B), ("standing_steps", _B), ("path_id", _I), ("path_segments", _I),
     ("schedule_id", _I), ("push_id", _I),
-    ("xi_step_growth", _F)])                  # e^{ζ dt}: ξ's growth over a control step (spec-notes §12)
+    ("xi_step_growth", _F)], align=True)                  # e^{ζ dt}: ξ's growth over a control step (spec-notes §12)
 
 EVENT = np.dtype([("time_s", _F), ("x", _F), ("y", _F), ("yaw", _F), ("index", np.int32), ("kind", np.int8),
                   ("foot", np.int8), ("reflex", _B)])
