@@ -44,15 +44,14 @@ def _short(symbol: str) -> str:
     return ".".join(parts[1:] if parts and parts[0] == "morphwalk" else parts) or symbol
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, default=2000, help="robots")
-    ap.add_argument("--steps", type=int, default=8000, help="sampled steps (after 300 of warm-up)")
-    ap.add_argument("--frequency", type=int, default=1000, help="samples per second")
-    ap.add_argument("--top", type=int, default=30)
-    args = ap.parse_args()
-    if shutil.which("perf") is None:
-        sys.exit("profile_functions.py needs Linux perf (perf record, perf script) on the PATH")
+def sample_walking_robots(n: int, steps: int, frequency: int) -> tuple[str, dict[int, str], list[int], str, float]:
+    """Compile the kernel into a fresh numba cache, walk ``n`` robots 300 steps, then sample the process
+    with ``perf record -e cpu-clock`` at ``frequency`` per second while they walk ``steps`` more.
+
+    Returns the cache folder (the caller removes it), the serial run loop's compiled functions by start
+    address, those addresses sorted, ``perf script``'s lines (``ip sym dso``) and the CPU ns per
+    robot-step of the sampled steps.
+    """
     cache = tempfile.mkdtemp(prefix="morphwalk-profile-")
     os.environ["NUMBA_CACHE_DIR"] = cache                      # a fresh compile: its code can be inspected
     sys.path.insert(0, str(ROOT))
@@ -63,7 +62,7 @@ def main() -> None:
     from morphwalk.engine import kernel
 
     numba.set_num_threads(1)
-    robots = bb.robots(args.n)
+    robots = bb.robots(n)
     robots.advance(300)
     loop = kernel.run_serial
     signature = loop.signatures[0]
@@ -71,19 +70,31 @@ def main() -> None:
     names = set(re.findall(r"^(_ZN[^\s:]*):$", loop.inspect_asm(signature), re.M))
     starts = {library.get_pointer_to_function(name): name for name in names}
     starts = {address: name for address, name in starts.items() if address}
-    ordered = sorted(starts)
     data = Path(cache) / "perf.data"
-    recorder = subprocess.Popen(["perf", "record", "-q", "-e", "cpu-clock", "-F", str(args.frequency), "-p",
+    recorder = subprocess.Popen(["perf", "record", "-q", "-e", "cpu-clock", "-F", str(frequency), "-p",
                                  str(os.getpid()), "-o", str(data)], stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
     time.sleep(1.0)                                            # perf attaches
     cpu = time.process_time()
-    robots.advance(300 + args.steps)
-    ns = 1e9 * (time.process_time() - cpu) / (args.n * args.steps)
+    robots.advance(300 + steps)
+    ns = 1e9 * (time.process_time() - cpu) / (n * steps)
     recorder.send_signal(2)
     recorder.wait()
     script = subprocess.run(["perf", "script", "-i", str(data), "-F", "ip,sym,dso"], capture_output=True,
                             text=True, check=True).stdout
+    return cache, starts, sorted(starts), script, ns
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=2000, help="robots")
+    ap.add_argument("--steps", type=int, default=8000, help="sampled steps (after 300 of warm-up)")
+    ap.add_argument("--frequency", type=int, default=1000, help="samples per second")
+    ap.add_argument("--top", type=int, default=30)
+    args = ap.parse_args()
+    if shutil.which("perf") is None:
+        sys.exit("profile_functions.py needs Linux perf (perf record, perf script) on the PATH")
+    cache, starts, ordered, script, ns = sample_walking_robots(args.n, args.steps, args.frequency)
     shutil.rmtree(cache, ignore_errors=True)
     counts: collections.Counter[str] = collections.Counter()
     for line in script.splitlines():

@@ -19,13 +19,10 @@ import argparse
 import bisect
 import collections
 import ctypes
-import os
 import re
 import shutil
 import subprocess
 import sys
-import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,38 +38,10 @@ def main() -> None:
     for tool in ("perf", "objdump"):
         if shutil.which(tool) is None:
             sys.exit(f"profile_instructions.py needs {tool} on the PATH")
-    cache = tempfile.mkdtemp(prefix="morphwalk-profile-")
-    os.environ["NUMBA_CACHE_DIR"] = cache                      # a fresh compile: its code can be inspected
-    sys.path.insert(0, str(ROOT))
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    import bench_batch as bb
-    import numba
-    from profile_functions import _short
+    from profile_functions import _short, sample_walking_robots
 
-    from morphwalk.engine import kernel
-
-    numba.set_num_threads(1)
-    robots = bb.robots(args.n)
-    robots.advance(300)
-    loop = kernel.run_serial
-    signature = loop.signatures[0]
-    library = loop.overloads[signature].library
-    names = set(re.findall(r"^(_ZN[^\s:]*):$", loop.inspect_asm(signature), re.M))
-    starts = {library.get_pointer_to_function(name): name for name in names}
-    starts = {address: name for address, name in starts.items() if address}
-    ordered = sorted(starts)
-    data = Path(cache) / "perf.data"
-    recorder = subprocess.Popen(["perf", "record", "-q", "-e", "cpu-clock", "-F", str(args.frequency), "-p",
-                                 str(os.getpid()), "-o", str(data)], stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
-    time.sleep(1.0)                                            # perf attaches
-    cpu = time.process_time()
-    robots.advance(300 + args.steps)
-    ns = 1e9 * (time.process_time() - cpu) / (args.n * args.steps)
-    recorder.send_signal(2)
-    recorder.wait()
-    script = subprocess.run(["perf", "script", "-i", str(data), "-F", "ip,sym,dso"], capture_output=True,
-                            text=True, check=True).stdout
+    cache, starts, ordered, script, ns = sample_walking_robots(args.n, args.steps, args.frequency)
     total = 0
     per_function: dict[int, collections.Counter[int]] = collections.defaultdict(collections.Counter)
     for line in script.splitlines():

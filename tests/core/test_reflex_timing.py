@@ -257,24 +257,32 @@ def test_pushed_outward_late_in_a_swing_the_catch_step_lands_wider_and_the_robot
     assert outward_of(1.0, xi[0] - left.data["x"], xi[1] - left.data["y"], left.data["yaw"]) < -0.03
 
 
-def test_the_push_test_compares_the_capture_point_with_the_lipm_and_the_applied_zmp():
-    """``pushed``: ξ where the LIPM with the applied ZMP held takes it, ``p + (ξ₋ − p) e^{ζ dt}``, is no
-    push; ξ off that by more than ``PUSH_DRIFT_M_S`` dt is one. In a logged run the same residual is at
-    rounding when nothing pushes and above the drift while the push acts."""
+def _push_records(params: mw.Parameters, zmp: tuple[float, float], xi_before: tuple[float, float]):
+    """A state and a parameter record for the push test: the applied ZMP ``zmp`` [m] and ξ one control
+    step before ``xi_before`` [m]; returns the two records and e^{ζ dt}."""
     from morphwalk.engine.layout import PARAMS, STATE
-    from morphwalk.feet.controller import PUSH_DRIFT_M_S, pushed
 
-    params = mw.Parameters()
     zeta, dt = params.controller.zeta, params.simulation.dt_s
     p = np.zeros(1, PARAMS)
     p["zeta"], p["dt"], p["xi_step_growth"] = zeta, dt, math.exp(zeta * dt)
     s = np.zeros(1, STATE)
-    s["zmp_x"], s["zmp_y"], s["reflex_xi_x"], s["reflex_xi_y"] = 1.00, 0.05, 1.02, 0.03
-    growth = math.exp(zeta * dt)
+    (s["zmp_x"], s["zmp_y"]), (s["reflex_xi_x"], s["reflex_xi_y"]) = zmp, xi_before
+    return s[0], p[0], math.exp(zeta * dt)
+
+
+def test_the_push_test_compares_the_capture_point_with_the_lipm_and_the_applied_zmp():
+    """``pushed``: ξ where the LIPM with the applied ZMP held takes it, ``p + (ξ₋ − p) e^{ζ dt}``, is no
+    push; ξ off that by more than ``PUSH_DRIFT_M_S`` dt is one. In a logged run the same residual is at
+    rounding when nothing pushes and above the drift while the push acts."""
+    from morphwalk.feet.controller import PUSH_DRIFT_M_S, pushed
+
+    params = mw.Parameters()
+    zeta, dt = params.controller.zeta, params.simulation.dt_s
+    s, p, growth = _push_records(params, (1.00, 0.05), (1.02, 0.03))
     x, y = 1.00 + 0.02 * growth, 0.05 - 0.02 * growth
-    assert not pushed(s[0], p[0], x, y)
-    assert not pushed(s[0], p[0], x, y - 0.9 * PUSH_DRIFT_M_S * dt)
-    assert pushed(s[0], p[0], x, y - 1.1 * PUSH_DRIFT_M_S * dt)
+    assert not pushed(s, p, x, y)
+    assert not pushed(s, p, x, y - 0.9 * PUSH_DRIFT_M_S * dt)
+    assert pushed(s, p, x, y - 1.1 * PUSH_DRIFT_M_S * dt)
 
     t_push = 4.3
     run = _pushed(params, FAST, t_push, 0.05, -math.pi / 2)          # the push map's smallest push
@@ -319,20 +327,15 @@ def test_pushed_toward_the_rear_foot_just_after_a_touch_down_it_lifts_at_once(sp
 def test_the_pushed_hold_is_the_zmp_moved_by_the_push_over_zeta():
     """``pushed_hold``: ξ̇ = ζ(ξ − p) + w over one control step moves ξ by (w/ζ)(e^{ζ dt} − 1) beyond the
     LIPM's own step; the hold returned is p − w/ζ, so ξ̂ = p' + (ξ − p') e^{ζT} keeps the push on."""
-    from morphwalk.engine.layout import PARAMS, STATE
     from morphwalk.feet.controller import pushed_hold
 
     params = mw.Parameters()
-    zeta, dt = params.controller.zeta, params.simulation.dt_s
-    p = np.zeros(1, PARAMS)
-    p["zeta"], p["dt"], p["xi_step_growth"] = zeta, dt, math.exp(zeta * dt)
-    s = np.zeros(1, STATE)
-    s["zmp_x"], s["zmp_y"], s["reflex_xi_x"], s["reflex_xi_y"] = 0.60, 0.05, 0.60, 0.02
-    growth = math.exp(zeta * dt)
+    zeta = params.controller.zeta
+    s, p, growth = _push_records(params, (0.60, 0.05), (0.60, 0.02))
     wx, wy = 0.1, -1.2                                                # [m/s]: a push to the right
     x = 0.60 + 0.0 * growth + wx / zeta * (growth - 1.0)
     y = 0.05 - 0.03 * growth + wy / zeta * (growth - 1.0)
-    hx, hy = pushed_hold(s[0], p[0], 0.61, 0.014, x, y)
+    hx, hy = pushed_hold(s, p, 0.61, 0.014, x, y)
     assert hx == pytest.approx(0.61 - wx / zeta, abs=1e-9)
     assert hy == pytest.approx(0.014 - wy / zeta, abs=1e-9)
 
