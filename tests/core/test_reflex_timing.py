@@ -226,6 +226,26 @@ def test_the_late_reflex_horizon_counts_from_the_late_turn_with_its_head_start()
     assert reflex_elapsed_s(states[0], 0, 4.60) == pytest.approx(4.60)   # the other foot: since its lift-off
 
 
+def _pushed_late_in_a_right_swing(direction_deg: float, delta_v: float):
+    """Walking at ``FAST``, pushed at the push map's phase 5/8 (late in a right swing) toward
+    ``direction_deg`` [deg] from the heading by ``delta_v`` [m/s]; checks that the robot walks on and
+    that the right foot's next touch-down is a reflex step. Returns the parameters, the push time [s],
+    the run, that touch-down, ξ at it [m] and ξ's distance outward of its sole's centre [m]."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+
+    params = mw.Parameters()
+    times, headings = _reference_times("walking", FAST, params, np.arange(8) / 8, SETTLE_S)
+    t_push = float(times[5])
+    result = _pushed(params, FAST, t_push, delta_v, float(headings[5]) + math.radians(direction_deg))
+    assert not result.fell and _clean(result)
+    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
+    assert first.data.get("reflex")
+    i = round(first.time_s / params.simulation.dt_s)
+    xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
+    across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], first.data["yaw"])
+    return params, t_push, result, first, xi, across
+
+
 def test_pushed_outward_late_in_a_swing_the_catch_step_lands_wider_and_the_robot_walks_on():
     """Walking 0.3 m/s, pushed to the right (−90°) by 0.45 m/s 183 ms into a right swing (push map phase
     5/8): the push rushes φ to 1 after the swing's time floor, while ξ̂ still lies inward of the paper's
@@ -234,19 +254,8 @@ def test_pushed_outward_late_in_a_swing_the_catch_step_lands_wider_and_the_robot
     to the right felled the robot. A late reflex swing aims at ξ̂ a head start further ahead
     (``feet.controller.reflex_elapsed_s``): it lands wider, the left foot lands on its own track with ξ
     well inboard of it, and the robot walks on."""
-    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
-
-    params = mw.Parameters()
-    times, headings = _reference_times("walking", FAST, params, np.arange(8) / 8, SETTLE_S)
-    t_push = float(times[5])                    # the map's phase 5/8: 183 ms after a right lift-off
-    assert t_push - _right_lift_after(FAST) == pytest.approx(0.183, abs=1e-3)
-    result = _pushed(params, FAST, t_push, 0.45, float(headings[5]) + math.radians(-90))
-    assert not result.fell and _clean(result)
-    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
-    assert first.data.get("reflex")
-    i = round(first.time_s / params.simulation.dt_s)
-    xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
-    across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], first.data["yaw"])
+    params, t_push, result, first, xi, across = _pushed_late_in_a_right_swing(-90.0, 0.45)
+    assert t_push - _right_lift_after(FAST) == pytest.approx(0.183, abs=1e-3)   # 183 ms after a right lift-off
     assert 0.0 < across < 0.022                 # ξ on the outer half, but farther in (it was 25 mm outward)
     assert first.data["y"] < -0.06              # the step went out wider (it landed at −0.047 m)
     left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
@@ -380,18 +389,7 @@ def test_a_late_swing_the_push_still_drives_aims_with_the_push_kept_on():
     (``feet.controller.reflex_retarget``: that landing lies more than a quarter sole width farther
     out than the other, more out than ahead, and within reach), the step lands wider with ξ nearer
     its centre, the left foot lands on its own track with ξ well inboard of it, and the robot walks on."""
-    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
-
-    params = mw.Parameters()
-    times, headings = _reference_times("walking", FAST, params, np.arange(8) / 8, SETTLE_S)
-    t_push = float(times[5])
-    result = _pushed(params, FAST, t_push, 0.45, float(headings[5]) + math.radians(-60))
-    assert not result.fell and _clean(result)
-    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
-    assert first.data.get("reflex")
-    i = round(first.time_s / params.simulation.dt_s)
-    xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
-    across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], first.data["yaw"])
+    params, _, result, first, _, across = _pushed_late_in_a_right_swing(-60.0, 0.45)
     assert 0.0 < across < 0.025                 # ξ on the sole's outer half, inside it (it was 34 mm out)
     assert first.data["y"] < -0.075             # wider than the paper's target (it landed at −0.057 m)
     left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
