@@ -459,7 +459,9 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
     it at ξ at touch-down if that lands nearer it. (Distances compared are roots of sums of squares,
     or their squares: centimetres, nothing to overflow.) A late swing's landing looks further ahead
     (:func:`reflex_elapsed_s`); one that a push still drives may aim with the push kept on instead
-    (:func:`late_pushed_landing_wins`)."""
+    (:func:`late_pushed_landing_wins`). A late paper swing that a push drives toward its side while ξ̂
+    still lies inward of its target turns late too when its head-start landing wins against that
+    target (:func:`pushed_toward_kick`)."""
     sc, ss = foot_axes(s, support)
     px, py, _ = nearest_on_sole(xi_x, xi_y, s.foot_x[support], s.foot_y[support], sc, ss, p.sole_length_m,
                                 p.sole_width_m)                   # p*: the ZMP's best hold on ξ
@@ -469,6 +471,7 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
     hx, hy = px, py                            # the ZMP's hold for the landing's ξ̂
     qx, qy = px, py                            # the hold with the push kept on (pushed_hold), if one acts
     push_on = previous_step_seen(s, p, time_s) and pushed(s, p, xi_x, xi_y)
+    toward = push_on and pushed_toward_kick(s, p, kick, sc, ss, xi_x, xi_y)   # before ξ is stored below
     if push_on:
         qx, qy = pushed_hold(s, p, px, py, xi_x, xi_y)
         if s.push_lift[kick]:
@@ -485,6 +488,15 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
         if outward and s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s and s.applied_speed > 0.0:
             s.reflex_late_since[kick] = time_s
             late_pushed = push_on
+        elif not s.reflex[kick] and toward and s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s \
+                and s.applied_speed > 0.0 and s.applied_lateral == 0.0 \
+                and outward_of_cs(side_sign(kick), ex - tx, ey - ty, sc, ss) < -p.reflex_margin_m:
+            ax, ay, _, _, _, bx, by = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, tc, ts,
+                                                     LATE_REFLEX_HEAD_START_S)
+            if late_pushed_landing_wins(p, side_sign(kick), sc, ss, tx, ty, ax, ay, bx, by):
+                s.reflex[kick] = True          # a paper swing a push drives toward its side: a late swing
+                s.reflex_late_since[kick] = time_s
+                late_pushed = True
     if s.reflex[kick]:
         rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, hx, hy, xi_x, xi_y, tyaw, tc, ts,
                                                       reflex_elapsed_s(s, kick, time_s))
@@ -502,6 +514,14 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
             set_target(s, kick, rx, ry, ryaw, rc, rs)
         reflex_timed(s, p, kick, elapsed)
         reflex_full_speed(s, p, kick, elapsed)
+
+
+@njit
+def pushed_toward_kick(s, p, kick: int, cos_yaw: float, sin_yaw: float, xi_x: float, xi_y: float) -> bool:
+    """Whether the push measured over the last control step (:func:`push_drift`) drives ξ outward,
+    toward ``kick``'s side across the support foot's heading (its cosine and sine given)."""
+    dx, dy = push_drift(s, p, xi_x, xi_y)
+    return outward_of_cs(side_sign(kick), dx, dy, cos_yaw, sin_yaw) > 0.0
 
 
 @njit

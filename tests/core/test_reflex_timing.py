@@ -393,3 +393,37 @@ def test_a_late_swing_the_push_still_drives_aims_with_the_push_kept_on():
     assert first.data["y"] < -0.075             # wider than the paper's target (it landed at −0.057 m)
     left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
     assert left.data["y"] - first.data["y"] > params.robot.min_step_width_m + 0.05   # not squeezed in
+
+
+SLOW = mw.Command(speed=0.15)
+
+
+@pytest.mark.parametrize(("direction_deg", "phase", "delta_v"), [(-90.0, 5, 0.65), (-105.0, 4, 0.70)])
+def test_a_paper_swing_a_push_drives_toward_its_side_lands_wider_and_the_other_foot_walks_on(direction_deg, phase,
+                                                                                            delta_v):
+    """Walking 0.15 m/s, pushed to the right 47–56 ms before a right paper swing lands (push map phases
+    5 and 4 of 8): ξ̂ stays inward of the paper's target, so no outward test fires, and the foot used
+    to land at the usual 0.10 m width; the push then drove ξ past that sole's outer edge, the left foot
+    landed at the smallest width next to it and the catch step, at the full reach, came down with ξ
+    beyond its outer edge. While the push drives ξ toward the swing's side and the swing is late (its
+    progress at 1, its floor passed) with ξ̂ inward of its target, a head-start landing more than a
+    quarter sole width farther out turns it into a late reflex swing (``feet.controller.
+    reflex_retarget``): it lands wider with ξ inside the sole, the left foot takes its own track
+    (a paper swing) and the robot walks on."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+
+    params = mw.Parameters()
+    times, headings = _reference_times("walking", SLOW, params, np.arange(8) / 8, SETTLE_S)
+    t_push = float(times[phase])
+    result = _pushed(params, SLOW, t_push, delta_v, float(headings[phase]) + math.radians(direction_deg))
+    assert not result.fell and _clean(result)
+    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
+    assert first.data.get("reflex")
+    assert first.data["y"] < -0.065             # wider than the paper's −0.050 m
+    i = round(first.time_s / params.simulation.dt_s)
+    xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
+    across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], first.data["yaw"])
+    assert abs(across) < 0.5 * params.robot.sole_width_m
+    left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
+    assert not left.data.get("reflex")
+    assert left.data["y"] - first.data["y"] > params.robot.min_step_width_m + 0.03   # not squeezed in
