@@ -57,6 +57,8 @@ from morphwalk.feet.controller import (
     foot_axes,
     foot_control,
     in_contact,
+    kept_axes,
+    same_number,
     side_sign,
     sole_into,
 )
@@ -235,12 +237,6 @@ def update_mode(s, p, ev, time_s: float) -> None:
 
 
 @njit
-def same_number(a: float, b: float) -> bool:
-    """Whether ``a`` and ``b`` are the same number: equal, and of the same sign when zero (NaN never is)."""
-    return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
-
-
-@njit
 def limit_command(s, p, speed: float, curvature: float, yaw_rate: float, lateral: float) -> None:
     """Move the filtered command one step toward the targets: :func:`~morphwalk.commands.filter_step`
     (the rule of ``CommandFilter.update``, spec-notes §6–§7, with the transition rules of
@@ -354,9 +350,7 @@ def reference_axes(s, heading: float) -> tuple[float, float]:
     """Cosine and sine of the referential heading ``heading`` [rad] (or the stance's, standing), kept in
     ``s.ref_cos``, ``s.ref_sin`` until it changes (standing, or walking a straight path, it does not: no
     trigonometry)."""
-    if not same_number(heading, s.ref_trig_heading):
-        s.ref_cos, s.ref_sin, s.ref_trig_heading = math.cos(heading), math.sin(heading), heading
-    return s.ref_cos, s.ref_sin
+    return kept_axes(heading, s.ref_trig_heading, s.ref_cos, s.ref_sin, 0)
 
 
 @njit

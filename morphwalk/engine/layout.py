@@ -67,7 +67,8 @@ STATE = np.dtype([
     ("stand_x", _F), ("stand_y", _F), ("stand_heading", _F),
     # the referential point (commanded path, or arc length on the given path)
     ("ref_x", _F), ("ref_y", _F), ("ref_heading", _F), ("ref_kappa", _F), ("path_s", _F),
-    ("ref_trig_heading", _F), ("ref_cos", _F), ("ref_sin", _F),   # cos, sin of the heading the frame took last
+    # cos, sin of the heading the frame took last (one-element arrays: feet.controller.kept_axes)
+    ("ref_trig_heading", _F, (1,)), ("ref_cos", _F, (1,)), ("ref_sin", _F, (1,)),
     # the state in ΣM and the controller's outputs
     ("delta_u", _F), ("delta_w", _F), ("v_u", _F), ("v_w", _F), ("frame_heading", _F), ("kappa", _F),
     ("frame_cos", _F), ("frame_sin", _F),     # cos, sin of frame_heading (computed with it)

@@ -129,11 +129,16 @@ def capture_point(s, p) -> tuple[float, float]:
 
 
 @njit
+def same_number(a: float, b: float) -> bool:
+    """Whether ``a`` and ``b`` are the same number: equal, and of the same sign when zero (NaN never is)."""
+    return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
+
+
+@njit
 def kept_axes(angle: float, keys, cosines, sines, i: int) -> tuple[float, float]:
     """Cosine and sine of ``angle`` [rad] kept in ``cosines[i]``, ``sines[i]`` for the angle ``keys[i]``:
-    computed again only when that is another number (the sign of a zero counts; NaN: none kept yet)."""
-    key = keys[i]
-    if not (key == angle and math.copysign(1.0, key) == math.copysign(1.0, angle)):
+    computed again only when that is another number (:func:`same_number`; NaN: none kept yet)."""
+    if not same_number(keys[i], angle):
         cosines[i], sines[i] = math.cos(angle), math.sin(angle)
         keys[i] = angle
     return cosines[i], sines[i]

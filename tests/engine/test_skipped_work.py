@@ -109,7 +109,8 @@ def test_the_kernel_keeps_the_reference_headings_axes_until_the_heading_changes(
     for heading in (0.0, 0.0, -0.0, -0.0, 0.3, 0.3, -2.9, 0.0):
         got = _kernel_frame(states, heading)
         assert tuple(got) == moving_frame_axes(0.01, 0.02, 0.2, 0.0, 0.0, 0.0, heading, 0.5)
-        assert _bits([states[0]["ref_cos"], states[0]["ref_sin"]]) == _bits([math.cos(heading), math.sin(heading)])
+        kept = [states[0]["ref_cos"][0], states[0]["ref_sin"][0]]
+        assert _bits(kept) == _bits([math.cos(heading), math.sin(heading)])
 
 
 @njit
