@@ -321,17 +321,23 @@ def retarget(s, p, kick: int, support: int, delta_u: float, v_w: float) -> None:
 
 
 @njit
+def nearest_on_both_soles(s, p, work, x: float, y: float) -> tuple[float, float, float]:
+    """The point of the hull of both soles nearest ``(x, y)`` and its distance [m]: S itself when S is
+    that hull (both feet in contact when it was built this step), else the hull built in ``work``."""
+    if s.poly_key[0] == 1.0 and s.poly_key[1] == 1.0:
+        return nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, x, y)
+    sole_into(s, p, LEFT, work[0], work[1], 0)
+    sole_into(s, p, RIGHT, work[0], work[1], 4)
+    return hull_distance(work, 8, x, y)
+
+
+@njit
 def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: float, zmp_x: float, zmp_y: float,
                    reflex: bool, xi_x: float, xi_y: float) -> bool:
     """In double support: lift a foot (reflex, or the ZMP entering a sole on its way out)? Returns
     whether one lifted (the phase is then single support)."""
     if reflex:
-        if s.poly_key[0] == 1.0 and s.poly_key[1] == 1.0:   # S is the hull of both soles (built this step)
-            px, py, _ = nearest_point_known_xy(s.poly_x, s.poly_y, s.poly_edge_length, s.poly_n, xi_x, xi_y)
-        else:
-            sole_into(s, p, LEFT, work[0], work[1], 0)
-            sole_into(s, p, RIGHT, work[0], work[1], 4)
-            px, py, _ = hull_distance(work, 8, xi_x, xi_y)
+        px, py, _ = nearest_on_both_soles(s, p, work, xi_x, xi_y)
         ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, p.reflex_swing_s)
         if math.hypot(ex - px, ey - py) > p.reflex_margin_m:
             kick = reflex_foot(s, p, work, xi_x, xi_y)
@@ -430,9 +436,7 @@ def outward_kick(s, p, work, xi_x: float, xi_y: float, vx: float, vy: float) -> 
     front = s.foot_x[kick] * kc + s.foot_y[kick] * ks + 0.5 * p.sole_length_m + p.reflex_margin_m
     if min(xi_x * kc + xi_y * ks, ex * kc + ey * ks) <= front:
         return -1                              # ξ not ahead of the kicking sole, nor heading there: it can hold it
-    sole_into(s, p, LEFT, work[0], work[1], 0)
-    sole_into(s, p, RIGHT, work[0], work[1], 4)
-    return kick if hull_distance(work, 8, ex, ey)[2] > p.reflex_margin_m else -1
+    return kick if nearest_on_both_soles(s, p, work, ex, ey)[2] > p.reflex_margin_m else -1
 
 
 @njit
@@ -487,15 +491,15 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
         dx, dy = tx - s.foot_x[kick], ty - s.foot_y[kick]
         horizon = _reflex_horizon_s(elapsed, math.sqrt(dx * dx + dy * dy), p.reflex_swing_s, p.max_foot_speed_m_s)
         ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
-        outward = outward_of_cs(side_sign(kick), ex - tx, ey - ty, sc, ss) > 0.0
+        beyond = outward_of_cs(side_sign(kick), ex - tx, ey - ty, sc, ss)   # ξ̂ outward of the target [m]
+        outward = beyond > 0.0
         s.reflex[kick] = misses_planned_support(s, p, work, kick, support, ex, ey) or outward \
             or paper_swing_too_slow(s, p, work, kick, horizon, xi_x, xi_y, px, py)
-        if outward and s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s and s.applied_speed > 0.0:
+        late = s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s and s.applied_speed > 0.0
+        if outward and late:
             s.reflex_late_since[kick] = time_s
             late_pushed = push_on
-        elif not s.reflex[kick] and toward and s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s \
-                and s.applied_speed > 0.0 and s.applied_lateral == 0.0 \
-                and outward_of_cs(side_sign(kick), ex - tx, ey - ty, sc, ss) < -p.reflex_margin_m:
+        elif not s.reflex[kick] and toward and late and s.applied_lateral == 0.0 and beyond < -p.reflex_margin_m:
             ax, ay, _, _, _, bx, by = reflex_landing(s, p, kick, support, px, py, xi_x, xi_y, tyaw, tc, ts,
                                                      LATE_REFLEX_HEAD_START_S)
             if late_pushed_landing_wins(p, side_sign(kick), sc, ss, tx, ty, ax, ay, bx, by):
