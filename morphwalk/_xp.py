@@ -40,6 +40,7 @@ def tan(x: Real) -> Real:
 
 
 def atan2(y: Real, x: Real) -> Real:
+    """``atan2(y, x)`` [rad]: numpy's for arrays, ``math.atan2`` for floats."""
     if isinstance(y, np.ndarray) or isinstance(x, np.ndarray):
         return np.arctan2(y, x)
     return math.atan2(y, x)
