@@ -95,6 +95,14 @@ PUSH_DRIFT_M_S = 0.05
 #: outward by more than this share of ``robot.sole_width_m`` (:func:`late_pushed_landing_wins`).
 LATE_PUSHED_GAIN_SOLE_WIDTHS = 0.25
 
+#: A reflex swing whose time is up keeps its target once its foot is within this flight [s] at
+#: ``robot.max_foot_speed_m_s`` of it; farther away, a push may still move it (:func:`reflex_target_kept`).
+REFLEX_FROZEN_FLIGHT_S = 0.02
+
+#: A landing that follows a push after the swing's time is up moves by at most this share of the foot
+#: speed bound (:func:`chase_pushed_landing`): the foot still closes in on it at half its speed or more.
+CHASE_FOOT_SPEED_SHARE = 0.5
+
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
@@ -646,6 +654,49 @@ def reflex_full_speed(s, p, kick: int, elapsed_s: float) -> None:
 
 
 @njit
+def reflex_target_kept(s, p, kick: int) -> bool:
+    """Whether a reflex swing whose time is up keeps its target whatever ξ does: once its foot is
+    within :data:`REFLEX_FROZEN_FLIGHT_S` of flight of it, so that it lands."""
+    dx, dy = s.target_x[kick] - s.foot_x[kick], s.target_y[kick] - s.foot_y[kick]
+    reach = REFLEX_FROZEN_FLIGHT_S * p.max_foot_speed_m_s
+    return dx * dx + dy * dy <= reach * reach
+
+
+@njit
+def chase_pushed_landing(s, p, kick: int, support: int, time_s: float, xi_x: float, xi_y: float) -> None:
+    """A reflex swing whose time is up, its foot still on its way, while a push drives ξ on (beyond the
+    paper, spec-notes §12, "a pushed landing follows the push"). Its target had been frozen: a swing
+    the push turns into a reflex swing just as its progress reaches 1 may still have a tenth of a
+    second to fly at the foot speed bound, while ξ runs on. Now it moves toward the reflex landing
+    aimed with the push kept on (:func:`pushed_hold`), when that landing is nearer its ξ̂ than the
+    present target is the ξ̂ of the time the foot needs to reach it; by at most
+    :data:`CHASE_FOOT_SPEED_SHARE` of the foot speed bound per control step, so the foot still closes
+    in and lands. Stores ξ for :func:`pushed`, which ends the chase with the push."""
+    sc, ss = foot_axes(s, support)
+    px, py, _ = nearest_on_sole(xi_x, xi_y, s.foot_x[support], s.foot_y[support], sc, ss, p.sole_length_m,
+                                p.sole_width_m)
+    qx, qy = pushed_hold(s, p, px, py, xi_x, xi_y)
+    s.reflex_xi_x, s.reflex_xi_y, s.reflex_xi_time_s = xi_x, xi_y, time_s
+    tx, ty, tyaw = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
+    tc, ts = target_axes(s, kick)
+    dx, dy = tx - s.foot_x[kick], ty - s.foot_y[kick]
+    flight_s = math.sqrt(dx * dx + dy * dy) / p.max_foot_speed_m_s
+    ox, oy = _predicted_capture_point(xi_x, xi_y, qx, qy, p.zeta, flight_s)     # ξ̂ at the present target
+    rx, ry, ryaw, rc, rs, ex, ey = reflex_landing(s, p, kick, support, qx, qy, xi_x, xi_y, tyaw, tc, ts,
+                                                  time_s - s.lift_time[kick])
+    if (rx - ex) ** 2 + (ry - ey) ** 2 >= (tx - ox) ** 2 + (ty - oy) ** 2:
+        return
+    step = CHASE_FOOT_SPEED_SHARE * p.max_foot_step_m
+    mx, my = rx - tx, ry - ty
+    move2 = mx * mx + my * my
+    if move2 <= step * step:
+        set_target(s, kick, rx, ry, ryaw, rc, rs)
+    else:
+        k = step / math.sqrt(move2)
+        set_target(s, kick, tx + k * mx, ty + k * my, tyaw, tc, ts)
+
+
+@njit
 def swing_progress(s, p, kick: int, phi: float, time_s: float) -> float:
     """The swing's progress: the largest φ (not for a swing the reflex lifted, which is timed), then
     the time floors (``robot.max_swing_s``; ``simulation.reflex_swing_s`` for a reflex swing); at most 1."""
@@ -723,10 +774,13 @@ def foot_control(s, p, ev, work, time_s: float, delta_u: float, v_w: float, zmp_
     phi = phase_in(s, p, support, re, im, zmp_u)
     if phi == phi:
         s.zmp_phase = phi
-    if not (s.reflex[kick] and s.progress[kick] >= 1.0):   # a reflex step keeps its target once its time is up
+    if not (s.reflex[kick] and s.progress[kick] >= 1.0):
         retarget(s, p, kick, support, delta_u, v_w)
         if reflex:
             reflex_retarget(s, p, work, kick, support, time_s, xi_x, xi_y)
+    elif reflex and not reflex_target_kept(s, p, kick) and previous_step_seen(s, p, time_s) \
+            and pushed(s, p, xi_x, xi_y):
+        chase_pushed_landing(s, p, kick, support, time_s, xi_x, xi_y)
     progress = swing_progress(s, p, kick, phi, time_s)
     # |c_Z| as the root of the sum of squares (c_Z is centimetres: no overflow to guard against, and
     # a sixth of hypot's cost; equal to rounding)

@@ -396,6 +396,44 @@ def test_a_late_swing_the_push_still_drives_aims_with_the_push_kept_on():
     assert left.data["y"] - first.data["y"] > params.robot.min_step_width_m + 0.05   # not squeezed in
 
 
+
+def test_a_reflex_swing_past_its_time_follows_the_push_at_half_the_foot_speed_and_the_gait_goes_on():
+    """Walking 0.3 m/s, pushed toward −60° by 0.40 m/s 79 ms into a right swing (push map phase 3/8):
+    the swing turns into a reflex swing as its progress reaches 1, still 0.115 m from its landing,
+    and its target used to freeze there: the foot came down at −0.051 m with ξ 33 mm outward of its
+    centre, the left foot landed at the smallest width next to it, the right foot had to lift at once
+    with ξ 0.1 m outward of the left sole and the sideways cascade felled the robot. While the push
+    acts, the target of such a swing follows the landing aimed with the push kept on
+    (``feet.controller.chase_pushed_landing``), by at most half the foot speed bound per control step:
+    the step lands wider, the right foot stays down after the left lands, and the robot walks on."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+    from morphwalk.feet.controller import CHASE_FOOT_SPEED_SHARE
+
+    params = mw.Parameters()
+    times, headings = _reference_times("walking", FAST, params, np.arange(8) / 8, SETTLE_S)
+    t_push = float(times[3])
+    push = [mw.Push.from_velocity_change(t_push, 0.40, float(headings[3]) + math.radians(-60.0),
+                                         params.robot.mass_kg, 0.1)]
+    sim = mw.Simulator(params, FAST, pushes=push)
+    step_m = CHASE_FOOT_SPEED_SHARE * params.robot.max_foot_speed_m_s * params.simulation.dt_s
+    moves, late = [], False
+    while sim.time_s < t_push + 0.25:
+        right = sim.feet.right
+        before = (right.target_x, right.target_y)
+        late = right.reflex and right.progress >= 1.0 and right.z > 0.0
+        sim.step()
+        if late and sim.feet.right.z > 0.0:       # a reflex swing past its time, still flying
+            moves.append(math.hypot(sim.feet.right.target_x - before[0], sim.feet.right.target_y - before[1]))
+    assert moves and max(moves) <= step_m + 1e-12      # never faster than half the foot speed bound
+    assert sum(m > 0.0 for m in moves) >= 10           # and it did follow the push
+    result = _pushed(params, FAST, t_push, 0.40, float(headings[3]) + math.radians(-60.0))
+    assert not result.fell and _clean(result)
+    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
+    assert first.data.get("reflex") and first.data["y"] < -0.058           # wider (it landed at −0.051 m)
+    left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
+    lift = next(e for e in result.events if e.kind == "lift-off" and e.foot == "right" and e.time_s > left.time_s)
+    assert lift.time_s - left.time_s > 0.05            # the right foot stays down (it lifted at once)
+
 SLOW = mw.Command(speed=0.15)
 
 
