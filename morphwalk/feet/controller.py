@@ -103,6 +103,11 @@ REFLEX_FROZEN_FLIGHT_S = 0.02
 #: speed bound (:func:`chase_pushed_landing`): the foot still closes in on it at half its speed or more.
 CHASE_FOOT_SPEED_SHARE = 0.5
 
+#: A reflex landing that the time floor, not the foot's way, times lands this share of
+#: ``robot.sole_width_m`` outward of ξ̂ when the reach allows it (:func:`reflex_landing`): ξ̂ on the
+#: sole's inner edge, so that the ZMP anywhere on that sole drives ξ back inward.
+REFLEX_INBOARD_SOLE_WIDTHS = 0.5
+
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
@@ -240,27 +245,40 @@ def lift(s, ev, kick: int, time_s: float, reflex: bool) -> None:
 
 
 @njit
+def within_reach(s, p, kick: int, support: int, x: float, y: float, yaw: float, yaw_cos: float,
+                 yaw_sin: float) -> tuple[float, float, float, float, float]:
+    """The landing ``(x, y, yaw)`` of ``kick`` (cosine and sine of ``yaw`` given) clipped by the reach
+    from ``support`` (:func:`~morphwalk.feet.reach.limit_to_reach`): ``(x, y, yaw, cos yaw, sin yaw)``."""
+    sc, ss = foot_axes(s, support)
+    return limit_to_reach_axes(side_sign(kick), x, y, yaw, yaw_cos, yaw_sin, s.foot_x[support], s.foot_y[support],
+                               s.foot_yaw[support], sc, ss, p.max_step_backward_m, p.max_step_forward_m,
+                               p.min_step_width_m, p.max_step_width_m, p.max_step_yaw_rad, p.cos_max_step_yaw,
+                               p.sin_max_step_yaw, p.sole_length_m, p.sole_width_m)
+
+
+@njit
 def reflex_landing(s, p, kick: int, support: int, px: float, py: float, xi_x: float, xi_y: float, yaw: float,
                    yaw_cos: float, yaw_sin: float,
                    elapsed_s: float) -> tuple[float, float, float, float, float, float, float]:
     """Landing of a reflex step of ``kick`` from ``support`` keeping the yaw ``yaw`` (its cosine and
-    sine given): the capture point predicted at touch-down with the ZMP held at ``(px, py)``, the
-    point of the support sole nearest ξ, clipped by the reach. Returns ``(x, y, yaw, cos yaw, sin
-    yaw)`` of the landing and the predicted ξ."""
-    sign = side_sign(kick)
-    sx, sy, syaw = s.foot_x[support], s.foot_y[support], s.foot_yaw[support]
-    sc, ss = foot_axes(s, support)
-    lx, ly, _, _, _ = limit_to_reach_axes(sign, xi_x, xi_y, yaw, yaw_cos, yaw_sin, sx, sy, syaw, sc, ss,
-                                          p.max_step_backward_m, p.max_step_forward_m, p.min_step_width_m,
-                                          p.max_step_width_m, p.max_step_yaw_rad, p.cos_max_step_yaw,
-                                          p.sin_max_step_yaw, p.sole_length_m, p.sole_width_m)
+    sine given): the capture point ξ̂ predicted at touch-down with the ZMP held at ``(px, py)``, the
+    point of the support sole nearest ξ, clipped by the reach. When the time floor rather than the
+    foot's way sets the touch-down, and the reach allows it, the sole lands half its width farther
+    outward instead, so that ξ̂ lies on its inner edge (beyond the paper, spec-notes §12, "a free
+    catch step lands wider"). Returns ``(x, y, yaw, cos yaw, sin yaw)`` of the landing and the point
+    it aims at (ξ̂, or ξ̂ half a sole width inward of the landing's centre)."""
+    lx, ly, _, _, _ = within_reach(s, p, kick, support, xi_x, xi_y, yaw, yaw_cos, yaw_sin)
     dx, dy = lx - s.foot_x[kick], ly - s.foot_y[kick]
     horizon = _reflex_horizon_s(elapsed_s, math.sqrt(dx * dx + dy * dy), p.reflex_swing_s, p.max_foot_speed_m_s)
     ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
-    lx, ly, lyaw, lc, ls = limit_to_reach_axes(sign, ex, ey, yaw, yaw_cos, yaw_sin, sx, sy, syaw, sc, ss,
-                                               p.max_step_backward_m, p.max_step_forward_m, p.min_step_width_m,
-                                               p.max_step_width_m, p.max_step_yaw_rad, p.cos_max_step_yaw,
-                                               p.sin_max_step_yaw, p.sole_length_m, p.sole_width_m)
+    sc, ss = foot_axes(s, support)
+    inboard = side_sign(kick) * REFLEX_INBOARD_SOLE_WIDTHS * p.sole_width_m
+    ax, ay = ex - inboard * ss, ey + inboard * sc      # outward of ξ̂, across the support foot's heading
+    wx, wy, wyaw, wc, ws = within_reach(s, p, kick, support, ax, ay, yaw, yaw_cos, yaw_sin)
+    dx, dy = wx - s.foot_x[kick], wy - s.foot_y[kick]
+    if (wx - ax) ** 2 + (wy - ay) ** 2 <= 1e-6 and math.sqrt(dx * dx + dy * dy) <= horizon * p.max_foot_speed_m_s:
+        return wx, wy, wyaw, wc, ws, ax, ay            # within reach, and there by the same touch-down
+    lx, ly, lyaw, lc, ls = within_reach(s, p, kick, support, ex, ey, yaw, yaw_cos, yaw_sin)
     return lx, ly, lyaw, lc, ls, ex, ey
 
 

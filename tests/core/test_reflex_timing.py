@@ -466,3 +466,29 @@ def test_a_paper_swing_a_push_drives_toward_its_side_lands_wider_and_the_other_f
     left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
     assert not left.data.get("reflex")
     assert left.data["y"] - first.data["y"] > params.robot.min_step_width_m + 0.03   # not squeezed in
+
+
+def test_a_catch_step_that_the_time_floor_times_lands_half_a_sole_wider_and_the_robot_walks_on():
+    """Walking 0.15 m/s, pushed to the right (−90°) by 0.70 m/s near the end of a right swing (push map
+    phase 6/8): the swing used to land at the usual −0.050 m with ξ 23 mm inboard of its centre; the
+    push then drove ξ past that sole during the left swing, the left foot landed at the smallest width
+    next to it and the cascade to the right felled the robot. A reflex landing that costs no flight
+    time (the time floor, not the foot's way, sets the touch-down) and that the reach does not clip
+    lands half a sole width outward of ξ̂ (``feet.controller.reflex_landing``): the swing turns into
+    a reflex step that lands wider with ξ̂ on its inner edge, the left foot keeps its own track, and
+    the robot walks on."""
+    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
+
+    params = mw.Parameters()
+    times, headings = _reference_times("walking", SLOW, params, np.arange(8) / 8, SETTLE_S)
+    t_push = float(times[6])
+    result = _pushed(params, SLOW, t_push, 0.70, float(headings[6]) - math.pi / 2)
+    assert not result.fell and _clean(result)
+    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
+    assert first.data.get("reflex") and first.data["y"] < -0.06          # wider (it landed at −0.050 m)
+    i = round(first.time_s / params.simulation.dt_s)
+    xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
+    across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], first.data["yaw"])
+    assert -0.5 * params.robot.sole_width_m - 0.005 < across < -0.02   # ξ inboard, near the inner edge
+    left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
+    assert left.data["y"] > 0.045                                      # on its own track, not squeezed in
