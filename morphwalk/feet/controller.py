@@ -24,7 +24,10 @@ standing):
   the support sole and the sole at the paper's landing target, the swing becomes a reflex swing until
   it lands: its target is ξ̂ (yaw from the paper's rule) clipped by :func:`limit_to_reach`, when that
   lands nearer ξ̂ than the paper's target (a foot on the wrong side keeps the paper's target), and it
-  is frozen once the swing's progress reaches 1, so the foot can land;
+  is frozen once the swing's progress reaches 1, so the foot can land (while a push still acts and
+  the foot is more than 20 ms from it, it follows the push at half the foot speed bound,
+  :func:`chase_pushed_landing`); a landing that costs no flight time lands half a sole width
+  outward of ξ̂ (:func:`reflex_landing`);
 * the progress of a reflex swing is at least the time since lift-off over ``simulation.reflex_swing_s``
   (never back); a swing the reflex lifted follows time only (no chattering lift/land), a paper swing
   turned into a reflex swing keeps its φ progress too. A reflex swing keeps off the floor (at least

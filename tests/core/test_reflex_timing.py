@@ -396,7 +396,6 @@ def test_a_late_swing_the_push_still_drives_aims_with_the_push_kept_on():
     assert left.data["y"] - first.data["y"] > params.robot.min_step_width_m + 0.05   # not squeezed in
 
 
-
 def test_a_reflex_swing_past_its_time_follows_the_push_at_half_the_foot_speed_and_the_gait_goes_on():
     """Walking 0.3 m/s, pushed toward −60° by 0.40 m/s 79 ms into a right swing (push map phase 3/8):
     the swing turns into a reflex swing as its progress reaches 1, still 0.115 m from its landing,
@@ -416,7 +415,7 @@ def test_a_reflex_swing_past_its_time_follows_the_push_at_half_the_foot_speed_an
                                          params.robot.mass_kg, 0.1)]
     sim = mw.Simulator(params, FAST, pushes=push)
     step_m = CHASE_FOOT_SPEED_SHARE * params.robot.max_foot_speed_m_s * params.simulation.dt_s
-    moves, late = [], False
+    moves = []
     while sim.time_s < t_push + 0.25:
         right = sim.feet.right
         before = (right.target_x, right.target_y)
@@ -433,6 +432,7 @@ def test_a_reflex_swing_past_its_time_follows_the_push_at_half_the_foot_speed_an
     left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
     lift = next(e for e in result.events if e.kind == "lift-off" and e.foot == "right" and e.time_s > left.time_s)
     assert lift.time_s - left.time_s > 0.05            # the right foot stays down (it lifted at once)
+
 
 SLOW = mw.Command(speed=0.15)
 
