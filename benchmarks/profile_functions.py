@@ -85,6 +85,13 @@ def sample_walking_robots(n: int, steps: int, frequency: int) -> tuple[str, dict
     return cache, starts, sorted(starts), script, ns
 
 
+def function_at(ordered: list[int], ip: int) -> int | None:
+    """The start address of the compiled function a sampled address ``ip`` falls in (``ordered``: the
+    sorted starts), or None when it lies before them all or more than 1 MiB past the nearest."""
+    k = bisect.bisect_right(ordered, ip) - 1
+    return ordered[k] if k >= 0 and ip - ordered[k] < 1 << 20 else None
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=2000, help="robots")
@@ -103,8 +110,8 @@ def main() -> None:
             continue
         ip = int(fields[0], 16)
         if "[JIT]" in line or "[unknown]" in line:
-            k = bisect.bisect_right(ordered, ip) - 1
-            name = _short(starts[ordered[k]]) if k >= 0 and ip - ordered[k] < 1 << 20 else "compiled code (other)"
+            start = function_at(ordered, ip)
+            name = _short(starts[start]) if start is not None else "compiled code (other)"
         else:
             name = re.sub(r"@.*", "", fields[1]) + " (" + Path(fields[-1].strip("()")).name + ")"
         counts[name] += 1

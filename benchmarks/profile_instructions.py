@@ -16,7 +16,6 @@ long-latency instruction. Needs ``perf`` and ``objdump``; prints numbers only.
 from __future__ import annotations
 
 import argparse
-import bisect
 import collections
 import ctypes
 import re
@@ -39,7 +38,7 @@ def main() -> None:
         if shutil.which(tool) is None:
             sys.exit(f"profile_instructions.py needs {tool} on the PATH")
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from profile_functions import _short, sample_walking_robots
+    from profile_functions import _short, function_at, sample_walking_robots
 
     cache, starts, ordered, script, ns = sample_walking_robots(args.n, args.steps, args.frequency)
     total = 0
@@ -51,9 +50,9 @@ def main() -> None:
         total += 1
         if "[JIT]" in line or "[unknown]" in line:
             ip = int(fields[0], 16)
-            k = bisect.bisect_right(ordered, ip) - 1
-            if k >= 0 and ip - ordered[k] < 1 << 20:
-                per_function[ordered[k]][ip] += 1
+            start = function_at(ordered, ip)
+            if start is not None:
+                per_function[start][ip] += 1
     args.out.mkdir(parents=True, exist_ok=True)
     print(f"# {args.n} robots x {args.steps} steps while walking: {ns:.0f} CPU ns per robot-step, {total} samples; "
           f"listings in {args.out}/")
