@@ -226,17 +226,18 @@ def test_the_late_reflex_horizon_counts_from_the_late_turn_with_its_head_start()
     assert reflex_elapsed_s(states[0], 0, 4.60) == pytest.approx(4.60)   # the other foot: since its lift-off
 
 
-def _pushed_late_in_a_right_swing(direction_deg: float, delta_v: float):
-    """Walking at ``FAST``, pushed at the push map's phase 5/8 (late in a right swing) toward
-    ``direction_deg`` [deg] from the heading by ``delta_v`` [m/s]; checks that the robot walks on and
-    that the right foot's next touch-down is a reflex step. Returns the parameters, the push time [s],
-    the run, that touch-down, ξ at it [m] and ξ's distance outward of its sole's centre [m]."""
+def _pushed_in_a_right_swing(command: mw.Command, phase: int, direction_deg: float, delta_v: float):
+    """Walking at ``command``, pushed at the push map's phase ``phase``/8 (0: a left touch-down, so
+    the right foot swings) toward ``direction_deg`` [deg] from the heading by ``delta_v`` [m/s]; checks
+    that the robot walks on and that the right foot's next touch-down is a reflex step. Returns the
+    parameters, the push time [s], the run, that touch-down, ξ at it [m] and ξ's distance outward of
+    its sole's centre [m]."""
     from morphwalk.batch.pushmap import SETTLE_S, _reference_times
 
     params = mw.Parameters()
-    times, headings = _reference_times("walking", FAST, params, np.arange(8) / 8, SETTLE_S)
-    t_push = float(times[5])
-    result = _pushed(params, FAST, t_push, delta_v, float(headings[5]) + math.radians(direction_deg))
+    times, headings = _reference_times("walking", command, params, np.arange(8) / 8, SETTLE_S)
+    t_push = float(times[phase])
+    result = _pushed(params, command, t_push, delta_v, float(headings[phase]) + math.radians(direction_deg))
     assert not result.fell and _clean(result)
     first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
     assert first.data.get("reflex")
@@ -254,7 +255,7 @@ def test_pushed_outward_late_in_a_swing_the_catch_step_lands_wider_and_the_robot
     to the right felled the robot. A late reflex swing aims at ξ̂ a head start further ahead
     (``feet.controller.reflex_elapsed_s``): it lands wider, the left foot lands on its own track with ξ
     well inboard of it, and the robot walks on."""
-    params, t_push, result, first, xi, across = _pushed_late_in_a_right_swing(-90.0, 0.45)
+    params, t_push, result, first, xi, across = _pushed_in_a_right_swing(FAST, 5, -90.0, 0.45)
     assert t_push - _right_lift_after(FAST) == pytest.approx(0.183, abs=1e-3)   # 183 ms after a right lift-off
     assert 0.0 < across < 0.022                 # ξ on the outer half, but farther in (it was 25 mm outward)
     assert first.data["y"] < -0.06              # the step went out wider (it landed at −0.047 m)
@@ -389,7 +390,7 @@ def test_a_late_swing_the_push_still_drives_aims_with_the_push_kept_on():
     (``feet.controller.reflex_retarget``: that landing lies more than a quarter sole width farther
     out than the other, more out than ahead, and within reach), the step lands wider with ξ nearer
     its centre, the left foot lands on its own track with ξ well inboard of it, and the robot walks on."""
-    params, _, result, first, _, across = _pushed_late_in_a_right_swing(-60.0, 0.45)
+    params, _, result, first, _, across = _pushed_in_a_right_swing(FAST, 5, -60.0, 0.45)
     assert 0.0 < across < 0.025                 # ξ on the sole's outer half, inside it (it was 34 mm out)
     assert first.data["y"] < -0.075             # wider than the paper's target (it landed at −0.057 m)
     left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
@@ -449,19 +450,8 @@ def test_a_paper_swing_a_push_drives_toward_its_side_lands_wider_and_the_other_f
     quarter sole width farther out turns it into a late reflex swing (``feet.controller.
     reflex_retarget``): it lands wider with ξ inside the sole, the left foot takes its own track
     (a paper swing) and the robot walks on."""
-    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
-
-    params = mw.Parameters()
-    times, headings = _reference_times("walking", SLOW, params, np.arange(8) / 8, SETTLE_S)
-    t_push = float(times[phase])
-    result = _pushed(params, SLOW, t_push, delta_v, float(headings[phase]) + math.radians(direction_deg))
-    assert not result.fell and _clean(result)
-    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
-    assert first.data.get("reflex")
+    params, _, result, first, _, across = _pushed_in_a_right_swing(SLOW, phase, direction_deg, delta_v)
     assert first.data["y"] < -0.065             # wider than the paper's −0.050 m
-    i = round(first.time_s / params.simulation.dt_s)
-    xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
-    across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], first.data["yaw"])
     assert abs(across) < 0.5 * params.robot.sole_width_m
     left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
     assert not left.data.get("reflex")
@@ -477,18 +467,8 @@ def test_a_catch_step_that_the_time_floor_times_lands_half_a_sole_wider_and_the_
     lands half a sole width outward of ξ̂ (``feet.controller.reflex_landing``): the swing turns into
     a reflex step that lands wider with ξ̂ on its inner edge, the left foot keeps its own track, and
     the robot walks on."""
-    from morphwalk.batch.pushmap import SETTLE_S, _reference_times
-
-    params = mw.Parameters()
-    times, headings = _reference_times("walking", SLOW, params, np.arange(8) / 8, SETTLE_S)
-    t_push = float(times[6])
-    result = _pushed(params, SLOW, t_push, 0.70, float(headings[6]) - math.pi / 2)
-    assert not result.fell and _clean(result)
-    first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
-    assert first.data.get("reflex") and first.data["y"] < -0.06          # wider (it landed at −0.050 m)
-    i = round(first.time_s / params.simulation.dt_s)
-    xi = result.com_position_in_world[i] + result.com_velocity_in_world[i] / params.controller.zeta
-    across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], first.data["yaw"])
+    params, _, result, first, _, across = _pushed_in_a_right_swing(SLOW, 6, -90.0, 0.70)
+    assert first.data["y"] < -0.06              # wider (it landed at −0.050 m)
     assert -0.5 * params.robot.sole_width_m - 0.005 < across < -0.02   # ξ inboard, near the inner edge
     left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
     assert left.data["y"] > 0.045                                      # on its own track, not squeezed in
