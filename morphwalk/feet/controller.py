@@ -375,9 +375,9 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
             s.push_lift[kick] = False
             return True
         kick = -1
-        if previous_step_seen(s, p, time_s) and pushed(s, p, xi_x, xi_y):
+        if push_acts(s, p, time_s, xi_x, xi_y):
             kick = outward_kick(s, p, work, xi_x, xi_y, (xi_x - s.reflex_xi_x) / p.dt, (xi_y - s.reflex_xi_y) / p.dt)
-        s.reflex_xi_x, s.reflex_xi_y, s.reflex_xi_time_s = xi_x, xi_y, time_s
+        remember_capture_point(s, xi_x, xi_y, time_s)
         if kick >= 0:
             s.phase = RIGHT_SUPPORT if kick == LEFT else LEFT_SUPPORT
             lift(s, ev, kick, time_s, True)
@@ -404,6 +404,19 @@ def previous_step_seen(s, p, time_s: float) -> bool:
     """Whether the stepping reflex stored ξ (``s.reflex_xi_x``, ``s.reflex_xi_y``) at the control step
     just before ``time_s`` [s] (:func:`pushed` compares with it)."""
     return s.reflex_xi_time_s > 0.0 and abs(time_s - p.dt - s.reflex_xi_time_s) < 0.5 * p.dt
+
+
+@njit
+def push_acts(s, p, time_s: float, xi_x: float, xi_y: float) -> bool:
+    """Whether a push acts now: ξ was stored at the control step before (:func:`previous_step_seen`)
+    and has since drifted off the LIPM's prediction (:func:`pushed`)."""
+    return previous_step_seen(s, p, time_s) and pushed(s, p, xi_x, xi_y)
+
+
+@njit
+def remember_capture_point(s, xi_x: float, xi_y: float, time_s: float) -> None:
+    """Store ξ [m] and its time [s] for the push test of the next control step (:func:`push_acts`)."""
+    s.reflex_xi_x, s.reflex_xi_y, s.reflex_xi_time_s = xi_x, xi_y, time_s
 
 
 @njit
@@ -508,13 +521,13 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
     tc, ts = target_axes(s, kick)
     hx, hy = px, py                            # the ZMP's hold for the landing's ξ̂
     qx, qy = px, py                            # the hold with the push kept on (pushed_hold), if one acts
-    push_on = previous_step_seen(s, p, time_s) and pushed(s, p, xi_x, xi_y)
+    push_on = push_acts(s, p, time_s, xi_x, xi_y)
     toward = push_on and pushed_toward_kick(s, p, kick, sc, ss, xi_x, xi_y)   # before ξ is stored below
     if push_on:
         qx, qy = pushed_hold(s, p, px, py, xi_x, xi_y)
         if s.push_lift[kick]:
             hx, hy = qx, qy
-    s.reflex_xi_x, s.reflex_xi_y, s.reflex_xi_time_s = xi_x, xi_y, time_s
+    remember_capture_point(s, xi_x, xi_y, time_s)
     late_pushed = False
     if not s.reflex[kick]:
         dx, dy = tx - s.foot_x[kick], ty - s.foot_y[kick]
@@ -692,12 +705,12 @@ def chase_pushed_landing(s, p, kick: int, support: int, time_s: float, xi_x: flo
     aimed with the push kept on (:func:`pushed_hold`), when that landing is nearer its ξ̂ than the
     present target is the ξ̂ of the time the foot needs to reach it; by at most
     :data:`CHASE_FOOT_SPEED_SHARE` of the foot speed bound per control step, so the foot still closes
-    in and lands. Stores ξ for :func:`pushed`, which ends the chase with the push."""
+    in and lands. Stores ξ for :func:`push_acts`, which ends the chase with the push."""
     sc, ss = foot_axes(s, support)
     px, py, _ = nearest_on_sole(xi_x, xi_y, s.foot_x[support], s.foot_y[support], sc, ss, p.sole_length_m,
                                 p.sole_width_m)
     qx, qy = pushed_hold(s, p, px, py, xi_x, xi_y)
-    s.reflex_xi_x, s.reflex_xi_y, s.reflex_xi_time_s = xi_x, xi_y, time_s
+    remember_capture_point(s, xi_x, xi_y, time_s)
     tx, ty, tyaw = s.target_x[kick], s.target_y[kick], s.target_yaw[kick]
     tc, ts = target_axes(s, kick)
     dx, dy = tx - s.foot_x[kick], ty - s.foot_y[kick]
@@ -799,8 +812,7 @@ def foot_control(s, p, ev, work, time_s: float, delta_u: float, v_w: float, zmp_
         retarget(s, p, kick, support, delta_u, v_w)
         if reflex:
             reflex_retarget(s, p, work, kick, support, time_s, xi_x, xi_y)
-    elif reflex and not reflex_target_kept(s, p, kick) and previous_step_seen(s, p, time_s) \
-            and pushed(s, p, xi_x, xi_y):
+    elif reflex and not reflex_target_kept(s, p, kick) and push_acts(s, p, time_s, xi_x, xi_y):
         chase_pushed_landing(s, p, kick, support, time_s, xi_x, xi_y)
     progress = swing_progress(s, p, kick, phi, time_s)
     # |c_Z| as the root of the sum of squares (c_Z is centimetres: no overflow to guard against, and
