@@ -196,6 +196,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--directions", default="24")
     ap.add_argument("--phases", default="8")
     ap.add_argument("--speeds", default="0.15,0.3", help="walking speeds [m/s]")
+    ap.add_argument("--dv-max", default="1.8",
+                    help="largest Δv of the grid [m/s] (default 1.8: above the largest 4-step bound of these maps, "
+                         "1.74 m/s, so that the grid cuts off no cell's ratio)")
     ap.add_argument("--label", default="", help="text appended to each gait's name in the tables")
     ap.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
     ap.add_argument("--figure", default="/dev/null", help="the push-map figure (default: none kept)")
@@ -225,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     from morphwalk.batch.pushmap import main as pushmap_main
 
     options = ["--json", "--gaits", "standing,stepping,walking", "--speeds", args.speeds, "--directions",
-               args.directions, "--phases", args.phases, *rest]
+               args.directions, "--phases", args.phases, "--dv-max", args.dv_max, *rest]
     figure = args.figure
     if figure == "/dev/null":
         import tempfile

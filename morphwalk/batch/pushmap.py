@@ -740,7 +740,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--curvature", type=float, default=0.0, help="walking curvature [1/m]")
     ap.add_argument("--directions", type=int, default=24)
     ap.add_argument("--phases", type=int, default=4)
-    ap.add_argument("--dv-step", type=float, default=0.05, help="Δv grid step [m/s] (up to 1 m/s)")
+    ap.add_argument("--dv-step", type=float, default=0.05, help="Δv grid step [m/s]")
+    ap.add_argument("--dv-max", type=float, default=1.0,
+                    help="largest Δv of the grid [m/s] (default 1; above the bound's largest cell, no cell of the "
+                         "map is cut off by the grid)")
     ap.add_argument("--gaits", default=",".join(GAITS),
                     help=f"comma-separated, among {','.join(GAITS)} (and walking-<speed>)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
@@ -770,7 +773,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if not args.dv_step > 0:
         raise ParameterError(f"--dv-step = {args.dv_step} must be > 0")
-    dvs = np.round(np.arange(args.dv_step, 1.0 + 1e-9, args.dv_step), 4)
+    if not args.dv_max >= args.dv_step or not math.isfinite(args.dv_max):
+        raise ParameterError(f"--dv-max = {args.dv_max} must be finite and at least --dv-step ({args.dv_step})")
+    dvs = np.round(np.arange(args.dv_step, args.dv_max + 1e-9, args.dv_step), 4)
     gaits = tuple(g.strip() for g in args.gaits.split(",") if g.strip())
     show = progress_enabled(quiet=args.quiet, force=args.progress)
     overrides = parse_set_options(args.set)

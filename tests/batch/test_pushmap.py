@@ -261,6 +261,22 @@ def test_pushmap_json_prints_one_object_on_stdout(tmp_path, capsys):
         main(["--set", "duration_s=3"])
 
 
+def test_pushmap_grid_reaches_dv_max_and_refuses_a_bad_one(tmp_path, capsys):
+    """--dv-max sets the grid's largest Δv (the default stops at 1 m/s); a top below the step, or not
+    finite, is refused by name before any run."""
+    import json
+
+    from morphwalk.batch.pushmap import main
+
+    base = ["--json", "--gaits", "standing", "--directions", "2", "--phases", "1", "--dv-step", "0.6",
+            "--bound-steps", "0", "--quiet", "--workers", "1", "--figure", str(tmp_path / "map.png")]
+    assert main([*base, "--dv-max", "1.8"]) == 0
+    assert json.loads(capsys.readouterr().out)["grid"]["delta_v_m_s"] == [0.6, 1.2, 1.8]
+    for bad in ("0.5", "nan", "inf"):
+        with pytest.raises(mw.ParameterError, match=rf"^--dv-max = {bad} must be finite and at least --dv-step"):
+            main([*base, "--dv-max", bad])
+
+
 def test_the_bound_can_drop_the_swing_floor():
     """bound_min_swing_s = 0: only the foot speed limits a swing, so the bound is never lower than with the
     0.25 s floor (and standing forward 1 step is then higher); a negative floor is refused before any run."""
