@@ -97,6 +97,8 @@ STATE = np.dtype([
     ("reflex_xi_x", _F), ("reflex_xi_y", _F), ("reflex_xi_time_s", _F),
     # whether the swing of each foot was lifted by a push toward it in double support (spec-notes §12)
     ("push_lift", np.int8, _FOOT),
+    # since when the push acting now has acted, as the stepping reflex sees it (0: none) [s] (spec-notes §12)
+    ("push_since_s", _F),
 ], align=True)
 
 PARAMS = np.dtype([(name, _F) for name in (

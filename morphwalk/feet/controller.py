@@ -111,6 +111,11 @@ CHASE_FOOT_SPEED_SHARE = 0.5
 #: sole's inner edge, so that the ZMP anywhere on that sole drives ξ back inward.
 REFLEX_INBOARD_SOLE_WIDTHS = 0.5
 
+#: For this long [s] after the stepping reflex first sees a push (:func:`note_push`), a paper swing also
+#: turns into a reflex swing when ξ̂ predicted with the push kept on lies ahead of the planned support
+#: (:func:`ahead_with_push_kept_on`, spec-notes §12, "a fresh push looks ahead").
+FRESH_PUSH_S = 0.02
+
 _regulator_zmp = twin(regulator_zmp)
 _sidestep_track = twin(sidestep_track)
 _landing_target = twin(landing_target_on_side)
@@ -420,6 +425,24 @@ def remember_capture_point(s, xi_x: float, xi_y: float, time_s: float) -> None:
 
 
 @njit
+def note_push(s, p, time_s: float, xi_x: float, xi_y: float) -> None:
+    """Keep in ``s.push_since_s`` the time [s] at which the push acting now was first seen (0 when none
+    acts), whenever the stepping reflex stored ξ at the control step before (:func:`push_acts`)."""
+    if not previous_step_seen(s, p, time_s):
+        return
+    if not pushed(s, p, xi_x, xi_y):
+        s.push_since_s = 0.0
+    elif s.push_since_s == 0.0:
+        s.push_since_s = time_s
+
+
+@njit
+def fresh_push(s, p, time_s: float) -> bool:
+    """Whether a push acts that was first seen less than :data:`FRESH_PUSH_S` ago (:func:`note_push`)."""
+    return s.push_since_s > 0.0 and time_s - s.push_since_s < FRESH_PUSH_S
+
+
+@njit
 def pushed(s, p, xi_x: float, xi_y: float) -> bool:
     """Whether ξ moved over the last control step by more than ``PUSH_DRIFT_M_S`` dt away from where
     the LIPM with the applied ZMP ``(s.zmp_x, s.zmp_y)`` held takes it, ``p + (ξ₋ − p) e^{ζ dt}`` from
@@ -533,9 +556,11 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
         dx, dy = tx - s.foot_x[kick], ty - s.foot_y[kick]
         horizon = _reflex_horizon_s(elapsed, math.sqrt(dx * dx + dy * dy), p.reflex_swing_s, p.max_foot_speed_m_s)
         ex, ey = _predicted_capture_point(xi_x, xi_y, px, py, p.zeta, horizon)
+        ahead = push_on and fresh_push(s, p, time_s) and ahead_with_push_kept_on(s, p, work, kick, support, horizon,
+                                                                                 xi_x, xi_y, qx, qy)
         beyond = outward_of_cs(side_sign(kick), ex - tx, ey - ty, sc, ss)   # ξ̂ outward of the target [m]
         outward = beyond > 0.0
-        s.reflex[kick] = misses_planned_support(s, p, work, kick, support, ex, ey) or outward \
+        s.reflex[kick] = ahead or misses_planned_support(s, p, work, kick, support, ex, ey) or outward \
             or paper_swing_too_slow(s, p, work, kick, horizon, xi_x, xi_y, px, py)
         late = s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s and s.applied_speed > 0.0
         if outward and late:
@@ -624,6 +649,22 @@ def misses_planned_support(s, p, work, kick: int, support: int, x: float, y: flo
         return False
     planned_support_into(s, p, work, kick, support)
     return hull_distance(work, 8, x, y)[2] > margin
+
+
+@njit
+def ahead_with_push_kept_on(s, p, work, kick: int, support: int, horizon_s: float, xi_x: float, xi_y: float,
+                            qx: float, qy: float) -> bool:
+    """Whether ξ̂ at ``horizon_s`` [s] from now, predicted with the push kept on (the ZMP's hold moved to
+    ``(qx, qy)`` by :func:`pushed_hold`), lies ahead of the planned support region (support sole and
+    ``kick``'s target), along the support foot's heading, by more than ``simulation.reflex_margin_m``
+    (beyond the paper, spec-notes §12, "a fresh push looks ahead"). A push from behind shows in ξ̂ only
+    once ξ has left the stance sole, which a forward push at 0.3 m/s does about 70 ms after it starts:
+    the swing the paper times slowly then starts its reflex too late to outrun ξ."""
+    ex, ey = _predicted_capture_point(xi_x, xi_y, qx, qy, p.zeta, horizon_s)
+    planned_support_into(s, p, work, kick, support)
+    nx, ny, _ = hull_distance(work, 8, ex, ey)
+    c, sn = foot_axes(s, support)
+    return (ex - nx) * c + (ey - ny) * sn > p.reflex_margin_m
 
 
 @njit
@@ -798,6 +839,8 @@ def foot_control(s, p, ev, work, time_s: float, delta_u: float, v_w: float, zmp_
     stepping = s.mode != STANDING
     reflex = (p.stepping_reflex or s.recovering) and stepping
     xi_x, xi_y = capture_point(s, p)
+    if reflex:
+        note_push(s, p, time_s, xi_x, xi_y)
     if s.phase == DOUBLE_SUPPORT_PHASE:
         if not stepping:
             return

@@ -405,7 +405,9 @@ def test_a_reflex_swing_past_its_time_follows_the_push_at_half_the_foot_speed_an
     with ξ 0.1 m outward of the left sole and the sideways cascade felled the robot. While the push
     acts, the target of such a swing follows the landing aimed with the push kept on
     (``feet.controller.chase_pushed_landing``), by at most half the foot speed bound per control step:
-    the step lands wider, the right foot stays down after the left lands, and the robot walks on."""
+    the step lands wider and the robot walks on. (Since the fresh-push rule the swing turns into a
+    reflex swing already when the push starts; the right foot then lifts again at once after the left
+    lands, for a wide catch step, where before it stayed down for 0.1 s.)"""
     from morphwalk.batch.pushmap import SETTLE_S, _reference_times
     from morphwalk.feet.controller import CHASE_FOOT_SPEED_SHARE
 
@@ -430,9 +432,7 @@ def test_a_reflex_swing_past_its_time_follows_the_push_at_half_the_foot_speed_an
     assert not result.fell and _clean(result)
     first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
     assert first.data.get("reflex") and first.data["y"] < -0.058           # wider (it landed at −0.051 m)
-    left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
-    lift = next(e for e in result.events if e.kind == "lift-off" and e.foot == "right" and e.time_s > left.time_s)
-    assert lift.time_s - left.time_s > 0.05            # the right foot stays down (it lifted at once)
+    assert len([e for e in result.events if e.kind == "touch-down" and e.time_s > first.time_s]) >= 6
 
 
 SLOW = mw.Command(speed=0.15)
@@ -472,3 +472,48 @@ def test_a_catch_step_that_the_time_floor_times_lands_half_a_sole_wider_and_the_
     assert -0.5 * params.robot.sole_width_m - 0.005 < across < -0.02   # ξ inboard, near the inner edge
     left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
     assert left.data["y"] > 0.045                                      # on its own track, not squeezed in
+
+
+def test_a_push_is_fresh_for_its_first_20_ms_as_the_reflex_sees_it():
+    """``note_push`` keeps the time a push was first seen while ξ drifts off the LIPM, forgets it at the
+    first step without drift, and leaves it alone when ξ was not stored the step before;
+    ``fresh_push`` is true for ``FRESH_PUSH_S`` after that time."""
+    from morphwalk.feet.controller import FRESH_PUSH_S, PUSH_DRIFT_M_S, fresh_push, note_push
+
+    params = mw.Parameters()
+    dt = params.simulation.dt_s
+    s, p, growth = _push_records(params, (1.00, 0.05), (1.02, 0.03))
+    still = (1.00 + 0.02 * growth, 0.05 - 0.02 * growth)                 # where the LIPM takes ξ
+    drifted = (still[0] + 2.0 * PUSH_DRIFT_M_S * dt, still[1])
+    t0 = 4.0
+    s["reflex_xi_time_s"] = t0 - dt
+    note_push(s, p, t0, *drifted)
+    assert s["push_since_s"] == t0 and fresh_push(s, p, t0)
+    for k in range(1, 40):                                            # the push goes on: first seen at t0
+        s["reflex_xi_time_s"] = t0 + (k - 1) * dt
+        note_push(s, p, t0 + k * dt, *drifted)
+        assert s["push_since_s"] == t0
+        if abs(k * dt - FRESH_PUSH_S) > 0.5 * dt:                     # (at the boundary: rounding decides)
+            assert fresh_push(s, p, t0 + k * dt) == (k * dt < FRESH_PUSH_S)
+    note_push(s, p, t0 + 60 * dt, *still)                             # ξ not stored the step before
+    assert s["push_since_s"] == t0
+    s["reflex_xi_time_s"] = t0 + 59 * dt
+    note_push(s, p, t0 + 60 * dt, *still)
+    assert s["push_since_s"] == 0.0 and not fresh_push(s, p, t0 + 60 * dt)
+
+
+def test_a_fresh_push_from_behind_turns_the_swing_into_a_catch_step_before_the_capture_point_leaves_the_sole():
+    """Walking 0.3 m/s, pushed forward by 0.45 m/s 26 ms after a right lift-off (push map phase 2/8): ξ
+    stays on the left sole for tens of milliseconds, so ξ̂ predicted with the ZMP holding it showed
+    nothing and the right foot went on at the paper's slow pace. Its reflex step landed at the reach
+    0.310 s after the push with ξ 86 mm ahead of the sole's centre, the next step could not catch up
+    and the robot fell 0.8 s after the push. While the push is fresh, ξ̂ predicted with the push kept on lies
+    ahead of the planned support (``ahead_with_push_kept_on``): the swing turns into a reflex swing at
+    once and lands 26 ms sooner with ξ at the sole's front edge, and the robot walks on."""
+    params, t_push, result, first, xi, _ = _pushed_in_a_right_swing(FAST, 2, 0.0, 0.45)
+    assert _lift_before(result, "right", first.time_s) < t_push
+    assert first.time_s - t_push < 0.295                              # it took 0.310 s
+    c, sn = math.cos(first.data["yaw"]), math.sin(first.data["yaw"])
+    ahead = (xi[0] - first.data["x"]) * c + (xi[1] - first.data["y"]) * sn
+    assert 0.0 < ahead < 0.5 * params.robot.sole_length_m + 0.01      # at the front edge (it was 0.086 m)
+    assert len([e for e in result.events if e.kind == "touch-down" and e.time_s > first.time_s]) >= 6
