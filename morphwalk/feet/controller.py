@@ -382,6 +382,8 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
         kick = -1
         if push_acts(s, p, time_s, xi_x, xi_y):
             kick = outward_kick(s, p, work, xi_x, xi_y, (xi_x - s.reflex_xi_x) / p.dt, (xi_y - s.reflex_xi_y) / p.dt)
+            if kick < 0 and fresh_push(s, p, time_s):
+                kick = rear_kick_pushed_ahead(s, p, work, xi_x, xi_y, px, py)
         remember_capture_point(s, xi_x, xi_y, time_s)
         if kick >= 0:
             s.phase = RIGHT_SUPPORT if kick == LEFT else LEFT_SUPPORT
@@ -482,17 +484,10 @@ def outward_kick(s, p, work, xi_x: float, xi_y: float, vx: float, vy: float) -> 
     double-support reflex of :func:`double_support` waits for ξ itself to leave the hull; pushed
     toward the rear foot just after a touch-down, ξ leaves it by the front corner of that sole, fast,
     and the catch step, lifted then, lands with ξ beyond its outer edge."""
-    if s.recovering or s.applied_lateral != 0.0 or s.applied_speed <= 0.0:
-        return -1
-    if just_landed(s, LEFT):
-        landed, kick = LEFT, RIGHT
-    elif just_landed(s, RIGHT):
-        landed, kick = RIGHT, LEFT
-    else:
+    landed, kick = rear_foot_left_behind(s)
+    if kick < 0:
         return -1
     c, sn = foot_axes(s, landed)
-    if (s.foot_x[kick] - s.foot_x[landed]) * c + (s.foot_y[kick] - s.foot_y[landed]) * sn > 0.0:
-        return -1                              # the foot to lift is the one ahead: not a rear foot left behind
     ex, ey = xi_x + vx * p.reflex_swing_s, xi_y + vy * p.reflex_swing_s
     dx, dy = ex - s.foot_x[kick], ey - s.foot_y[kick]
     if outward_of_cs(side_sign(kick), dx, dy, c, sn) <= p.reflex_margin_m:
@@ -502,6 +497,45 @@ def outward_kick(s, p, work, xi_x: float, xi_y: float, vx: float, vy: float) -> 
     if min(xi_x * kc + xi_y * ks, ex * kc + ey * ks) <= front:
         return -1                              # ξ not ahead of the kicking sole, nor heading there: it can hold it
     return kick if nearest_on_both_soles(s, p, work, ex, ey)[2] > p.reflex_margin_m else -1
+
+
+@njit
+def rear_foot_left_behind(s) -> tuple[int, int]:
+    """``(landed, rear)``: the foot that landed last and the other one, when the robot walks forward
+    (not side-stepping, not recovering) and the other one is not ahead of it along its heading; else
+    ``(-1, -1)``. The feet a push in double support may answer with a catch step of the rear foot."""
+    if s.recovering or s.applied_lateral != 0.0 or s.applied_speed <= 0.0:
+        return -1, -1
+    if just_landed(s, LEFT):
+        landed, kick = LEFT, RIGHT
+    elif just_landed(s, RIGHT):
+        landed, kick = RIGHT, LEFT
+    else:
+        return -1, -1
+    c, sn = foot_axes(s, landed)
+    if (s.foot_x[kick] - s.foot_x[landed]) * c + (s.foot_y[kick] - s.foot_y[landed]) * sn > 0.0:
+        return -1, -1                          # the foot to lift is the one ahead: not a rear foot left behind
+    return landed, kick
+
+
+@njit
+def rear_kick_pushed_ahead(s, p, work, xi_x: float, xi_y: float, px: float, py: float) -> int:
+    """The rear foot a fresh push from behind lifts at once in double support (beyond the paper,
+    spec-notes §12, "a fresh push looks ahead"), or -1. Walking forward, not side-stepping, while a
+    fresh push acts (:func:`fresh_push`, checked by the caller): the foot that did not land last, when
+    it is not ahead of the one that did, and ξ̂ one ``simulation.reflex_swing_s`` from now, predicted
+    with the push kept on (:func:`pushed_hold` of ``(px, py)``, the point of both soles nearest ξ),
+    lies more than ``simulation.reflex_margin_m`` ahead of both soles along the landed foot's
+    heading. ξ itself is still on the soles, so the double-support reflex does not see the push; the
+    paper's rule would lift the same foot some 25 ms later, at its slow ZMP-phase pace."""
+    landed, kick = rear_foot_left_behind(s)
+    if kick < 0:
+        return -1
+    c, sn = foot_axes(s, landed)
+    qx, qy = pushed_hold(s, p, px, py, xi_x, xi_y)
+    ex, ey = _predicted_capture_point(xi_x, xi_y, qx, qy, p.zeta, p.reflex_swing_s)
+    nx, ny, _ = nearest_on_both_soles(s, p, work, ex, ey)
+    return kick if (ex - nx) * c + (ey - ny) * sn > p.reflex_margin_m else -1
 
 
 @njit

@@ -50,10 +50,17 @@ def test_grid_gives_one_row_per_combination(reference):
 
 
 def test_a_smaller_q_w_steps_more_slowly(reference):
-    """The lateral period 2π/(ζ√q_w) shows in the table: q_w = 1.2 has the longer step period."""
-    period = {q: [float(r["step_period_s"]) for r in reference.rows if r["controller.q_w"] == q]
-              for q in ("1.2", "1.8")}
+    """The lateral period 2π/(ζ√q_w) shows in the table: q_w = 1.2 has the longer step period, in the
+    unpushed rows and in the pushed rows walking at 0.1 m/s. (Walking at 0.25 m/s and pushed from behind
+    by 0.3 m/s, the q_w = 1.2 robot takes a quick catch step, spec-notes §12 "a fresh push looks
+    ahead": 4 steps in 1.5 s, a mean period of 0.26 s.)"""
+    period = {q: [float(r["step_period_s"]) for r in reference.rows if r["controller.q_w"] == q
+                  and (r["push.delta_v_m_s"] == "0.0" or r["command.speed"] == "0.1")] for q in ("1.2", "1.8")}
+    assert len(period["1.2"]) == len(period["1.8"]) == 3
     assert min(period["1.2"]) > max(period["1.8"])
+    catch = next(r for r in reference.rows if r["controller.q_w"] == "1.2" and r["command.speed"] == "0.25"
+                 and r["push.delta_v_m_s"] == "0.3")
+    assert catch["fell"] == "False" and int(catch["steps"]) == 4
 
 
 def test_an_interrupted_sweep_resumes_where_it_stopped(sweep_file, reference, tmp_path):

@@ -517,3 +517,21 @@ def test_a_fresh_push_from_behind_turns_the_swing_into_a_catch_step_before_the_c
     ahead = (xi[0] - first.data["x"]) * c + (xi[1] - first.data["y"]) * sn
     assert 0.0 < ahead < 0.5 * params.robot.sole_length_m + 0.01      # at the front edge (it was 0.086 m)
     assert len([e for e in result.events if e.kind == "touch-down" and e.time_s > first.time_s]) >= 6
+
+
+def test_a_fresh_push_from_behind_in_double_support_lifts_the_rear_foot_at_once():
+    """Walking 0.3 m/s, pushed forward by 0.50 m/s in double support 52 ms after a left touch-down
+    (push map phase 1/8): ξ is still on the soles, so the double-support reflex saw nothing and the
+    paper's rule lifted the right foot 24 ms after the push, at its slow pace; the catch step landed
+    at the reach 0.35 s after the push with ξ 44 mm beyond its front edge and the robot fell. While the
+    push is fresh, ξ̂ with the push kept on lies ahead of both soles (``rear_kick_pushed_ahead``): the
+    rear foot lifts as a reflex step at the first control step that sees the push, lands 0.28 s after
+    it with ξ on its sole, and the robot walks on."""
+    params, t_push, result, first, xi, _ = _pushed_in_a_right_swing(FAST, 1, 0.0, 0.50)
+    lift = next(e for e in result.events if e.kind == "lift-off" and e.time_s > t_push)
+    assert lift.foot == "right" and lift.data.get("reflex") and lift.time_s - t_push < 0.002
+    assert first.time_s - t_push < 0.29                               # it took 0.347 s
+    c, sn = math.cos(first.data["yaw"]), math.sin(first.data["yaw"])
+    ahead = (xi[0] - first.data["x"]) * c + (xi[1] - first.data["y"]) * sn
+    assert 0.0 < ahead < 0.5 * params.robot.sole_length_m            # on its sole (it was 0.094 m)
+    assert len([e for e in result.events if e.kind == "touch-down" and e.time_s > first.time_s]) >= 6
