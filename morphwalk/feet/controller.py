@@ -527,7 +527,7 @@ def rear_kick_pushed_ahead(s, p, work, xi_x: float, xi_y: float, px: float, py: 
     with the push kept on (:func:`pushed_hold` of ``(px, py)``, the point of both soles nearest ξ),
     lies more than ``simulation.reflex_margin_m`` ahead of both soles along the landed foot's
     heading. ξ itself is still on the soles, so the double-support reflex does not see the push; the
-    paper's rule would lift the same foot some 25 ms later, at its slow ZMP-phase pace."""
+    paper's rule lifts the same foot later, and swings it at its slow ZMP-phase pace."""
     landed, kick = rear_foot_left_behind(s)
     if kick < 0:
         return -1
