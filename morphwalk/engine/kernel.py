@@ -69,6 +69,7 @@ from morphwalk.paths.given import pose_on_segments
 from morphwalk.support import (
     convex_hull_xy,
     edge_lengths_xy,
+    nearest_on_sole,
     nearest_point_known_xy,
     polygons_overlap_xy,
     sole_distance,
@@ -431,6 +432,29 @@ def hold_return(s, p, reflex_swinging: bool) -> None:
 
 
 @njit
+def catch_step_hold(s, p) -> None:
+    """While a catch step flies (a reflex swing, in single support) of a robot walking forward (applied
+    speed > 0; not a standing robot's recovery steps), the desired ZMP along the stance foot's heading
+    is that of ξ's nearest point of the stance sole; across it the controller's own is kept (beyond the
+    paper, spec-notes §12, "a catch step holds ξ"). The paper's controller keeps driving the walk
+    meanwhile, with the ZMP behind ξ, so ξ, and the landing aimed at it, runs ahead at the walking speed
+    while the foot chases it. Held, ξ moves along the heading only where it is beyond the sole, and the
+    step lands sooner and nearer. The walk resumes at touch-down."""
+    if s.phase == DOUBLE_SUPPORT_PHASE or s.mode == STANDING or s.recovering or not s.applied_speed > 0.0:
+        return
+    support = LEFT if s.phase == LEFT_SUPPORT else RIGHT
+    if not s.reflex[RIGHT if support == LEFT else LEFT]:
+        return
+    xi_x, xi_y = capture_point(s, p)
+    c, sn = foot_axes(s, support)
+    px, py, _ = nearest_on_sole(xi_x, xi_y, s.foot_x[support], s.foot_y[support], c, sn, p.sole_length_m,
+                                p.sole_width_m)
+    along = (px - s.zmp_desired_x) * c + (py - s.zmp_desired_y) * sn
+    s.zmp_desired_x += along * c
+    s.zmp_desired_y += along * sn
+
+
+@njit
 def bound_return(s, p, time_s: float) -> None:
     """While the return is bounded, in single support: keep the desired ZMP along the stance sole's
     outward lateral axis ``o`` within the bounds of :func:`~morphwalk.control.recovery.lowest_holding_zmp`
@@ -651,6 +675,7 @@ def step(s, p, ev, log, work, paths, schedules, pushes, use_schedule: bool, log_
     if not ok or not com_controller(s, p, delta_u, v_w, t):
         return
     bound_return(s, p, t)
+    catch_step_hold(s, p)
     if not support_current:
         update_support(s, p, work)
     zx, zy = clamp_zmp(s, p, s.zmp_desired_x, s.zmp_desired_y)

@@ -116,11 +116,12 @@ def test_the_lowest_holding_zmp_brings_the_capture_point_exactly_to_the_line(xi_
 
 @pytest.mark.parametrize("direction_deg, phase", [(-60.0, 1), (-90.0, 0)])
 def test_after_a_sideways_catch_step_the_bounded_return_keeps_walking(direction_deg, phase):
-    """Walking 0.3 m/s pushed by 0.5 m/s toward −60° at phase 1/8 or −90° at phase 0/8 (push map cells):
+    """Walking 0.3 m/s pushed by 0.6 m/s toward −60° at phase 1/8 or −90° at phase 0/8 (push map cells):
     the right reflex step lands with the COM more than d̄ beside the path, the regulator's return is
     bounded for one lateral period, the left foot lands with ξ inboard of its centre, and the robot walks
     on (spec-notes §12). (At 0.4 m/s, the cells this test had before the seventh round, the right foot
-    now lifts at the push and its step lands with the COM within d̄ of the path: no bound is needed.)
+    now lifts at the push, and at 0.5 m/s, its cells before the catch step held ξ, the step lands
+    sooner: both land with the COM within d̄ of the path, and no bound is needed.)
     The `paper` preset has no reflex and no bound, and falls."""
     from morphwalk.batch.pushmap import SETTLE_S, _reference_times
 
@@ -128,7 +129,7 @@ def test_after_a_sideways_catch_step_the_bounded_return_keeps_walking(direction_
     for preset in ("default", "paper"):
         p = mw.Parameters.preset(preset)
         times, headings = _reference_times("walking", cmd, p, np.arange(8) / 8, SETTLE_S)
-        push = mw.Push.from_velocity_change(times[phase], 0.5, headings[phase] + math.radians(direction_deg),
+        push = mw.Push.from_velocity_change(times[phase], 0.6, headings[phase] + math.radians(direction_deg),
                                             p.robot.mass_kg, 0.1)
         r = mw.Simulator(p, cmd, pushes=[push]).run(times[phase] + 3.0)
         reflex_down = [e for e in r.events_of("touch-down") if e.data.get("reflex")]

@@ -173,7 +173,9 @@ def test_a_reflex_swing_rushed_by_the_push_lands_after_its_time_floor_where_the_
     heading = first.data["yaw"]
     across = outward_of(-1.0, xi[0] - first.data["x"], xi[1] - first.data["y"], heading)
     assert abs(across) < 0.01                   # ξ near the sole's centre line (it was 33 mm outward, 3 mm in)
-    assert first.data["y"] < -0.08              # the step went out under ξ (it landed at −0.044 m)
+    # the step went out under ξ (it landed at −0.044 m; at −0.08 m or beyond until the catch step held ξ
+    # along the heading, since when it lands sooner, with ξ less far out)
+    assert first.data["y"] < -0.07
 
 
 def test_pushed_back_mid_swing_the_swinging_foot_lands_at_once_and_the_other_steps_back():
@@ -257,7 +259,8 @@ def test_pushed_outward_late_in_a_swing_the_catch_step_lands_wider_and_the_robot
     well inboard of it, and the robot walks on."""
     params, t_push, result, first, xi, across = _pushed_in_a_right_swing(FAST, 5, -90.0, 0.45)
     assert t_push - _right_lift_after(FAST) == pytest.approx(0.183, abs=1e-3)   # 183 ms after a right lift-off
-    assert 0.0 < across < 0.022                 # ξ on the outer half, but farther in (it was 25 mm outward)
+    assert across < 0.022                       # ξ farther in (it was 25 mm outward; on the centre line since
+    #                                             the catch step holds ξ along the heading)
     assert first.data["y"] < -0.06              # the step went out wider (it landed at −0.047 m)
     left = next(e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > first.time_s)
     k = round(left.time_s / params.simulation.dt_s)
@@ -431,7 +434,7 @@ def test_a_reflex_swing_past_its_time_follows_the_push_at_half_the_foot_speed_an
     result = _pushed(params, FAST, t_push, 0.40, float(headings[3]) + math.radians(-60.0))
     assert not result.fell and _clean(result)
     first = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push)
-    assert first.data.get("reflex") and first.data["y"] < -0.058           # wider (it landed at −0.051 m)
+    assert first.data.get("reflex") and first.data["y"] < -0.054           # wider (it landed at −0.051 m)
     assert len([e for e in result.events if e.kind == "touch-down" and e.time_s > first.time_s]) >= 6
 
 
@@ -534,4 +537,32 @@ def test_a_fresh_push_from_behind_in_double_support_lifts_the_rear_foot_at_once(
     c, sn = math.cos(first.data["yaw"]), math.sin(first.data["yaw"])
     ahead = (xi[0] - first.data["x"]) * c + (xi[1] - first.data["y"]) * sn
     assert 0.0 < ahead < 0.5 * params.robot.sole_length_m            # on its sole (it was 0.094 m)
+    assert len([e for e in result.events if e.kind == "touch-down" and e.time_s > first.time_s]) >= 6
+
+
+def test_a_catch_step_holds_the_capture_point_along_the_stance_heading_and_lands_sooner():
+    """Walking 0.3 m/s, pushed toward −75° by 0.55 m/s in double support (push map phase 1/8): the right
+    foot lifts at the push for a catch step. While it flies, the desired ZMP along the left foot's
+    heading is that of ξ's nearest point of the left sole (``engine.kernel.catch_step_hold``), not the
+    walk's: ξ stays abreast of the stance sole instead of running ahead at the walking speed, and the
+    step lands 0.169 s after the push (it took 0.226 s, 57 mm ahead of the left foot, with ξ 19 mm
+    outward of its centre, and the robot fell 2 s later) with ξ on its centre line; the robot walks on."""
+    params, t_push, result, first, _, across = _pushed_in_a_right_swing(FAST, 1, -75.0, 0.55)
+    lift = _lift_before(result, "right", first.time_s)
+    assert lift > t_push and first.time_s - t_push < 0.18
+    assert abs(across) < 0.005
+    dt, zeta = params.simulation.dt_s, params.controller.zeta
+    half = 0.5 * params.robot.sole_length_m
+    held = 0
+    for i in range(round(lift / dt) + 1, round(first.time_s / dt)):
+        lx, ly, yaw = result.left_foot_pose_in_world[i]
+        c, sn = math.cos(yaw), math.sin(yaw)
+        x_i = result.com_position_in_world[i] + result.com_velocity_in_world[i] / zeta
+        along_xi = (x_i[0] - lx) * c + (x_i[1] - ly) * sn
+        zd = result.zmp_desired_in_world[i]
+        along_zmp = (zd[0] - lx) * c + (zd[1] - ly) * sn
+        assert along_zmp == pytest.approx(min(max(along_xi, -half), half), abs=1e-12)
+        held += 1
+    assert held > 100
+    assert first.data["x"] - result.left_foot_pose_in_world[round(first.time_s / dt) - 1, 0] < 0.03
     assert len([e for e in result.events if e.kind == "touch-down" and e.time_s > first.time_s]) >= 6
