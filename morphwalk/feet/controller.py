@@ -380,7 +380,7 @@ def double_support(s, p, ev, work, time_s: float, re: float, im: float, zmp_u: f
             s.push_lift[kick] = False
             return True
         kick = -1
-        if push_acts(s, p, time_s, xi_x, xi_y):
+        if push_acts(s, p, time_s):
             kick = outward_kick(s, p, work, xi_x, xi_y, (xi_x - s.reflex_xi_x) / p.dt, (xi_y - s.reflex_xi_y) / p.dt)
             if kick < 0 and fresh_push(s, p, time_s):
                 kick = rear_kick_pushed_ahead(s, p, work, xi_x, xi_y, px, py)
@@ -414,10 +414,11 @@ def previous_step_seen(s, p, time_s: float) -> bool:
 
 
 @njit
-def push_acts(s, p, time_s: float, xi_x: float, xi_y: float) -> bool:
+def push_acts(s, p, time_s: float) -> bool:
     """Whether a push acts now: ξ was stored at the control step before (:func:`previous_step_seen`)
-    and has since drifted off the LIPM's prediction (:func:`pushed`)."""
-    return previous_step_seen(s, p, time_s) and pushed(s, p, xi_x, xi_y)
+    and has since drifted off the LIPM's prediction (:func:`pushed`), as :func:`note_push` found it
+    at the start of this control step's foot control (it runs whenever the stepping reflex does)."""
+    return previous_step_seen(s, p, time_s) and s.push_since_s > 0.0
 
 
 @njit
@@ -429,7 +430,8 @@ def remember_capture_point(s, xi_x: float, xi_y: float, time_s: float) -> None:
 @njit
 def note_push(s, p, time_s: float, xi_x: float, xi_y: float) -> None:
     """Keep in ``s.push_since_s`` the time [s] at which the push acting now was first seen (0 when none
-    acts), whenever the stepping reflex stored ξ at the control step before (:func:`push_acts`)."""
+    acts), whenever the stepping reflex stored ξ at the control step before: the one push test of a
+    control step (:func:`pushed`), which :func:`push_acts` reads."""
     if not previous_step_seen(s, p, time_s):
         return
     if not pushed(s, p, xi_x, xi_y):
@@ -578,7 +580,7 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
     tc, ts = target_axes(s, kick)
     hx, hy = px, py                            # the ZMP's hold for the landing's ξ̂
     qx, qy = px, py                            # the hold with the push kept on (pushed_hold), if one acts
-    push_on = push_acts(s, p, time_s, xi_x, xi_y)
+    push_on = push_acts(s, p, time_s)
     toward = push_on and pushed_toward_kick(s, p, kick, sc, ss, xi_x, xi_y)   # before ξ is stored below
     if push_on:
         qx, qy = pushed_hold(s, p, px, py, xi_x, xi_y)
@@ -889,7 +891,7 @@ def foot_control(s, p, ev, work, time_s: float, delta_u: float, v_w: float, zmp_
         retarget(s, p, kick, support, delta_u, v_w)
         if reflex:
             reflex_retarget(s, p, work, kick, support, time_s, xi_x, xi_y)
-    elif reflex and not reflex_target_kept(s, p, kick) and push_acts(s, p, time_s, xi_x, xi_y):
+    elif reflex and not reflex_target_kept(s, p, kick) and push_acts(s, p, time_s):
         chase_pushed_landing(s, p, kick, support, time_s, xi_x, xi_y)
     progress = swing_progress(s, p, kick, phi, time_s)
     # |c_Z| as the root of the sum of squares (c_Z is centimetres: no overflow to guard against, and
