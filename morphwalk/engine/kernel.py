@@ -57,6 +57,7 @@ from morphwalk.feet.controller import (
     foot_axes,
     foot_control,
     in_contact,
+    just_landed,
     kept_axes,
     same_number,
     side_sign,
@@ -421,13 +422,16 @@ def com_controller(s, p, delta_u: float, v_w: float, time_s: float) -> bool:
 
 
 @njit
-def hold_return(s, p, reflex_swinging: bool) -> None:
-    """A reflex step of a walking robot just touched down (it swung before foot control and the feet
-    are both down now) with the COM more than d̄ beside the path: bound the lateral return for
-    ``RETURN_HOLD_PERIODS`` lateral periods (:func:`bound_return`, spec-notes §12). Never without a
-    reflex step, nor for a standing robot's recovery steps."""
-    if reflex_swinging and s.phase == DOUBLE_SUPPORT_PHASE and not s.recovering and s.mode != STANDING \
-            and abs(s.delta_w) > p.dbar:
+def hold_return(s, p, swung: bool, reflex_swung: bool) -> None:
+    """A swing just touched down (``swung``: one flew before foot control, and the feet are both down
+    now) with the COM more than d̄ beside the path: when it was a reflex step of a walking robot, or
+    the return is already bounded, bound it for ``RETURN_HOLD_PERIODS`` lateral periods from now
+    (:func:`bound_return`, spec-notes §12). Never without a reflex step, nor for a standing robot's
+    recovery steps; renewed at each touch-down while the COM is still that far out (beyond the paper,
+    spec-notes §12, "the return stays bounded until the COM is back")."""
+    if not (swung and s.phase == DOUBLE_SUPPORT_PHASE) or not abs(s.delta_w) > p.dbar:
+        return
+    if s.return_hold_left_s > 0.0 or (reflex_swung and not s.recovering and s.mode != STANDING):
         s.return_hold_left_s = RETURN_HOLD_PERIODS * p.lateral_period_s
 
 
@@ -456,18 +460,25 @@ def catch_step_hold(s, p) -> None:
 
 @njit
 def bound_return(s, p, time_s: float) -> None:
-    """While the return is bounded, in single support: keep the desired ZMP along the stance sole's
-    outward lateral axis ``o`` within the bounds of :func:`~morphwalk.control.recovery.lowest_holding_zmp`
-    for the time until the swing can land (half a lateral period after its lift-off, at least
-    ``simulation.reflex_swing_s`` after it), so that ξ̂ at that time is not outward of the stance
-    sole's centre line and, when the swing's target is at the smallest step width, not beyond that
-    target's outer edge (the lower bound wins when both cannot hold); clamped to the sole after."""
+    """While the return is bounded: keep the desired ZMP along the stance sole's outward lateral axis
+    ``o`` within the bounds of :func:`~morphwalk.control.recovery.lowest_holding_zmp` for the time until
+    the swing can land (half a lateral period after its lift-off, at least ``simulation.reflex_swing_s``
+    after it), so that ξ̂ at that time is not outward of the stance sole's centre line and, when the
+    swing's target is at the smallest step width, not beyond that target's outer edge (the lower bound
+    wins when both cannot hold); clamped to the support after. In double support the stance is the foot
+    that landed last and the whole half period lies ahead (beyond the paper, spec-notes §12, "the
+    return stays bounded in double support"): the hull of both soles lets the return drive ξ past that
+    foot's centre line before the other one lifts, and the swing that follows lands too late to catch it."""
     if s.return_hold_left_s <= 0.0:
         return
     s.return_hold_left_s -= p.dt
-    if s.phase == DOUBLE_SUPPORT_PHASE:
-        return
-    support = LEFT if s.phase == LEFT_SUPPORT else RIGHT
+    double = s.phase == DOUBLE_SUPPORT_PHASE
+    if double:
+        if not s.lifted_since_start:
+            return
+        support = LEFT if just_landed(s, LEFT) else RIGHT      # the stance of the next swing
+    else:
+        support = LEFT if s.phase == LEFT_SUPPORT else RIGHT
     kick = RIGHT if support == LEFT else LEFT
     c, sn = foot_axes(s, support)
     sign = side_sign(support)
@@ -475,12 +486,12 @@ def bound_return(s, p, time_s: float) -> None:
     centre = s.foot_x[support] * ox + s.foot_y[support] * oy
     xi_x, xi_y = capture_point(s, p)
     xi_o = xi_x * ox + xi_y * oy
-    elapsed = time_s - s.lift_time[kick]
+    elapsed = 0.0 if double else time_s - s.lift_time[kick]     # in double support the swing is all ahead
     time_left = max(0.5 * p.lateral_period_s - elapsed, p.reflex_swing_s - elapsed)
     lowest = _lowest_holding_zmp(xi_o, centre, p.zeta, time_left)
     target = s.target_x[kick] * ox + s.target_y[kick] * oy
     highest = math.inf
-    if centre - target <= p.min_step_width_m + RETURN_NARROW_TOLERANCE_M:    # the feet cannot part less
+    if not double and centre - target <= p.min_step_width_m + RETURN_NARROW_TOLERANCE_M:   # the feet cannot part less
         far_edge = target - 0.5 * p.sole_width_m                              # the target's outer edge
         highest = -_lowest_holding_zmp(-xi_o, -far_edge, p.zeta, time_left)
     zmp_o = s.zmp_desired_x * ox + s.zmp_desired_y * oy
@@ -679,9 +690,10 @@ def step(s, p, ev, log, work, paths, schedules, pushes, use_schedule: bool, log_
     if not support_current:
         update_support(s, p, work)
     zx, zy = clamp_zmp(s, p, s.zmp_desired_x, s.zmp_desired_y)
-    reflex_swinging = s.phase != DOUBLE_SUPPORT_PHASE and (s.reflex[LEFT] or s.reflex[RIGHT])
+    swinging = s.phase != DOUBLE_SUPPORT_PHASE
+    reflex_swinging = swinging and (s.reflex[LEFT] or s.reflex[RIGHT])
     foot_control(s, p, ev, work, t, delta_u, v_w, zx, zy)
-    hold_return(s, p, reflex_swinging)
+    hold_return(s, p, swinging, reflex_swinging)
     support_region(s, p, work, zx, zy)
     if monitor_every > 0 and s.step_index % monitor_every == 0:
         monitor(s, p, work)

@@ -28,6 +28,9 @@ standing):
   the foot is more than 20 ms from it, it follows the push at half the foot speed bound,
   :func:`chase_pushed_landing`); a landing that costs no flight time lands half a sole width
   outward of ξ̂ (:func:`reflex_landing`);
+* while a push acts, a paper swing of a robot walking forward whose target the forward reach clips
+  becomes a reflex swing as soon as ξ̂ lies ahead of that target's centre (:func:`pushed_past_reach`):
+  the push stalls the ZMP phase, and the foot would creep toward the one landing it can make;
 * the progress of a reflex swing is at least the time since lift-off over ``simulation.reflex_swing_s``
   (never back); a swing the reflex lifted follows time only (no chattering lift/land), a paper swing
   turned into a reflex swing keeps its φ progress too. A reflex swing keeps off the floor (at least
@@ -110,6 +113,10 @@ CHASE_FOOT_SPEED_SHARE = 0.5
 #: ``robot.sole_width_m`` outward of ξ̂ when the reach allows it (:func:`reflex_landing`): ξ̂ on the
 #: sole's inner edge, so that the ZMP anywhere on that sole drives ξ back inward.
 REFLEX_INBOARD_SOLE_WIDTHS = 0.5
+
+#: A target this close [m] to ``robot.max_step_forward_m`` ahead of the support foot is at the reach
+#: (:func:`pushed_past_reach`): the reach clips it.
+REACH_TOLERANCE_M = 1e-6
 
 #: For this long [s] after the stepping reflex first sees a push (:func:`note_push`), a paper swing also
 #: turns into a reflex swing when ξ̂ predicted with the push kept on lies ahead of the planned support
@@ -598,6 +605,8 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
         outward = beyond > 0.0
         s.reflex[kick] = ahead or misses_planned_support(s, p, work, kick, support, ex, ey) or outward \
             or paper_swing_too_slow(s, p, work, kick, horizon, xi_x, xi_y, px, py)
+        if not s.reflex[kick] and push_on:
+            s.reflex[kick] = pushed_past_reach(s, p, kick, support, sc, ss, tx, ty, ex, ey)
         late = s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s and s.applied_speed > 0.0
         if outward and late:
             s.reflex_late_since[kick] = time_s
@@ -701,6 +710,22 @@ def ahead_with_push_kept_on(s, p, work, kick: int, support: int, horizon_s: floa
     nx, ny, _ = hull_distance(work, 8, ex, ey)
     c, sn = foot_axes(s, support)
     return (ex - nx) * c + (ey - ny) * sn > p.reflex_margin_m
+
+
+@njit
+def pushed_past_reach(s, p, kick: int, support: int, cos_yaw: float, sin_yaw: float, tx: float, ty: float,
+                      ex: float, ey: float) -> bool:
+    """Whether a push drives ξ̂ = ``(ex, ey)`` [m] past a paper landing ``(tx, ty)`` that the forward reach
+    clips (beyond the paper, spec-notes §12, "a landing at the reach does not wait"): walking forward,
+    not side-stepping, while a push acts (checked by the caller), ``kick``'s target at
+    ``robot.max_step_forward_m`` ahead of the support foot (heading: cosine and sine given) and ξ̂ ahead
+    of the target's centre along that heading. The push turns the ZMP phase back, so the paper's
+    progress stalls and the foot creeps toward the one landing it can still make while ξ runs past it:
+    as a reflex swing it flies there at the foot speed bound."""
+    if not s.applied_speed > 0.0 or s.applied_lateral != 0.0:
+        return False
+    reach = (tx - s.foot_x[support]) * cos_yaw + (ty - s.foot_y[support]) * sin_yaw
+    return reach >= p.max_step_forward_m - REACH_TOLERANCE_M and (ex - tx) * cos_yaw + (ey - ty) * sin_yaw > 0.0
 
 
 @njit

@@ -566,3 +566,100 @@ def test_a_catch_step_holds_the_capture_point_along_the_stance_heading_and_lands
     assert held > 100
     assert first.data["x"] - result.left_foot_pose_in_world[round(first.time_s / dt) - 1, 0] < 0.03
     assert len([e for e in result.events if e.kind == "touch-down" and e.time_s > first.time_s]) >= 6
+
+
+def test_a_swing_pushed_past_its_landing_at_the_reach_flies_there_at_once():
+    """Walking 0.3 m/s, pushed toward 15° by 0.50 m/s late in a right swing (push map phase 7/8): the
+    paper's target is at the forward reach and the push turns the ZMP phase back, so the swing's
+    progress stalled at 0.85 for 80 ms, the foot creeping toward that target while ξ ran past it. The
+    step landed 112 ms after the push with ξ 77 mm ahead of the sole's centre, beyond its front edge,
+    and the robot fell. ξ̂ ahead of a target at the reach while the push acts turns the swing into a
+    reflex swing (``pushed_past_reach``): it flies to the same landing at the foot speed bound, lands
+    80 ms after the push (the bound's plan: 71 ms) with ξ on the sole, and the robot walks on."""
+    params, t_push, result, first, xi, _ = _pushed_in_a_right_swing(FAST, 7, 15.0, 0.50)
+    assert first.time_s - t_push < 0.09                               # it took 0.112 s
+    dt = params.simulation.dt_s
+    lx, ly, yaw = result.left_foot_pose_in_world[round(first.time_s / dt) - 1]
+    c, sn = math.cos(yaw), math.sin(yaw)
+    reach = (first.data["x"] - lx) * c + (first.data["y"] - ly) * sn
+    assert reach == pytest.approx(params.robot.max_step_forward_m, abs=1e-6)   # the same landing, at the reach
+    c, sn = math.cos(first.data["yaw"]), math.sin(first.data["yaw"])
+    ahead = (xi[0] - first.data["x"]) * c + (xi[1] - first.data["y"]) * sn
+    assert 0.0 < ahead < 0.5 * params.robot.sole_length_m           # on its sole (it was 0.077 m)
+    assert len([e for e in result.events if e.kind == "touch-down" and e.time_s > first.time_s]) >= 6
+
+
+def test_the_pushed_past_reach_test_needs_the_target_at_the_reach_and_the_capture_point_ahead_of_it():
+    """``pushed_past_reach`` on records: a target at ``robot.max_step_forward_m`` ahead of the support
+    foot with ξ̂ ahead of its centre, walking forward; not when the target is short of the reach, ξ̂
+    not ahead of it, the robot standing still or side-stepping."""
+    from morphwalk.engine.layout import PARAMS, STATE
+    from morphwalk.feet.controller import LEFT, RIGHT, pushed_past_reach
+
+    params = mw.Parameters()
+    p = np.zeros(1, PARAMS)
+    p["max_step_forward_m"] = params.robot.max_step_forward_m
+    s = np.zeros(1, STATE)
+    s["applied_speed"] = 0.3
+    s["foot_x"][0, LEFT], s["foot_y"][0, LEFT] = 1.0, 0.05
+    s, p = s[0], p[0]
+    reach = params.robot.max_step_forward_m
+    c, sn = math.cos(0.3), math.sin(0.3)                             # the left foot's heading: 0.3 rad
+    tx, ty = 1.0 + reach * c + 0.1 * sn, 0.05 + reach * sn - 0.1 * c   # at the reach, 0.1 m to the right
+    assert pushed_past_reach(s, p, RIGHT, LEFT, c, sn, tx, ty, tx + 0.002 * c, ty + 0.002 * sn)
+    assert not pushed_past_reach(s, p, RIGHT, LEFT, c, sn, tx, ty, tx - 0.002 * c, ty - 0.002 * sn)
+    assert not pushed_past_reach(s, p, RIGHT, LEFT, c, sn, tx - 0.01 * c, ty - 0.01 * sn, tx + 0.01 * c,
+                                 ty + 0.01 * sn)                          # 1 cm short of the reach
+    s["applied_speed"] = 0.0
+    assert not pushed_past_reach(s, p, RIGHT, LEFT, c, sn, tx, ty, tx + 0.002 * c, ty + 0.002 * sn)
+    s["applied_speed"], s["applied_lateral"] = 0.3, 0.1
+    assert not pushed_past_reach(s, p, RIGHT, LEFT, c, sn, tx, ty, tx + 0.002 * c, ty + 0.002 * sn)
+
+
+def test_the_bounded_return_is_renewed_at_each_touch_down_while_the_com_is_far_from_the_path():
+    """``engine.kernel.hold_return`` on records: a reflex touch-down with |Δw| > d̄ starts the bound for
+    one lateral period; any later touch-down renews it while |Δw| > d̄ and the bound still runs; a paper
+    touch-down starts none, and none is renewed once the COM is within d̄ of the path."""
+    from morphwalk.engine.kernel import RETURN_HOLD_PERIODS, hold_return
+    from morphwalk.engine.layout import DOUBLE_SUPPORT_PHASE, PARAMS, STATE, WALKING
+
+    params = mw.Parameters()
+    p = np.zeros(1, PARAMS)
+    p["dbar"], p["lateral_period_s"] = params.controller.dbar_m, params.controller.lateral_period_s
+    s = np.zeros(1, STATE)
+    s, p = s[0], p[0]
+    s["phase"], s["mode"], s["delta_w"] = DOUBLE_SUPPORT_PHASE, WALKING, -0.2
+    full = RETURN_HOLD_PERIODS * params.controller.lateral_period_s
+    hold_return(s, p, True, False)                                   # a paper touch-down: no bound
+    assert s["return_hold_left_s"] == 0.0
+    hold_return(s, p, True, True)                                    # a reflex touch-down starts it
+    assert s["return_hold_left_s"] == pytest.approx(full)
+    s["return_hold_left_s"] = 0.1
+    hold_return(s, p, False, False)                                  # no touch-down this step
+    assert s["return_hold_left_s"] == 0.1
+    hold_return(s, p, True, False)                                   # a paper touch-down renews it
+    assert s["return_hold_left_s"] == pytest.approx(full)
+    s["return_hold_left_s"], s["delta_w"] = 0.1, 0.9 * params.controller.dbar_m
+    hold_return(s, p, True, True)
+    assert s["return_hold_left_s"] == 0.1
+
+
+def test_the_bounded_return_keeps_the_capture_point_at_the_landed_foot_in_double_support():
+    """Walking 0.3 m/s, pushed left by 0.60 m/s late in a right swing (push map phase 7/8): the robot
+    catches itself with three sideways reflex steps and stands 0.3 m left of the path, and the first
+    paper step back lands the right foot with ξ on its centre line. In the 41–66 ms of double support
+    that followed, the hull of both soles let the return drive ξ 39 mm outward of the right foot's
+    centre line before the left foot lifted; no step could catch it and the robot ran off sideways in
+    full-width steps. The bounded return now holds in double support too, with the foot that landed
+    last as the stance: ξ stays within 3 mm of that line, and the robot walks on."""
+    params, t_push, result, *_ = _pushed_in_a_right_swing(FAST, 7, 90.0, 0.60)
+    dt, zeta = params.simulation.dt_s, params.controller.zeta
+    back = next(e for e in result.events if e.kind == "touch-down" and e.foot == "right" and e.time_s > t_push + 1.0)
+    assert not back.data.get("reflex")
+    lift = next(e for e in result.events if e.kind == "lift-off" and e.time_s > back.time_s)
+    assert lift.foot == "left" and lift.time_s - back.time_s > 0.03
+    for i in range(round(back.time_s / dt) + 1, round(lift.time_s / dt)):
+        x_i = result.com_position_in_world[i] + result.com_velocity_in_world[i] / zeta
+        rx, ry, yaw = result.right_foot_pose_in_world[i]
+        assert outward_of(-1.0, x_i[0] - rx, x_i[1] - ry, yaw) < 0.003   # it reached 0.039 m
+    assert not result.fell
