@@ -309,6 +309,25 @@ def plan_captures(state: GaitState, delta_v_m_s: float, direction_rad: float, li
     Returns:
         False for an infeasible plan; otherwise whether ξ ends in the support after the push.
     """
+    _, captured = _walk_plan(state, delta_v_m_s, direction_rad, limits, plan, push_duration_s)
+    return captured
+
+
+def plan_capture_points(state: GaitState, delta_v_m_s: float, direction_rad: float, limits: CaptureLimits,
+                        plan: Sequence[tuple[str, float, float, float, float]], *,
+                        push_duration_s: float = 0.1) -> list[tuple[float, float]]:
+    """ξ [m] at each touch-down of an explicit step plan (as :func:`plan_captures` takes it), in the
+    model of the bound: the ZMP at ξ's nearest point of the support (plus the push's shift while it
+    acts). Stops at the first infeasible step (the list is then shorter than the plan)."""
+    points, _ = _walk_plan(state, delta_v_m_s, direction_rad, limits, plan, push_duration_s)
+    return points
+
+
+def _walk_plan(state: GaitState, delta_v_m_s: float, direction_rad: float, limits: CaptureLimits,
+               plan: Sequence[tuple[str, float, float, float, float]],
+               push_duration_s: float) -> tuple[list[tuple[float, float]], bool]:
+    """ξ at each feasible touch-down of ``plan`` and whether the whole plan is feasible and captures."""
+    points: list[tuple[float, float]] = []
     omega = limits.omega
     ux, uy = math.cos(direction_rad), math.sin(direction_rad)
     xi = (state.com_x + state.com_vx / omega, state.com_y + state.com_vy / omega)
@@ -326,25 +345,26 @@ def plan_captures(state: GaitState, delta_v_m_s: float, direction_rad: float, li
     for side, lift_s, touchdown_s, x, y in plan:
         if air is None:
             if lift_s < t - 1e-12:
-                return False
+                return points, False
             xi = _advance(xi, _support(feet, limits), t, lift_s, push.shift, push.end_s, omega)
             t, air = lift_s, (side, lift_s)
         elif air[0] != side:
-            return False
+            return points, False
         stance = feet[_other(side)]
         legal = _clip_to_reach(side, (x, y), stance, limits)
         if math.hypot(legal[0] - x, legal[1] - y) > 1e-9:
-            return False
+            return points, False
         foot = feet[side]
         need = max(limits.min_swing_s - (t - air[1]), math.hypot(x - foot[0], y - foot[1]) / limits.max_foot_speed_m_s)
         if touchdown_s < t + need - 1e-9:
-            return False
+            return points, False
         xi = _advance(xi, _support({_other(side): stance}, limits), t, touchdown_s, push.shift, push.end_s, omega)
         feet[side] = legal
         t, air = touchdown_s, None
+        points.append(xi)
     standing = {s: pose for s, pose in feet.items() if air is None or s != air[0]}
     support = _support(standing, limits)
-    return support.contains(*_advance(xi, support, t, max(t, push.end_s), push.shift, push.end_s, omega))
+    return points, support.contains(*_advance(xi, support, t, max(t, push.end_s), push.shift, push.end_s, omega))
 
 
 def capture_bound_m_s(state: GaitState, direction_rad: float, limits: CaptureLimits, *, steps: int,

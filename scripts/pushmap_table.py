@@ -12,6 +12,7 @@ settings and presets reach it:
     python scripts/pushmap_table.py --from runs/paper.json           # the tables again, nothing run
     python scripts/pushmap_table.py --from runs/new.json --against runs/old.json   # cell by cell
     python scripts/pushmap_table.py --cell 180:6:0.75 --speeds 0.3    # one robot of the map, logged
+    python scripts/pushmap_table.py --replay=-30:5:0.6 --speeds 0.3   # its steps in the bound's model
 
 ``--against`` compares two reports of the same grid cell by cell (a cell: one direction and phase, its
 largest Δv survived at that phase and every smaller one): per gait, the cells up and down, the worst
@@ -19,7 +20,9 @@ cell's ratio to the bound, the cells below 70 % of it and the mean over directio
 ratio, before → after, and every cell that changed. ``--cell DIRECTION:PHASE:DV`` runs one robot of the
 walking map (direction [deg], phase index of ``--phases``, Δv [m/s]; the first of ``--speeds``) with
 the single simulator and prints its fall, its steps after the push and, every 50 ms, its speed ``v_u``,
-the applied speed and the lateral offset Δw.
+the applied speed and the lateral offset Δw. ``--replay DIRECTION:PHASE:DV`` runs the same robot and
+replays its first four steps after the push in the bound's model: whether they capture the push there,
+and ξ at each touch-down in the model and in the robot.
 """
 
 from __future__ import annotations
@@ -140,19 +143,16 @@ def comparison(before: dict[str, Any], after: dict[str, Any]) -> str:
     return "\n".join([*rows, "", *changed]) + "\n"
 
 
-def cell_log(speed_m_s: float, direction_deg: float, phase: int, phases: int, delta_v_m_s: float,
-             preset: str = "default", every_s: float = 0.05) -> str:
-    """One robot of the walking push map, pushed as the map pushes it, logged after its push (text): every
-    lift-off and touch-down from the lift-off before the push, with the capture point ξ = p + v/ζ then
-    (at a touch-down also ξ along the landed sole's outward lateral axis from its centre, > 0: toward its
-    outer edge), then Δw and the speeds."""
+def _cell_run(speed_m_s: float, direction_deg: float, phase: int, phases: int, delta_v_m_s: float,
+              preset: str) -> tuple[Any, Any, float, float]:
+    """One robot of the walking push map, pushed as the map pushes it, run for 3 s after its push:
+    ``(parameters, result, push time [s], heading at the push [rad])``."""
     import math
 
     import numpy as np
 
     from morphwalk.batch.pushmap import SETTLE_S, _reference_times
     from morphwalk.commands import Command
-    from morphwalk.feet.controller import outward_of
     from morphwalk.parameters import Parameters
     from morphwalk.pushes import Push
     from morphwalk.simulator import Simulator
@@ -160,10 +160,23 @@ def cell_log(speed_m_s: float, direction_deg: float, phase: int, phases: int, de
     params = Parameters.preset(preset)
     command = Command(speed=speed_m_s)
     times, headings = _reference_times("walking", command, params, np.arange(phases) / phases, SETTLE_S)
-    t_push = times[phase]
-    push = Push.from_velocity_change(t_push, delta_v_m_s, headings[phase] + math.radians(direction_deg),
+    t_push, heading = float(times[phase]), float(headings[phase])
+    push = Push.from_velocity_change(t_push, delta_v_m_s, heading + math.radians(direction_deg),
                                      params.robot.mass_kg, 0.1)
-    run = Simulator(params, command, pushes=[push]).run(t_push + 3.0)
+    return params, Simulator(params, command, pushes=[push]).run(t_push + 3.0), t_push, heading
+
+
+def cell_log(speed_m_s: float, direction_deg: float, phase: int, phases: int, delta_v_m_s: float,
+             preset: str = "default", every_s: float = 0.05) -> str:
+    """One robot of the walking push map, pushed as the map pushes it, logged after its push (text): every
+    lift-off and touch-down from the lift-off before the push, with the capture point ξ = p + v/ζ then
+    (at a touch-down also ξ along the landed sole's outward lateral axis from its centre, > 0: toward its
+    outer edge), then Δw and the speeds."""
+    import numpy as np
+
+    from morphwalk.feet.controller import outward_of
+
+    params, run, t_push, _ = _cell_run(speed_m_s, direction_deg, phase, phases, delta_v_m_s, preset)
     fall = f"fell at {run.fall_time_s:.3f} s: {run.fall_reason}" if run.fell else "no fall"
     out = [f"walking {speed_m_s:g} m/s, pushed {delta_v_m_s:g} m/s toward {direction_deg:g}° at phase "
            f"{phase}/{phases} (t = {t_push:.3f} s), preset {preset}: {fall}"]
@@ -191,6 +204,66 @@ def cell_log(speed_m_s: float, direction_deg: float, phase: int, phases: int, de
     return "\n".join(out) + "\n"
 
 
+def bound_replay(speed_m_s: float, direction_deg: float, phase: int, phases: int, delta_v_m_s: float,
+                 preset: str = "default", steps: int = 4) -> str:
+    """The robot's own steps after its push, replayed in the time-aware bound's model (text): whether
+    the bound captures the push (:func:`morphwalk.capturability.is_capturable`), then, for each of the
+    robot's first ``steps`` steps, ξ at its touch-down in the model and in the robot (the bound's
+    frame: the heading at the push, the COM then at the origin) and whether the steps so far, as an
+    explicit plan, capture the push in that model (:func:`~morphwalk.capturability.plan_captures`:
+    the same landings and times, the ZMP at ξ's nearest point of the support), up to the first that
+    does."""
+    import math
+
+    import numpy as np
+
+    from morphwalk import capturability as cap
+    from morphwalk.batch.pushmap import _states_at
+
+    params, run, t_push, heading = _cell_run(speed_m_s, direction_deg, phase, phases, delta_v_m_s, preset)
+    limits = cap.limits_from_parameters(params)
+    state = _states_at(run, [t_push], [heading], params)[0]
+    i0 = min(round(t_push / params.simulation.dt_s), run.n - 1)
+    origin = run.com_position_in_world[i0]
+    c, sn = math.cos(heading), math.sin(heading)
+
+    def frame(x: float, y: float) -> tuple[float, float]:
+        dx, dy = x - float(origin[0]), y - float(origin[1])
+        return c * dx + sn * dy, -sn * dx + c * dy
+
+    zeta = params.controller.zeta
+    plan, robot_xi = [], []
+    lifted = {"left": -math.inf, "right": -math.inf}
+    for e in run.events:
+        if e.kind == "lift-off":
+            lifted[e.foot] = e.time_s
+        elif e.kind == "touch-down" and e.time_s > t_push and len(plan) < steps:
+            k = min(int(np.searchsorted(run.time_s, e.time_s)), run.n - 1)
+            xi = run.com_position_in_world[k] + run.com_velocity_in_world[k] / zeta
+            # the foot already moves in the control step of its lift-off: it lifts one step earlier in the model
+            lift_s = max(lifted[e.foot] - params.simulation.dt_s - t_push, 0.0)
+            plan.append((e.foot, lift_s, e.time_s - t_push, *frame(e.data["x"], e.data["y"])))
+            robot_xi.append(frame(float(xi[0]), float(xi[1])))
+    direction = math.radians(direction_deg)
+    fall = f"fell at {run.fall_time_s:.3f} s" if run.fell else "no fall"
+    bound = cap.is_capturable(state, delta_v_m_s, direction, limits, steps=steps)
+    out = [f"walking {speed_m_s:g} m/s, pushed {delta_v_m_s:g} m/s toward {direction_deg:g}° at phase "
+           f"{phase}/{phases}, preset {preset}: the robot {fall}",
+           f"  the {steps}-step bound captures it: {bound}"]
+    model = cap.plan_capture_points(state, delta_v_m_s, direction, limits, plan)
+    if len(model) < len(plan):
+        out.append(f"  (step {len(model) + 1} is not feasible in the bound's model: reach, swing floor or foot speed)")
+    for k, ((side, lift_s, td_s, x, y), (mx, my), (rx, ry)) in enumerate(zip(plan, model, robot_xi, strict=False)):
+        # a plan that has captured the push is done: the model then holds ξ still, the robot walks on
+        done = cap.plan_captures(state, delta_v_m_s, direction, limits, plan[:k + 1])
+        out.append(f"  {side:5s} lifts {lift_s:6.3f} s, lands {td_s:6.3f} s at ({x:+.3f}, {y:+.3f}) m: ξ then "
+                   f"({mx:+.3f}, {my:+.3f}) m in the model, ({rx:+.3f}, {ry:+.3f}) m in the robot; the steps so far "
+                   f"capture it in the model: {done}")
+        if done:
+            break
+    return "\n".join(out) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], epilog="other options go to the push map")
     ap.add_argument("--directions", default="24")
@@ -208,8 +281,15 @@ def main(argv: list[str] | None = None) -> int:
                     help="with --from: compare it cell by cell with this earlier report of the same grid")
     ap.add_argument("--cell", default=None, metavar="DIRECTION:PHASE:DV",
                     help="log one robot of the walking map (the first of --speeds) instead of running the maps")
+    ap.add_argument("--replay", default=None, metavar="DIRECTION:PHASE:DV",
+                    help="replay the steps of one robot of the walking map in the bound's model instead")
     ap.add_argument("--preset", default="default", help="parameter preset (goes to the push map too)")
     args, rest = ap.parse_known_args(argv)
+    if args.replay is not None:
+        direction, phase, dv = args.replay.split(":")
+        print(bound_replay(float(args.speeds.split(",")[0]), float(direction), int(phase), int(args.phases), float(dv),
+                           args.preset), end="")
+        return 0
     if args.cell is not None:
         direction, phase, dv = args.cell.split(":")
         print(cell_log(float(args.speeds.split(",")[0]), float(direction), int(phase), int(args.phases), float(dv),

@@ -366,6 +366,10 @@ def test_pushmap_table_compares_two_reports_cell_by_cell_and_logs_one_robot():
     # the sole's centre (by about 3 cm), so the last touch-downs have it inboard
     outward = [float(line.split("ξ ")[-1].split(" m outward")[0]) for line in downs]
     assert all("ξ = (" in line for line in downs) and max(outward[-2:]) < -0.01
+    replay = table.bound_replay(0.15, 90.0, 0, 4, 0.2).splitlines()     # the same robot in the bound's model
+    assert replay[1] == "  the 4-step bound captures it: True"
+    # its first step (the right foot, swinging at the push) lands with ξ in the support of the model: done
+    assert len(replay) == 3 and replay[2].lstrip().startswith("right") and replay[2].endswith("in the model: True")
     # cells before: forward 0.1/0.5, 0.1/0.4, left 0.2/0.4, 0.2/0.3 (worst 20 %, all 4 below 70 %); the
     # every-phase ratios 0.1/0.4 and 0.2/0.3, mean 46 %. After: 0.3/0.5, 0.1/0.4, 0.2/0.4, 0.1/0.3 (worst
     # 25 %); every phase 0.1/0.4 and 0.1/0.3, mean 29 %

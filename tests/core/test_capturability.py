@@ -156,6 +156,25 @@ def test_a_plan_out_of_reach_or_too_fast_is_refused():
     assert not cap.plan_captures(STANDING, 0.1, 0.0, LIMITS, [("left", 0.0, 0.3, 0.30, 0.05)])  # beyond the reach
 
 
+def test_the_capture_points_of_a_plan_follow_the_lipm_with_the_zmp_at_the_nearest_support_point():
+    """plan_capture_points: ξ at each touch-down of a plan in the bound's model. Standing, pushed forward
+    by an impulse, the left foot lifting at once: ξ beyond the right sole's front edge runs on from the
+    nearest point p of that sole (its front inner corner) as p + (ξ₀ − p) e^{ωT}; an infeasible step ends
+    the list."""
+    dv, t_td = 0.5, 0.3
+    plan = [("left", 0.0, t_td, 0.10, 0.05)]
+    (x, y), = cap.plan_capture_points(STANDING, dv, 0.0, LIMITS, plan, push_duration_s=0.0)
+    right = STANDING.right
+    xi0 = (STANDING.com_x + STANDING.com_vx / OMEGA + dv / OMEGA, STANDING.com_y + STANDING.com_vy / OMEGA)
+    px = right[0] + 0.5 * LIMITS.sole_length_m                       # its front inner corner
+    py = min(max(xi0[1], right[1] - 0.5 * LIMITS.sole_width_m), right[1] + 0.5 * LIMITS.sole_width_m)
+    growth = math.exp(OMEGA * t_td)
+    assert (x, y) == pytest.approx((px + (xi0[0] - px) * growth, py + (xi0[1] - py) * growth), abs=1e-12)
+    too_fast = [*plan, ("right", t_td, t_td + 0.1, 0.12, -0.05)]      # a 0.1 s swing: below the floor
+    assert len(cap.plan_capture_points(STANDING, dv, 0.0, LIMITS, too_fast, push_duration_s=0.0)) == 1
+    assert not cap.plan_captures(STANDING, dv, 0.0, LIMITS, too_fast, push_duration_s=0.0)
+
+
 def test_a_push_toward_the_stance_foot_is_bounded_by_the_stance_sole():
     """Single support on the left foot, pushed to the left: no uncrossed step extends the support beyond the
     stance sole's outer edge, so the N-step bound is the zero-step bound of that sole, ζ g(ζT) d with d the
