@@ -428,7 +428,7 @@ def hold_return(s, p, swung: bool, reflex_swung: bool) -> None:
     the return is already bounded, bound it for ``RETURN_HOLD_PERIODS`` lateral periods from now
     (:func:`bound_return`, spec-notes §12). Never without a reflex step, nor for a standing robot's
     recovery steps; renewed at each touch-down while the COM is still that far out (beyond the paper,
-    spec-notes §12, "the return stays bounded until the COM is back")."""
+    spec-notes §12, "the return stays bounded in double support, and until the COM is back")."""
     if not (swung and s.phase == DOUBLE_SUPPORT_PHASE) or not abs(s.delta_w) > p.dbar:
         return
     if s.return_hold_left_s > 0.0 or (reflex_swung and not s.recovering and s.mode != STANDING):
@@ -467,8 +467,9 @@ def bound_return(s, p, time_s: float) -> None:
     swing's target is at the smallest step width, not beyond that target's outer edge (the lower bound
     wins when both cannot hold); clamped to the support after. In double support the stance is the foot
     that landed last and the whole half period lies ahead (beyond the paper, spec-notes §12, "the
-    return stays bounded in double support"): the hull of both soles lets the return drive ξ past that
-    foot's centre line before the other one lifts, and the swing that follows lands too late to catch it."""
+    return stays bounded in double support, and until the COM is back"): the hull of both soles lets
+    the return drive ξ past that foot's centre line before the other one lifts, and the swing that
+    follows lands too late to catch it."""
     if s.return_hold_left_s <= 0.0:
         return
     s.return_hold_left_s -= p.dt

@@ -30,7 +30,8 @@ standing):
   outward of ξ̂ (:func:`reflex_landing`);
 * while a push acts, a paper swing of a robot walking forward whose target the forward reach clips
   becomes a reflex swing as soon as ξ̂ lies ahead of that target's centre (:func:`pushed_past_reach`):
-  the push stalls the ZMP phase, and the foot would creep toward the one landing it can make;
+  the push stalls the ZMP phase, and the foot would creep toward the one landing it can make; and
+  also once ξ̂ lies near or beyond the heel of the sole at its target (:func:`pushed_behind_landing`);
 * the progress of a reflex swing is at least the time since lift-off over ``simulation.reflex_swing_s``
   (never back); a swing the reflex lifted follows time only (no chattering lift/land), a paper swing
   turned into a reflex swing keeps its φ progress too. A reflex swing keeps off the floor (at least
@@ -117,6 +118,11 @@ REFLEX_INBOARD_SOLE_WIDTHS = 0.5
 #: A target this close [m] to ``robot.max_step_forward_m`` ahead of the support foot is at the reach
 #: (:func:`pushed_past_reach`): the reach clips it.
 REACH_TOLERANCE_M = 1e-6
+
+#: While a push acts, a paper swing turns into a reflex swing when ξ̂ lies more than this share of
+#: ``robot.sole_length_m`` behind its target's centre (:func:`pushed_behind_landing`): within 15 mm of
+#: the heel of the sole it would land.
+BEHIND_LANDING_SOLE_LENGTHS = 0.35
 
 #: For this long [s] after the stepping reflex first sees a push (:func:`note_push`), a paper swing also
 #: turns into a reflex swing when ξ̂ predicted with the push kept on lies ahead of the planned support
@@ -606,7 +612,8 @@ def reflex_retarget(s, p, work, kick: int, support: int, time_s: float, xi_x: fl
         s.reflex[kick] = ahead or misses_planned_support(s, p, work, kick, support, ex, ey) or outward \
             or paper_swing_too_slow(s, p, work, kick, horizon, xi_x, xi_y, px, py)
         if not s.reflex[kick] and push_on:
-            s.reflex[kick] = pushed_past_reach(s, p, kick, support, sc, ss, tx, ty, ex, ey)
+            s.reflex[kick] = pushed_past_reach(s, p, support, sc, ss, tx, ty, ex, ey) \
+                or pushed_behind_landing(s, p, sc, ss, tx, ty, ex, ey)
         late = s.progress[kick] >= 1.0 and elapsed >= p.reflex_swing_s and s.applied_speed > 0.0
         if outward and late:
             s.reflex_late_since[kick] = time_s
@@ -713,11 +720,11 @@ def ahead_with_push_kept_on(s, p, work, kick: int, support: int, horizon_s: floa
 
 
 @njit
-def pushed_past_reach(s, p, kick: int, support: int, cos_yaw: float, sin_yaw: float, tx: float, ty: float,
-                      ex: float, ey: float) -> bool:
+def pushed_past_reach(s, p, support: int, cos_yaw: float, sin_yaw: float, tx: float, ty: float, ex: float,
+                      ey: float) -> bool:
     """Whether a push drives ξ̂ = ``(ex, ey)`` [m] past a paper landing ``(tx, ty)`` that the forward reach
     clips (beyond the paper, spec-notes §12, "a landing at the reach does not wait"): walking forward,
-    not side-stepping, while a push acts (checked by the caller), ``kick``'s target at
+    not side-stepping, while a push acts (checked by the caller), the target at
     ``robot.max_step_forward_m`` ahead of the support foot (heading: cosine and sine given) and ξ̂ ahead
     of the target's centre along that heading. The push turns the ZMP phase back, so the paper's
     progress stalls and the foot creeps toward the one landing it can still make while ξ runs past it:
@@ -726,6 +733,19 @@ def pushed_past_reach(s, p, kick: int, support: int, cos_yaw: float, sin_yaw: fl
         return False
     reach = (tx - s.foot_x[support]) * cos_yaw + (ty - s.foot_y[support]) * sin_yaw
     return reach >= p.max_step_forward_m - REACH_TOLERANCE_M and (ex - tx) * cos_yaw + (ey - ty) * sin_yaw > 0.0
+
+
+@njit
+def pushed_behind_landing(s, p, cos_yaw: float, sin_yaw: float, tx: float, ty: float, ex: float, ey: float) -> bool:
+    """Whether a push drives ξ̂ = ``(ex, ey)`` [m] behind a paper landing ``(tx, ty)`` (beyond the paper,
+    spec-notes §12, "a landing ξ̂ falls behind is given up"): walking forward, not side-stepping, while
+    a push acts (checked by the caller), ξ̂ more than :data:`BEHIND_LANDING_SOLE_LENGTHS` of
+    ``robot.sole_length_m`` behind the target's centre along the support foot's heading (cosine and
+    sine given). A push from the front can rush the ZMP phase to its end, so the paper's swing goes on
+    to its target ahead while ξ runs back past the heel of the sole it would land."""
+    if not s.applied_speed > 0.0 or s.applied_lateral != 0.0:
+        return False
+    return (tx - ex) * cos_yaw + (ty - ey) * sin_yaw > BEHIND_LANDING_SOLE_LENGTHS * p.sole_length_m
 
 
 @njit

@@ -594,7 +594,7 @@ def test_the_pushed_past_reach_test_needs_the_target_at_the_reach_and_the_captur
     foot with ξ̂ ahead of its centre, walking forward; not when the target is short of the reach, ξ̂
     not ahead of it, the robot standing still or side-stepping."""
     from morphwalk.engine.layout import PARAMS, STATE
-    from morphwalk.feet.controller import LEFT, RIGHT, pushed_past_reach
+    from morphwalk.feet.controller import LEFT, pushed_past_reach
 
     params = mw.Parameters()
     p = np.zeros(1, PARAMS)
@@ -606,14 +606,14 @@ def test_the_pushed_past_reach_test_needs_the_target_at_the_reach_and_the_captur
     reach = params.robot.max_step_forward_m
     c, sn = math.cos(0.3), math.sin(0.3)                             # the left foot's heading: 0.3 rad
     tx, ty = 1.0 + reach * c + 0.1 * sn, 0.05 + reach * sn - 0.1 * c   # at the reach, 0.1 m to the right
-    assert pushed_past_reach(s, p, RIGHT, LEFT, c, sn, tx, ty, tx + 0.002 * c, ty + 0.002 * sn)
-    assert not pushed_past_reach(s, p, RIGHT, LEFT, c, sn, tx, ty, tx - 0.002 * c, ty - 0.002 * sn)
-    assert not pushed_past_reach(s, p, RIGHT, LEFT, c, sn, tx - 0.01 * c, ty - 0.01 * sn, tx + 0.01 * c,
+    assert pushed_past_reach(s, p, LEFT, c, sn, tx, ty, tx + 0.002 * c, ty + 0.002 * sn)
+    assert not pushed_past_reach(s, p, LEFT, c, sn, tx, ty, tx - 0.002 * c, ty - 0.002 * sn)
+    assert not pushed_past_reach(s, p, LEFT, c, sn, tx - 0.01 * c, ty - 0.01 * sn, tx + 0.01 * c,
                                  ty + 0.01 * sn)                          # 1 cm short of the reach
     s["applied_speed"] = 0.0
-    assert not pushed_past_reach(s, p, RIGHT, LEFT, c, sn, tx, ty, tx + 0.002 * c, ty + 0.002 * sn)
+    assert not pushed_past_reach(s, p, LEFT, c, sn, tx, ty, tx + 0.002 * c, ty + 0.002 * sn)
     s["applied_speed"], s["applied_lateral"] = 0.3, 0.1
-    assert not pushed_past_reach(s, p, RIGHT, LEFT, c, sn, tx, ty, tx + 0.002 * c, ty + 0.002 * sn)
+    assert not pushed_past_reach(s, p, LEFT, c, sn, tx, ty, tx + 0.002 * c, ty + 0.002 * sn)
 
 
 def test_the_bounded_return_is_renewed_at_each_touch_down_while_the_com_is_far_from_the_path():
@@ -663,3 +663,46 @@ def test_the_bounded_return_keeps_the_capture_point_at_the_landed_foot_in_double
         rx, ry, yaw = result.right_foot_pose_in_world[i]
         assert outward_of(-1.0, x_i[0] - rx, x_i[1] - ry, yaw) < 0.003   # it reached 0.039 m
     assert not result.fell
+
+
+def test_a_swing_whose_landing_a_push_from_the_front_leaves_behind_turns_into_a_catch_step():
+    """Walking 0.3 m/s, pushed toward −150° (back and to the right) by 1.10 m/s early in a right swing
+    (push map phase 3/8): the push rushed the ZMP phase to its end 40 ms after it began, so the swing,
+    now late, went on to the paper's target ahead of the left foot while ξ ran back past it; it turned
+    into a reflex swing only once ξ̂ missed the planned support, had to come back 74 mm, landed 163 ms
+    after the push with ξ beyond its heel, and the robot fell. ξ̂ behind the target's heel while the
+    push acts turns it at once (``pushed_behind_landing``): it lands 117 ms after the push, 15 mm ahead
+    of where it would have, with ξ 49 mm behind its centre, and the robot walks on."""
+    params, t_push, result, first, xi, _ = _pushed_in_a_right_swing(FAST, 3, -150.0, 1.10)
+    assert first.time_s - t_push < 0.125                              # it took 0.163 s
+    c, sn = math.cos(first.data["yaw"]), math.sin(first.data["yaw"])
+    behind = (first.data["x"] - xi[0]) * c + (first.data["y"] - xi[1]) * sn
+    assert 0.0 < behind < 0.5 * params.robot.sole_length_m          # on its sole (it was 0.064 m behind)
+    assert len([e for e in result.events if e.kind == "touch-down" and e.time_s > first.time_s]) >= 3
+
+
+def test_the_pushed_behind_landing_test_needs_the_capture_point_near_the_heel_of_the_target():
+    """``pushed_behind_landing`` on records: ξ̂ more than ``BEHIND_LANDING_SOLE_LENGTHS`` of the sole's
+    length behind the target's centre, along the support foot's heading, walking forward; not nearer
+    the centre than that, nor standing still or side-stepping."""
+    from morphwalk.engine.layout import PARAMS, STATE
+    from morphwalk.feet.controller import BEHIND_LANDING_SOLE_LENGTHS, pushed_behind_landing
+
+    params = mw.Parameters()
+    p = np.zeros(1, PARAMS)
+    p["sole_length_m"] = params.robot.sole_length_m
+    s = np.zeros(1, STATE)
+    s["applied_speed"] = 0.3
+    s, p = s[0], p[0]
+    c, sn = math.cos(-0.4), math.sin(-0.4)
+    tx, ty = 1.0, -0.1
+    edge = BEHIND_LANDING_SOLE_LENGTHS * params.robot.sole_length_m
+    for back, side, expected in ((edge + 1e-3, 0.0, True), (edge - 1e-3, 0.0, False), (edge + 1e-3, 0.05, True),
+                                 (-0.05, 0.0, False)):
+        ex, ey = tx - back * c - side * sn, ty - back * sn + side * c    # ``back`` behind, ``side`` to the left
+        assert pushed_behind_landing(s, p, c, sn, tx, ty, ex, ey) == expected
+    ex, ey = tx - (edge + 1e-3) * c, ty - (edge + 1e-3) * sn
+    s["applied_speed"] = 0.0
+    assert not pushed_behind_landing(s, p, c, sn, tx, ty, ex, ey)
+    s["applied_speed"], s["applied_lateral"] = 0.3, -0.1
+    assert not pushed_behind_landing(s, p, c, sn, tx, ty, ex, ey)
