@@ -88,6 +88,10 @@ EVENTS_PER_STEP = 4
 #: How long the lateral return is held after a catch step, in lateral periods (spec-notes §12).
 RETURN_HOLD_PERIODS = 1.0
 
+#: While the return is bounded, a swing still in the air past half a lateral period is held to land
+#: within this time [s] (:func:`bound_return`): the bound does not lapse while the foot is still up.
+RETURN_LATE_SWING_S = 0.05
+
 #: A swing's target this close to the smallest step width [m] counts as at it (spec-notes §12).
 RETURN_NARROW_TOLERANCE_M = 1e-3
 
@@ -463,7 +467,8 @@ def bound_return(s, p, time_s: float) -> None:
     """While the return is bounded: keep the desired ZMP along the stance sole's outward lateral axis
     ``o`` within the bounds of :func:`~morphwalk.control.recovery.lowest_holding_zmp` for the time until
     the swing can land (half a lateral period after its lift-off, at least ``simulation.reflex_swing_s``
-    after it), so that ξ̂ at that time is not outward of the stance sole's centre line and, when the
+    after it, and at least :data:`RETURN_LATE_SWING_S` from now: a late paper swing is still in the
+    air), so that ξ̂ at that time is not outward of the stance sole's centre line and, when the
     swing's target is at the smallest step width, not beyond that target's outer edge (the lower bound
     wins when both cannot hold); clamped to the support after. In double support the stance is the foot
     that landed last and the whole half period lies ahead (beyond the paper, spec-notes §12, "the
@@ -488,7 +493,7 @@ def bound_return(s, p, time_s: float) -> None:
     xi_x, xi_y = capture_point(s, p)
     xi_o = xi_x * ox + xi_y * oy
     elapsed = 0.0 if double else time_s - s.lift_time[kick]     # in double support the swing is all ahead
-    time_left = max(0.5 * p.lateral_period_s - elapsed, p.reflex_swing_s - elapsed)
+    time_left = max(0.5 * p.lateral_period_s - elapsed, p.reflex_swing_s - elapsed, RETURN_LATE_SWING_S)
     lowest = _lowest_holding_zmp(xi_o, centre, p.zeta, time_left)
     target = s.target_x[kick] * ox + s.target_y[kick] * oy
     highest = math.inf

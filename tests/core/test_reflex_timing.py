@@ -706,3 +706,25 @@ def test_the_pushed_behind_landing_test_needs_the_capture_point_near_the_heel_of
     assert not pushed_behind_landing(s, p, c, sn, tx, ty, ex, ey)
     s["applied_speed"], s["applied_lateral"] = 0.3, -0.1
     assert not pushed_behind_landing(s, p, c, sn, tx, ty, ex, ey)
+
+
+def test_the_bounded_return_holds_until_a_late_swing_is_down():
+    """Walking 0.15 m/s, pushed left by 0.60 m/s late in a right swing (push map phase 6/8): two reflex
+    steps catch the push 0.2 m left of the path, and the walk back begins. Its left swing is a late
+    paper swing, 0.53 s in the air, longer than the half lateral period the bounded return counted on:
+    once past it the bound lapsed, the return drove ξ 36 mm outward of the right foot's centre line
+    (onto its outer edge) before the left foot was down, the right catch step landed with ξ 53 mm
+    outward of its centre and the robot fell 2.1 s after the push. Held at least
+    ``RETURN_LATE_SWING_S`` ahead while the foot is up, ξ is on the right foot's centre line when the
+    left foot lands, and the robot walks on."""
+    params, t_push, result, *_ = _pushed_in_a_right_swing(SLOW, 6, 90.0, 0.60)
+    dt, zeta = params.simulation.dt_s, params.controller.zeta
+    lefts = [e for e in result.events if e.kind == "touch-down" and e.foot == "left" and e.time_s > t_push]
+    late = lefts[1]
+    lift = max(e.time_s for e in result.events if e.kind == "lift-off" and e.foot == "left" and e.time_s < late.time_s)
+    assert late.time_s - lift > 0.5 * params.controller.lateral_period_s + 0.05      # a late swing
+    i = round(late.time_s / dt)
+    x_i = result.com_position_in_world[i] + result.com_velocity_in_world[i] / zeta
+    rx, ry, yaw = result.right_foot_pose_in_world[i]
+    assert abs(outward_of(-1.0, x_i[0] - rx, x_i[1] - ry, yaw)) < 0.005                # it was 0.036 m outward
+    assert not result.fell
