@@ -515,11 +515,19 @@ def outward_kick(s, p, work, xi_x: float, xi_y: float, vx: float, vy: float) -> 
 
 
 @njit
+def walks_forward(s) -> bool:
+    """Whether the robot walks forward (applied speed > 0) and does not side-step: the gait the push
+    rules of a walking robot's swings are for (:func:`rear_foot_left_behind`, :func:`pushed_past_reach`,
+    :func:`pushed_behind_landing`)."""
+    return s.applied_speed > 0.0 and s.applied_lateral == 0.0
+
+
+@njit
 def rear_foot_left_behind(s) -> tuple[int, int]:
     """``(landed, rear)``: the foot that landed last and the other one, when the robot walks forward
     (not side-stepping, not recovering) and the other one is not ahead of it along its heading; else
     ``(-1, -1)``. The feet a push in double support may answer with a catch step of the rear foot."""
-    if s.recovering or s.applied_lateral != 0.0 or s.applied_speed <= 0.0:
+    if s.recovering or not walks_forward(s):
         return -1, -1
     if just_landed(s, LEFT):
         landed, kick = LEFT, RIGHT
@@ -729,7 +737,7 @@ def pushed_past_reach(s, p, support: int, cos_yaw: float, sin_yaw: float, tx: fl
     of the target's centre along that heading. The push turns the ZMP phase back, so the paper's
     progress stalls and the foot creeps toward the one landing it can still make while ξ runs past it:
     as a reflex swing it flies there at the foot speed bound."""
-    if not s.applied_speed > 0.0 or s.applied_lateral != 0.0:
+    if not walks_forward(s):
         return False
     reach = (tx - s.foot_x[support]) * cos_yaw + (ty - s.foot_y[support]) * sin_yaw
     return reach >= p.max_step_forward_m - REACH_TOLERANCE_M and (ex - tx) * cos_yaw + (ey - ty) * sin_yaw > 0.0
@@ -743,7 +751,7 @@ def pushed_behind_landing(s, p, cos_yaw: float, sin_yaw: float, tx: float, ty: f
     ``robot.sole_length_m`` behind the target's centre along the support foot's heading (cosine and
     sine given). A push from the front can rush the ZMP phase to its end, so the paper's swing goes on
     to its target ahead while ξ runs back past the heel of the sole it would land."""
-    if not s.applied_speed > 0.0 or s.applied_lateral != 0.0:
+    if not walks_forward(s):
         return False
     return (tx - ex) * cos_yaw + (ty - ey) * sin_yaw > BEHIND_LANDING_SOLE_LENGTHS * p.sole_length_m
 
